@@ -1,0 +1,250 @@
+"""Collision-course planning of the intruding drone (DESIGN 2.2, paper Section 2.2).
+
+For a sighting ``X_D`` at ``t_s`` the collision time for tolerance ``L`` is the earliest
+``t > max(t_s, 0)`` with ``|X_CA(t) - X_D| = V (t - t_s) + L``.  On a CA segment of
+constant acceleration ``X_CA`` is quadratic in time, so squaring gives a quartic in the
+segment's local time: its real roots are found per segment for all tolerances at once
+(batched companion-matrix eigenvalues, polished by Newton steps), no time grid involved.
+
+Where that course needs more climb or descent than the drone has, the *envelope*
+intercept is planned instead: the set the drone can reach in ``tau`` seconds with
+horizontal speed up to ``V`` and vertical speed within its limits is a vertical cylinder,
+and the earliest time at which the CA comes within ``L`` of it is bracketed on a fine grid
+and bisected.  A dip of the distance below ``L`` that lasts less than one grid step can
+be missed only if it is shallower than ``lipschitz * step / 2`` (about a metre with the
+defaults); the course is then classed ``closest_approach`` with a miss distance below
+that.  Where no intercept exists before the horizon, the course of closest approach is
+planned: the point of the reachable cylinder nearest the CA at the time where that
+distance is least (exact over all drone paths, since the cylinder is what any path
+within the envelope can reach).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .flight_plan import FlightPlan
+from .trajectory import unit_rows
+
+COLLISION_COURSE = 'collision_course'
+ENVELOPE = 'envelope'
+CLOSEST_APPROACH = 'closest_approach'
+GIVEN = 'given'
+
+_GRID_POINTS = 4097
+_BISECTIONS = 60
+
+
+@dataclass(frozen=True)
+class DronePerformance:
+    """What the intruder can do: speed (m/s), climb and descent rates (m/s, positive)."""
+
+    speed: float
+    max_climb_rate: float
+    max_descent_rate: float
+
+
+@dataclass(frozen=True, eq=False)
+class Courses:
+    """Planned straight courses from one sighting, one row per tolerance."""
+
+    start_time: float
+    start: np.ndarray              # (3,) the sighting position
+    tolerances: np.ndarray         # (M,)
+    velocities: np.ndarray         # (M, 3)
+    collision_times: np.ndarray    # (M,) nan for closest approach
+    target_times: np.ndarray       # (M,) collision time, or time of closest approach
+    miss_distances: np.ndarray     # (M,) distance to the CA at target_times
+    angles_deg: np.ndarray         # (M,) collision angle gamma
+    modes: tuple[str, ...]         # (M,)
+
+    @property
+    def mode(self) -> str:
+        """The update's mode: the most constrained one among its courses."""
+        for mode in (CLOSEST_APPROACH, ENVELOPE, COLLISION_COURSE, GIVEN):
+            if mode in self.modes:
+                return mode
+        return GIVEN
+
+
+def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
+                 tolerances: np.ndarray, horizon: float) -> Courses:
+    """Plan one straight course per tolerance from the sighting ``(t_s, x_d)``."""
+    x_d = np.asarray(x_d, dtype=float)
+    tol = np.asarray(tolerances, dtype=float)
+    t0 = max(t_s, 0.0)
+    t_c = _collision_times(plan, t_s, t0, x_d, drone.speed, tol, horizon)
+    found = np.isfinite(t_c)
+    target = plan.position(np.where(found, t_c, t0))
+    offset = target - x_d
+    norm = np.linalg.norm(offset, axis=1, keepdims=True)
+    direction = np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
+    vel = drone.speed * direction
+    vz = vel[:, 2]
+    ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
+    modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
+    target_t = np.where(ok, t_c, np.nan)
+    if not np.all(ok):
+        env_t, env_v, closest = _envelope_courses(plan, t_s, t0, x_d, drone, tol[~ok], horizon)
+        vel[~ok] = env_v
+        target_t[~ok] = env_t
+        t_c[~ok] = np.where(closest, np.nan, env_t)
+        sub = modes[~ok]
+        sub[closest] = CLOSEST_APPROACH
+        modes[~ok] = sub
+    miss = np.linalg.norm(plan.position(target_t) - (x_d + vel * (target_t - t_s)[:, None]),
+                          axis=1)
+    angles = collision_angles(plan, x_d, vel, target_t)
+    return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+
+
+def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
+                     times: np.ndarray) -> np.ndarray:
+    """Collision angle gamma (deg) of each course, paper Eq. 1.
+
+    The angle between the course and the perpendicular from ``x_d`` to the CA's phase
+    line that holds ``X_CA(times)``; positive when the course leans in the CA's
+    direction of travel.
+    """
+    traj = plan.trajectory
+    k = np.maximum(traj.segment_index(times), 0)
+    u = unit_rows(traj.velocities[k], traj.accelerations[k])
+    foot = traj.positions[k] + u * np.einsum('mi,mi->m', x_d - traj.positions[k], u)[:, None]
+    perp = foot - x_d
+    pn = np.linalg.norm(perp, axis=1, keepdims=True)
+    perp = np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+    c = velocities / np.linalg.norm(velocities, axis=1, keepdims=True)
+    cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
+    sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
+    return np.degrees(sign * np.arccos(cos_g))
+
+
+def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, speed: float,
+                     tol: np.ndarray, horizon: float) -> np.ndarray:
+    """Earliest root of |X_CA(t) - x_d| = speed (t - t_s) + L in (t0, horizon], or nan."""
+    traj = plan.trajectory
+    ends = np.append(traj.start_times[1:], np.inf)
+    best = np.full(tol.shape, np.nan)
+    for k in range(traj.segment_count):   # a handful of phases; vectorised over L
+        lo = max(t0, traj.start_times[k])
+        hi = min(ends[k], horizon)
+        if hi <= lo:
+            continue
+        d0 = traj.positions[k] - x_d
+        v0, a = traj.velocities[k], traj.accelerations[k]
+        c = speed * (traj.start_times[k] - t_s) + tol     # (M,)
+        coeffs = np.empty(tol.shape + (5,))
+        coeffs[:, 0] = a @ a / 4.0
+        coeffs[:, 1] = v0 @ a
+        coeffs[:, 2] = v0 @ v0 + d0 @ a - speed ** 2
+        coeffs[:, 3] = 2.0 * (d0 @ v0) - 2.0 * speed * c
+        coeffs[:, 4] = d0 @ d0 - c ** 2
+        roots = _real_roots(coeffs) + traj.start_times[k]     # (M, 4) absolute, nan if none
+        roots = np.where((roots > lo) & (roots <= hi), roots, np.nan)
+        first = np.nanmin(np.where(np.isnan(roots), np.inf, roots), axis=1)
+        first = np.where(np.isfinite(first), first, np.nan)
+        best = np.where(np.isnan(best), first, best)
+    return best
+
+
+def _real_roots(coeffs: np.ndarray) -> np.ndarray:
+    """Real roots of the polynomials ``coeffs[m]`` (degree <= 4, highest first), nan-padded.
+
+    Leading zero coefficients are allowed (constant-velocity segments give quadratics).
+    Roots come from batched companion-matrix eigenvalues and are then polished with
+    Newton steps on the original polynomial, to full double precision.
+    """
+    m = coeffs.shape[0]
+    out = np.full((m, 4), np.nan)
+    scale = np.max(np.abs(coeffs), axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    c = coeffs / scale
+    eps = 1e-14
+    for degree in (4, 3, 2, 1):
+        lead = 4 - degree
+        rows = (np.abs(c[:, lead]) > eps) & np.all(np.abs(c[:, :lead]) <= eps, axis=1)
+        if not np.any(rows):
+            continue
+        p = c[rows, lead:]
+        p = p / p[:, :1]
+        comp = np.zeros((p.shape[0], degree, degree))
+        comp[:, 0, :] = -p[:, 1:]
+        if degree > 1:
+            comp[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
+        z = np.linalg.eigvals(comp)
+        real = np.abs(z.imag) <= 1e-6 * (1.0 + np.abs(z.real))
+        r = z.real
+        for _ in range(3):
+            val = np.zeros_like(r)
+            der = np.zeros_like(r)
+            for j in range(degree + 1):
+                der = der * r + val
+                val = val * r + p[:, j:j + 1]
+            step = np.divide(val, der, out=np.zeros_like(val), where=der != 0)
+            r = r - step
+        out[rows, :degree] = np.where(real, r, np.nan)
+    return out
+
+
+def _reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:
+    """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
+    h = rel[..., :2]
+    hn = np.linalg.norm(h, axis=-1, keepdims=True)
+    reach = np.minimum(hn, drone.speed * tau[..., None])
+    hor = np.divide(h * reach, hn, out=np.zeros_like(h), where=hn > 0)
+    vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
+    return np.concatenate((hor, vert[..., None]), axis=-1)
+
+
+def _envelope_distance(plan: FlightPlan, t_s: float, x_d: np.ndarray,
+                       drone: DronePerformance, t: np.ndarray) -> np.ndarray:
+    rel = plan.position(t) - x_d
+    return np.linalg.norm(rel - _reach_offset(rel, t - t_s, drone), axis=-1)
+
+
+def _envelope_courses(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray,
+                      drone: DronePerformance, tol: np.ndarray, horizon: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Earliest envelope intercepts (or closest approach): times, velocities, closest flags."""
+    grid = np.linspace(t0, max(horizon, t0), _GRID_POINTS)
+    dist = _envelope_distance(plan, t_s, x_d, drone, grid)
+    inside = dist[None, :] <= tol[:, None]
+    hit = inside.any(axis=1)
+    first = np.argmax(inside, axis=1)
+    times = np.empty(tol.shape)
+    # Bisection between the last grid point outside and the first inside.
+    lo = grid[np.maximum(first - 1, 0)]
+    hi = grid[first]
+    at_start = hit & (first == 0)
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        inside_mid = _envelope_distance(plan, t_s, x_d, drone, mid) <= tol
+        hi = np.where(inside_mid, mid, hi)
+        lo = np.where(inside_mid, lo, mid)
+    times[hit] = hi[hit]
+    times[at_start] = t0
+    if not hit.all():
+        times[~hit] = _closest_time(plan, t_s, x_d, drone, grid, dist)
+    tau = np.maximum(times - t_s, 1e-9)
+    rel = plan.position(times) - x_d
+    vel = _reach_offset(rel, tau, drone) / tau[:, None]
+    return times, vel, ~hit
+
+
+def _closest_time(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
+                  grid: np.ndarray, dist: np.ndarray) -> float:
+    """Time of least envelope distance: grid minimum refined by golden-section search."""
+    i = int(np.argmin(dist))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    f = lambda t: float(_envelope_distance(plan, t_s, x_d, drone, np.array(t)))  # noqa: E731
+    for _ in range(_BISECTIONS):
+        c, d = b - g * (b - a), a + g * (b - a)
+        if f(c) <= f(d):
+            b = d
+        else:
+            a = c
+    t = 0.5 * (a + b)
+    return t if f(t) <= dist[i] else float(grid[i])

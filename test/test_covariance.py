@@ -1,0 +1,102 @@
+"""Error covariance growth and P_V against independent numerical integration."""
+
+import mpmath
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from drone_risk_ros.core import FlightPlan, Phase
+from drone_risk_ros.core.diffusion import (
+    BrownianDiffusion, noise_covariance, PaielliErzbergerDiffusion, rotations,
+    straight_leg_covariance,
+)
+from drone_risk_ros.core.probability import collision_probability, vertical_probability
+from drone_risk_ros.core.trajectory import constant_velocity
+
+PLAN = FlightPlan.from_phases([0, 0, 0], [Phase(10.0, 60.0, 1.5, 20.0, 8.0),
+                                          Phase(15.0, 75.0, 0.0, 80.0, 5.0),
+                                          Phase(20.0, 75.0, 2.0, -30.0, 0.0)])
+MODELS = [BrownianDiffusion((40.0, 9.0, 4.0)),
+          PaielliErzbergerDiffusion(2.78, 0.05, 60.0, 2.99)]
+
+
+def _integrate(trajectory, model, start, t_end, n=200001):
+    """Trapezoid rule on R(theta(t)) dS/dt R^T with dS/dt by finite differences."""
+    t = np.linspace(start, t_end, n)
+    tau = t - start
+    s = trajectory.distance_flown(t) - trajectory.distance_flown(start)
+    rate = np.gradient(model.body_variance(tau, s), t, axis=0)
+    theta = trajectory.headings()[np.maximum(trajectory.segment_index(t), 0)]
+    r = rotations(theta)
+    integrand = np.einsum('nij,nj,nlj->nil', r, rate, r)
+    return np.trapezoid(integrand, t, axis=0) if hasattr(np, 'trapezoid') else \
+        np.trapz(integrand, t, axis=0)
+
+
+@pytest.mark.parametrize('model', MODELS, ids=lambda m: m.name)
+@pytest.mark.parametrize('start, t_end', [(0.0, 7.0), (0.0, 40.0), (3.0, 44.0)])
+def test_noise_covariance_is_the_integral_of_rotated_diffusion(model, start, t_end):
+    exact = noise_covariance(PLAN.trajectory, model, start, np.array([t_end]))[0]
+    ref = _integrate(PLAN.trajectory, model, start, t_end)
+    np.testing.assert_allclose(exact, ref, rtol=2e-4, atol=1e-6 * np.abs(ref).max())
+    assert np.allclose(exact, exact.T)
+    assert np.min(np.linalg.eigvalsh(exact)) >= -1e-9
+
+
+def test_paielli_erzberger_body_variances_on_a_straight_leg():
+    model = MODELS[1]
+    leg = constant_velocity(5.0, [0, 0, 0], [0.0, 50.0, 0.0])     # heading +y
+    c = noise_covariance(leg, model, 5.0, np.array([5.0, 15.0, 100.0]))
+    # Along track is y, cross track is -x: sigma_a = 2.78 tau, sigma_c = min(0.05 s, 60).
+    np.testing.assert_allclose(c[:, 1, 1], (2.78 * np.array([0, 10, 95])) ** 2)
+    np.testing.assert_allclose(c[:, 0, 0], np.minimum(0.05 * 50 * np.array([0, 10, 95]),
+                                                      60.0) ** 2)
+    np.testing.assert_allclose(c[:, 2, 2], (2.99 * np.array([0, 10, 95])) ** 2)
+
+
+def test_straight_leg_matches_general_covariance():
+    model = BrownianDiffusion((9.0, 1.0, 2.0))
+    v = np.array([[3.0, 4.0, 1.0], [-20.0, 0.0, -2.0]])
+    tau = np.linspace(0, 30, 7)
+    fast = straight_leg_covariance(np.arctan2(v[:, 1], v[:, 0]), np.linalg.norm(v, axis=1),
+                                   model, tau)
+    for m in range(2):
+        ref = noise_covariance(constant_velocity(2.0, [0, 0, 0], v[m]), model, 2.0, 2.0 + tau)
+        np.testing.assert_allclose(fast[m], ref, atol=1e-12)
+
+
+def test_noise_before_start_is_zero():
+    c = noise_covariance(PLAN.trajectory, MODELS[0], 0.0, np.array([-3.0, 0.0]))
+    assert np.all(c == 0.0)
+
+
+@pytest.mark.parametrize('mu, var, h', [(0.0, 100.0, 300.0), (140.0, 2500.0, 300.0),
+                                        (-400.0, 900.0, 300.0), (10.0, 1e-8, 30.0),
+                                        (2000.0, 4e4, 150.0)])
+def test_vertical_probability_against_quadrature(mu, var, h):
+    sd = np.sqrt(var)
+    with mpmath.workdps(40):
+        ref = float(mpmath.ncdf((h / 2 - mu) / mpmath.sqrt(var))
+                    - mpmath.ncdf((-h / 2 - mu) / mpmath.sqrt(var)))
+    assert vertical_probability(mu, var, h) == pytest.approx(ref, abs=1e-13)
+    if sd > 1e-3:   # and by plain quadrature of the density where it is not a spike
+        num, _ = quad(lambda z: np.exp(-0.5 * ((z - mu) / sd) ** 2) / (np.sqrt(2 * np.pi) * sd),
+                      -h / 2, h / 2, epsabs=1e-14, limit=200)
+        assert vertical_probability(mu, var, h) == pytest.approx(num, abs=1e-10)
+
+
+def test_vertical_probability_with_zero_variance_is_an_indicator():
+    np.testing.assert_array_equal(vertical_probability(np.array([0.0, 149.9, 150.1]), 0.0,
+                                                       300.0), [1.0, 1.0, 0.0])
+
+
+def test_collision_probability_factorises():
+    mean = np.array([[120.0, -80.0, 60.0]])
+    cov = np.array([[[900.0, 300.0, 0.0], [300.0, 400.0, 0.0], [0.0, 0.0, 2500.0]]])
+    # A horizontally huge zone leaves only P_V; a vertically huge one only P_H.
+    p_v = collision_probability(mean, cov, 1e6, 300.0)[0]
+    assert p_v == pytest.approx(vertical_probability(60.0, 2500.0, 300.0), abs=1e-12)
+    p = collision_probability(mean, cov, 150.0, 300.0)[0]
+    p_h = collision_probability(mean, cov, 150.0, 1e7)[0]
+    assert 0.01 < p_h < 0.99
+    assert p == pytest.approx(p_v * p_h, abs=1e-12)

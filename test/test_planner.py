@@ -1,0 +1,139 @@
+"""Collision-course planning: speed, tolerance, earliest intercept, limits, fallbacks."""
+
+import numpy as np
+import pytest
+
+from drone_risk_ros.core import FlightPlan, load_scenario, Phase
+from drone_risk_ros.core.planner import (
+    CLOSEST_APPROACH, COLLISION_COURSE, DronePerformance, ENVELOPE, plan_courses,
+)
+
+PLAN = load_scenario({}).aircraft.flight_plan
+FREE = DronePerformance(20.0, 1e3, 1e3)        # no vertical limit in practice
+MAVIC = DronePerformance(20.0, 5.0, 3.0)
+L = np.linspace(0.0, 18.946, 9)
+
+
+def _reach_distance(plan, t_s, x_d, perf, t):
+    """Brute force: least distance from the CA to points the drone can reach at t."""
+    tau = t - t_s
+    rel = plan.position(t) - x_d                      # (N, 3)
+    ang = np.linspace(0, 2 * np.pi, 721)
+    rad = np.linspace(0, 1, 201)
+    # Candidate horizontal offsets on a polar grid, vertical offsets clamped exactly.
+    hx = perf.speed * tau[:, None, None] * rad[None, :, None] * np.cos(ang)[None, None, :]
+    hy = perf.speed * tau[:, None, None] * rad[None, :, None] * np.sin(ang)[None, None, :]
+    dz = np.clip(rel[:, 2], -perf.max_descent_rate * tau, perf.max_climb_rate * tau)
+    d = np.sqrt((rel[:, 0, None, None] - hx) ** 2 + (rel[:, 1, None, None] - hy) ** 2
+                + (rel[:, 2] - dz)[:, None, None] ** 2)
+    return d.min(axis=(1, 2))
+
+
+@pytest.mark.parametrize('x_d, t_s', [((1800.0, 1500.0, 500.0), 0.0),
+                                      ((1000.0, 1500.0, 500.0), 0.0),
+                                      ((2120.0, 2188.0, 105.7), 22.5),
+                                      ((1126.0, 1133.0, 101.6), 10.0),
+                                      ((300.0, 200.0, 50.0), -20.0)])
+def test_collision_course_solves_the_equation_at_the_earliest_time(x_d, t_s):
+    c = plan_courses(PLAN, t_s, np.array(x_d), FREE, L, 69.9)
+    assert set(c.modes) == {COLLISION_COURSE}
+    np.testing.assert_allclose(np.linalg.norm(c.velocities, axis=1), 20.0, rtol=1e-12)
+    gap = np.linalg.norm(PLAN.position(c.collision_times) - np.array(x_d), axis=1)
+    np.testing.assert_allclose(gap, 20.0 * (c.collision_times - t_s) + L, atol=1e-6)
+    # The drone ends exactly L short of the CA, heading straight at it.
+    drone_at = np.array(x_d) + c.velocities * (c.collision_times - t_s)[:, None]
+    np.testing.assert_allclose(np.linalg.norm(PLAN.position(c.collision_times) - drone_at,
+                                              axis=1), L, atol=1e-6)
+    # Earliest: on a dense grid before t_c the equation has no root (f keeps its sign;
+    # it starts negative when a sighting before liftoff leaves the drone time to wait).
+    for tc, tol in zip(c.collision_times, L):
+        t = np.linspace(max(t_s, 0.0), tc, 20000)[:-1]
+        f = np.linalg.norm(PLAN.position(t) - np.array(x_d), axis=1) - 20.0 * (t - t_s) - tol
+        assert np.all(f > -1e-9) or np.all(f < 1e-9)
+    assert np.all(c.collision_times > max(t_s, 0.0))
+    if t_s >= 0:   # a larger tolerance never lets a head-on collision happen later
+        assert np.all(np.diff(c.collision_times) <= 1e-9)
+
+
+def test_collision_course_on_a_waypoint_plan():
+    plan = FlightPlan.from_waypoints([0, 20, 60], [[0, 0, 0], [1200, 0, 150], [1200, 2400, 450]])
+    x_d = np.array([1500.0, 800.0, 300.0])
+    c = plan_courses(plan, 0.0, x_d, FREE, L, 60.0)
+    gap = np.linalg.norm(plan.position(c.collision_times) - x_d, axis=1)
+    np.testing.assert_allclose(gap, 20.0 * c.collision_times + L, atol=1e-6)
+
+
+def test_collision_angle_sign_and_range():
+    # Drone ahead of the CA, beside its track: it meets the oncoming CA, leaning against
+    # the CA's direction of travel (negative), as in the paper's Fig. 14 cases.
+    c = plan_courses(PLAN, 0.0, np.array([2120.0, 2188.0, 105.7]), FREE, L, 69.9)
+    assert np.all(c.angles_deg < 0) and np.all(c.angles_deg > -90)
+    # Drone behind the CA's position at the collision: it leans forward (positive).
+    plan = FlightPlan.from_phases([0, 0, 0], [Phase(60.0, 10.0, 0.0, 0.0, 0.0)])
+    c = plan_courses(plan, 0.0, np.array([0.0, 300.0, 0.0]), FREE, L[:1], 60.0)
+    # Meets at x = 10 t with |(10 t, -300)| = 20 t: t = 300/sqrt(300), course leans +30 deg.
+    assert c.collision_times[0] == pytest.approx(300.0 / np.sqrt(300.0))
+    assert c.angles_deg[0] == pytest.approx(30.0)
+
+
+def test_vertical_limits_force_the_envelope_and_are_respected():
+    x_d = np.array([1800.0, 1500.0, 500.0])
+    free = plan_courses(PLAN, 0.0, x_d, FREE, L, 69.9)
+    assert np.all(free.velocities[:, 2] < -3.0)     # the free course descends too fast
+    c = plan_courses(PLAN, 0.0, x_d, MAVIC, L, 69.9)
+    assert not set(c.modes) & {COLLISION_COURSE}
+    v = c.velocities
+    assert np.all(np.hypot(v[:, 0], v[:, 1]) <= 20.0 + 1e-9)
+    assert np.all(v[:, 2] >= -3.0 - 1e-9) and np.all(v[:, 2] <= 5.0 + 1e-9)
+
+
+def test_envelope_intercept_is_the_earliest_reachable():
+    x_d = np.array([1800.0, 1500.0, 500.0])
+    c = plan_courses(PLAN, 0.0, x_d, MAVIC, L, 69.9)
+    env = np.array([m == ENVELOPE for m in c.modes])
+    assert env.any()
+    for tc, tol, v in zip(c.collision_times[env], L[env], c.velocities[env]):
+        # Ends within L of the CA ...
+        miss = np.linalg.norm(PLAN.position(tc) - (x_d + v * tc))
+        assert miss == pytest.approx(tol, abs=1e-6)
+        # ... and nothing the drone can reach is within L of the CA earlier (brute force,
+        # resolution of the polar grid ~ 0.1 m at these ranges).
+        t = np.linspace(0.0, tc - 0.05, 300)
+        assert np.all(_reach_distance(PLAN, 0.0, x_d, MAVIC, t) > tol - 0.2)
+
+
+def test_closest_approach_when_nothing_is_reachable():
+    x_d = np.array([1800.0, 1500.0, 500.0])
+    c = plan_courses(PLAN, 0.0, x_d, MAVIC, np.array([0.0, 1.0]), 69.9)
+    assert set(c.modes) == {CLOSEST_APPROACH}
+    assert np.all(np.isnan(c.collision_times))
+    # Against 20000 random constant-velocity courses inside the envelope (horizontal
+    # speed V, any vertical rate within the limits): none gets closer to the CA, the best
+    # of them comes close to the planned one, and the planned course achieves its miss.
+    rng = np.random.default_rng(3)
+    n = 20000
+    # Half spread over the whole envelope, half near the planned course.
+    heading = np.arctan2(c.velocities[0, 1], c.velocities[0, 0])
+    ang = np.concatenate((rng.uniform(0, 2 * np.pi, n // 2),
+                          heading + rng.normal(0.0, 0.01, n // 2)))
+    vz = np.concatenate((rng.uniform(-3.0, 5.0, n // 2),
+                         np.minimum(-3.0 + np.abs(rng.normal(0.0, 0.2, n // 2)), 5.0)))
+    v = np.column_stack((20 * np.cos(ang), 20 * np.sin(ang), vz))
+    t = np.linspace(0.0, 69.9, 1400)
+    ca = PLAN.position(t)
+    d = np.linalg.norm(ca[None] - (x_d + v[:, None, :] * t[None, :, None]), axis=2).min(axis=1)
+    assert d.min() >= c.miss_distances[0] - 1e-6
+    assert d.min() <= c.miss_distances[0] + 1.0
+    tt = np.linspace(c.target_times[0] - 1.0, c.target_times[0] + 1.0, 20001)
+    own = np.linalg.norm(PLAN.position(tt) - (x_d + c.velocities[0] * tt[:, None]),
+                         axis=1).min()
+    assert own == pytest.approx(c.miss_distances[0], abs=0.05)
+    assert np.all(c.miss_distances > 1.0)
+    # The course flies there inside the envelope.
+    assert c.velocities[0, 2] >= -3.0 - 1e-9
+
+
+def test_far_drone_has_no_intercept():
+    c = plan_courses(PLAN, 0.0, np.array([-4000.0, 4000.0, 100.0]), MAVIC, L, 69.9)
+    assert set(c.modes) == {CLOSEST_APPROACH}
+    assert c.mode == CLOSEST_APPROACH

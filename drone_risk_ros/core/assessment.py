@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .diffusion import noise_covariance, straight_leg_covariance
-from .planner import Courses, DronePerformance, GIVEN, plan_courses
+from .planner import CoursePlanner, Courses, DronePerformance, GIVEN
 from .probability import collision_probability
 from .scenario import Scenario, Sighting
 from .trajectory import PiecewiseTrajectory, piecewise_velocity
@@ -29,6 +29,7 @@ class Update:
     courses: Courses
     t: np.ndarray
     probability: np.ndarray
+    converged: bool = True      # False: max_trajectories reached before Eq. 20 held
 
     @property
     def mode(self) -> str:
@@ -57,6 +58,7 @@ class Update:
             'position': self.sighting.position.tolist(),
             'mode': self.mode,
             'trajectories': self.trajectories,
+            'converged': self.converged,
             'collision_angle_deg': list(angle) if angle else None,
             'courses': [{
                 'tolerance': _opt(c.tolerances[i]),
@@ -132,8 +134,8 @@ def assess_sighting(scenario: Scenario, sighting: Sighting,
                                   drone.trajectory.velocities)
         return Update(sighting, _given_courses(path, sighting), encounter.times,
                       encounter.given_probability(path))
-    courses, probability = _converged_family(scenario, sighting, encounter)
-    return Update(sighting, courses, encounter.times, probability)
+    courses, probability, converged = _converged_family(scenario, sighting, encounter)
+    return Update(sighting, courses, encounter.times, probability, converged)
 
 
 def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
@@ -151,42 +153,41 @@ def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
 
 
 def _converged_family(scenario: Scenario, sighting: Sighting, encounter: '_Encounter'
-                      ) -> tuple[Courses, np.ndarray]:
-    """Grow the course family until the mean P(t) settles (paper Eq. 19-20)."""
+                      ) -> tuple[Courses, np.ndarray, bool]:
+    """Grow the course family until the mean P(t) settles (paper Eq. 19-20).
+
+    All courses of the finest level are planned in one vectorised call (planning is cheap);
+    the probabilities, which are not, are evaluated level by level and only for courses
+    not seen before; identical courses (closest approach is the same for every tolerance)
+    once.
+    """
     d = scenario.drone
-    perf = DronePerformance(d.speed, d.max_climb_rate, d.max_descent_rate)
-    plan = scenario.aircraft.flight_plan
-    tolerances = np.empty(0)
-    per_course = np.empty((0, len(encounter.times)))
-    parts: list[Courses] = []
-    mean = None
-    for level in tolerance_levels(scenario.min_collision_radius,
-                                  scenario.planning.max_trajectories):
-        new = level[~np.isin(level, tolerances)]
-        courses = plan_courses(plan, sighting.t, sighting.position, perf, new,
-                               scenario.horizon)
-        parts.append(courses)
-        tolerances = np.concatenate((tolerances, new))
-        per_course = np.vstack((per_course, encounter.course_probability(courses)))
-        previous, mean = mean, per_course.mean(axis=0)
+    planner = CoursePlanner(scenario.aircraft.flight_plan, sighting.t, sighting.position,
+                            DronePerformance(d.speed, d.max_climb_rate, d.max_descent_rate),
+                            scenario.horizon)
+    levels = tolerance_levels(scenario.min_collision_radius,
+                              scenario.planning.max_trajectories)
+    finest = levels[-1]
+    every = planner.plan_courses(finest)
+    unique_v, course_of = np.unique(every.velocities, axis=0, return_inverse=True)
+    course_of = course_of.reshape(-1)
+    p_unique = np.zeros((len(unique_v), len(encounter.times)))
+    done = np.zeros(len(unique_v), dtype=bool)
+    mean, converged = None, len(levels) == 1
+    for level in levels:
+        members = np.arange(0, len(finest), (len(finest) - 1) // max(len(level) - 1, 1))
+        todo = np.unique(course_of[members])
+        todo = todo[~done[todo]]
+        if len(todo):
+            p_unique[todo] = encounter.straight_probability(unique_v[todo])
+            done[todo] = True
+        previous, mean = mean, p_unique[course_of[members]].mean(axis=0)
         if previous is not None:
-            peak = float(np.max(mean)) if mean.size else 0.0
+            peak = float(np.max(mean, initial=0.0))
             if np.max(np.abs(mean - previous), initial=0.0) <= scenario.planning.epsilon * peak:
+                converged = True
                 break
-    return _sorted_courses(parts), mean
-
-
-def _sorted_courses(parts: list[Courses]) -> Courses:
-    tol = np.concatenate([c.tolerances for c in parts])
-    order = np.argsort(tol, kind='stable')
-
-    def cat(name: str) -> np.ndarray:
-        return np.concatenate([getattr(c, name) for c in parts])[order]
-
-    modes = tuple(m for c in parts for m in c.modes)
-    return Courses(parts[0].start_time, parts[0].start, tol[order], cat('velocities'),
-                   cat('collision_times'), cat('target_times'), cat('miss_distances'),
-                   cat('angles_deg'), tuple(modes[i] for i in order))
+    return every.subset(members), mean, converged
 
 
 def _given_courses(path: PiecewiseTrajectory, sighting: Sighting) -> Courses:
@@ -218,9 +219,8 @@ class _Encounter:
                                   zone.radius, zone.height)
         return np.where(self.airborne, p, 0.0)
 
-    def course_probability(self, courses: Courses) -> np.ndarray:
-        """P_m(t) of straight courses, shape (M, N)."""
-        v = courses.velocities
+    def straight_probability(self, v: np.ndarray) -> np.ndarray:
+        """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
         mean = self.sighting.position + v[:, None, :] * self.tau[None, :, None]
         cov = straight_leg_covariance(np.arctan2(v[:, 1], v[:, 0]), np.linalg.norm(v, axis=1),
                                       self.scenario.drone.uncertainty, self.tau)

@@ -82,13 +82,11 @@ def noise_covariance(trajectory: PiecewiseTrajectory, model: Diffusion, start: f
     bounds = np.concatenate((trajectory.start_times, [np.inf]))
     bounds = np.clip(bounds, start, None)
     s0 = trajectory.distance_flown(start)
-    rot = rotations(trajectory.headings())
     clipped = np.clip(times[..., None], bounds[:-1], bounds[1:])   # (..., K)
     dist = trajectory.distance_flown
     reached = model.body_variance(clipped - start, dist(clipped) - s0)          # (..., K, 3)
     at_start = model.body_variance(bounds[:-1] - start, dist(bounds[:-1]) - s0)  # (K, 3)
-    increment = reached - at_start
-    return np.einsum('kij,...kj,klj->...il', rot, increment, rot)
+    return rotated_diagonal(trajectory.headings(), reached - at_start).sum(axis=-3)
 
 
 def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,
@@ -102,5 +100,16 @@ def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Dif
     tau = np.asarray(tau, dtype=float)
     distance = np.asarray(speeds, dtype=float)[:, None] * tau[None, :]
     variance = model.body_variance(np.broadcast_to(tau, distance.shape), distance)
-    rot = rotations(np.asarray(headings, dtype=float))
-    return np.einsum('mij,mnj,mlj->mnil', rot, variance, rot)
+    return rotated_diagonal(np.asarray(headings, dtype=float)[:, None], variance)
+
+
+def rotated_diagonal(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
+    """``R(heading) diag(variance) R^T`` written out; shapes broadcast, (..., 3, 3) out."""
+    c, s = np.cos(headings), np.sin(headings)
+    va, vc, vv = variance[..., 0], variance[..., 1], variance[..., 2]
+    out = np.zeros(variance.shape[:-1] + (3, 3))
+    out[..., 0, 0] = va * c * c + vc * s * s
+    out[..., 1, 1] = va * s * s + vc * c * c
+    out[..., 0, 1] = out[..., 1, 0] = (va - vc) * s * c
+    out[..., 2, 2] = vv
+    return out

@@ -34,7 +34,7 @@ CLOSEST_APPROACH = 'closest_approach'
 GIVEN = 'given'
 
 _GRID_POINTS = 4097
-_BISECTIONS = 60
+_BISECTIONS = 48   # halvings of a grid step of ~0.02 s: below 1e-15 s
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,13 @@ class Courses:
     angles_deg: np.ndarray         # (M,) collision angle gamma
     modes: tuple[str, ...]         # (M,)
 
+    def subset(self, index: np.ndarray) -> 'Courses':
+        """The courses at ``index``."""
+        return Courses(self.start_time, self.start, self.tolerances[index],
+                       self.velocities[index], self.collision_times[index],
+                       self.target_times[index], self.miss_distances[index],
+                       self.angles_deg[index], tuple(self.modes[i] for i in index))
+
     @property
     def mode(self) -> str:
         """The update's mode: the most constrained one among its courses."""
@@ -69,35 +76,129 @@ class Courses:
         return GIVEN
 
 
+class CoursePlanner:
+    """Plans courses from one sighting; what does not depend on L is computed once."""
+
+    def __init__(self, plan: FlightPlan, t_s: float, x_d: np.ndarray,
+                 drone: DronePerformance, horizon: float):
+        self.plan = plan
+        self.t_s = float(t_s)
+        self.t0 = max(self.t_s, 0.0)
+        self.x_d = np.asarray(x_d, dtype=float)
+        self.drone = drone
+        self.horizon = float(horizon)
+        self._grid: tuple[np.ndarray, np.ndarray] | None = None
+        self._closest: float | None = None
+
+    def plan_courses(self, tolerances: np.ndarray) -> Courses:
+        """One straight course per tolerance."""
+        plan, drone, x_d, t_s = self.plan, self.drone, self.x_d, self.t_s
+        tol = np.asarray(tolerances, dtype=float)
+        t_c = _collision_times(plan, t_s, self.t0, x_d, drone.speed, tol, self.horizon)
+        found = np.isfinite(t_c)
+        offset = plan.position(np.where(found, t_c, self.t0)) - x_d
+        norm = np.linalg.norm(offset, axis=1, keepdims=True)
+        vel = drone.speed * np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
+        vz = vel[:, 2]
+        ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
+        modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
+        target_t = np.where(ok, t_c, np.nan)
+        if not np.all(ok):
+            env_t, env_v, closest = self._envelope_courses(tol[~ok])
+            vel[~ok] = env_v
+            target_t[~ok] = env_t
+            t_c[~ok] = np.where(closest, np.nan, env_t)
+            sub = modes[~ok]
+            sub[closest] = CLOSEST_APPROACH
+            modes[~ok] = sub
+        drone_at = x_d + vel * (target_t - t_s)[:, None]
+        miss = np.linalg.norm(plan.position(target_t) - drone_at, axis=1)
+        angles = collision_angles(plan, x_d, vel, target_t)
+        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+
+    def _distance(self, t: np.ndarray) -> np.ndarray:
+        """Distance from the CA to the set the drone can reach by ``t`` (L-independent)."""
+        rel = self.plan.position(t) - self.x_d
+        return np.linalg.norm(rel - _reach_offset(rel, t - self.t_s, self.drone), axis=-1)
+
+    def _distance_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._grid is None:
+            grid = np.linspace(self.t0, max(self.horizon, self.t0), _GRID_POINTS)
+            self._grid = grid, self._distance(grid)
+        return self._grid
+
+    def _envelope_courses(self, tol: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Earliest envelope intercepts (or closest approach): times, velocities, flags."""
+        grid, dist = self._distance_grid()
+        inside = dist[None, :] <= tol[:, None]
+        hit = inside.any(axis=1)
+        first = np.argmax(inside, axis=1)
+        hi = self._first_crossing(tol, grid[np.maximum(first - 1, 0)], grid[first])
+        times = np.where(hit, hi, 0.0)
+        times[hit & (first == 0)] = self.t0
+        if not hit.all():
+            times[~hit] = self._closest_time()
+        tau = np.maximum(times - self.t_s, 1e-9)
+        rel = self.plan.position(times) - self.x_d
+        return times, _reach_offset(rel, tau, self.drone) / tau[:, None], ~hit
+
+    def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Root of distance(t) = tol in [lo, hi] (outside at lo, inside at hi).
+
+        Illinois-type regula falsi, vectorised over the tolerances: superlinear where the
+        distance is smooth, never leaving the bracket where it has a kink; it stops once
+        every bracket is narrower than 1e-12 s or the distance is within 1e-9 m of tol.
+        """
+        a, b = lo, hi
+        fa = self._distance(a) - tol          # > 0: outside
+        fb = self._distance(b) - tol          # <= 0: inside
+        true_fb = fb
+        last = np.zeros(tol.shape, dtype=int)   # +1: b moved last, -1: a moved last
+        for _ in range(_BISECTIONS):
+            done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
+            if np.all(done):
+                break
+            c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
+            fc = self._distance(c) - tol
+            inside = (fc <= 0) & ~done
+            outside = (fc > 0) & ~done
+            # Illinois: when the same end is kept twice, halve its value.
+            fa = np.where(inside & (last == 1), 0.5 * fa, fa)
+            fb = np.where(outside & (last == -1), 0.5 * fb, fb)
+            b, fb, true_fb = (np.where(inside, c, b), np.where(inside, fc, fb),
+                              np.where(inside, fc, true_fb))
+            a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
+            last = np.where(inside, 1, np.where(outside, -1, last))
+        return b
+
+    def _closest_time(self) -> float:
+        """Time of least envelope distance: grid minimum refined by golden-section search."""
+        if self._closest is None:
+            grid, dist = self._distance_grid()
+            i = int(np.argmin(dist))
+            a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+            g = (np.sqrt(5.0) - 1.0) / 2.0
+            c, d = b - g * (b - a), a + g * (b - a)
+            fc, fd = self._distance(np.array([c, d]))
+            for _ in range(_BISECTIONS):
+                if fc <= fd:
+                    b, d, fd = d, c, fc
+                    c = b - g * (b - a)
+                    fc = float(self._distance(np.array(c)))
+                else:
+                    a, c, fc = c, d, fd
+                    d = a + g * (b - a)
+                    fd = float(self._distance(np.array(d)))
+            t = 0.5 * (a + b)
+            self._closest = t if self._distance(np.array(t)) <= dist[i] else float(grid[i])
+        return self._closest
+
+
 def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
                  tolerances: np.ndarray, horizon: float) -> Courses:
     """Plan one straight course per tolerance from the sighting ``(t_s, x_d)``."""
-    x_d = np.asarray(x_d, dtype=float)
-    tol = np.asarray(tolerances, dtype=float)
-    t0 = max(t_s, 0.0)
-    t_c = _collision_times(plan, t_s, t0, x_d, drone.speed, tol, horizon)
-    found = np.isfinite(t_c)
-    target = plan.position(np.where(found, t_c, t0))
-    offset = target - x_d
-    norm = np.linalg.norm(offset, axis=1, keepdims=True)
-    direction = np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
-    vel = drone.speed * direction
-    vz = vel[:, 2]
-    ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
-    modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-    target_t = np.where(ok, t_c, np.nan)
-    if not np.all(ok):
-        env_t, env_v, closest = _envelope_courses(plan, t_s, t0, x_d, drone, tol[~ok], horizon)
-        vel[~ok] = env_v
-        target_t[~ok] = env_t
-        t_c[~ok] = np.where(closest, np.nan, env_t)
-        sub = modes[~ok]
-        sub[closest] = CLOSEST_APPROACH
-        modes[~ok] = sub
-    miss = np.linalg.norm(plan.position(target_t) - (x_d + vel * (target_t - t_s)[:, None]),
-                          axis=1)
-    angles = collision_angles(plan, x_d, vel, target_t)
-    return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+    return CoursePlanner(plan, t_s, x_d, drone, horizon).plan_courses(tolerances)
 
 
 def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
@@ -196,55 +297,3 @@ def _reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> 
     hor = np.divide(h * reach, hn, out=np.zeros_like(h), where=hn > 0)
     vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
     return np.concatenate((hor, vert[..., None]), axis=-1)
-
-
-def _envelope_distance(plan: FlightPlan, t_s: float, x_d: np.ndarray,
-                       drone: DronePerformance, t: np.ndarray) -> np.ndarray:
-    rel = plan.position(t) - x_d
-    return np.linalg.norm(rel - _reach_offset(rel, t - t_s, drone), axis=-1)
-
-
-def _envelope_courses(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray,
-                      drone: DronePerformance, tol: np.ndarray, horizon: float
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Earliest envelope intercepts (or closest approach): times, velocities, closest flags."""
-    grid = np.linspace(t0, max(horizon, t0), _GRID_POINTS)
-    dist = _envelope_distance(plan, t_s, x_d, drone, grid)
-    inside = dist[None, :] <= tol[:, None]
-    hit = inside.any(axis=1)
-    first = np.argmax(inside, axis=1)
-    times = np.empty(tol.shape)
-    # Bisection between the last grid point outside and the first inside.
-    lo = grid[np.maximum(first - 1, 0)]
-    hi = grid[first]
-    at_start = hit & (first == 0)
-    for _ in range(_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        inside_mid = _envelope_distance(plan, t_s, x_d, drone, mid) <= tol
-        hi = np.where(inside_mid, mid, hi)
-        lo = np.where(inside_mid, lo, mid)
-    times[hit] = hi[hit]
-    times[at_start] = t0
-    if not hit.all():
-        times[~hit] = _closest_time(plan, t_s, x_d, drone, grid, dist)
-    tau = np.maximum(times - t_s, 1e-9)
-    rel = plan.position(times) - x_d
-    vel = _reach_offset(rel, tau, drone) / tau[:, None]
-    return times, vel, ~hit
-
-
-def _closest_time(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
-                  grid: np.ndarray, dist: np.ndarray) -> float:
-    """Time of least envelope distance: grid minimum refined by golden-section search."""
-    i = int(np.argmin(dist))
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    g = (np.sqrt(5.0) - 1.0) / 2.0
-    f = lambda t: float(_envelope_distance(plan, t_s, x_d, drone, np.array(t)))  # noqa: E731
-    for _ in range(_BISECTIONS):
-        c, d = b - g * (b - a), a + g * (b - a)
-        if f(c) <= f(d):
-            b = d
-        else:
-            a = c
-    t = 0.5 * (a + b)
-    return t if f(t) <= dist[i] else float(grid[i])

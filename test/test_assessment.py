@@ -1,0 +1,133 @@
+"""assess(): trajectory-family convergence, re-planning per sighting, series layout."""
+
+import dataclasses
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
+from drone_risk_ros.core.assessment import tolerance_levels
+
+UPDATES = {'drone': {'sightings': [
+    {'t': 0.0, 'position': [1800.0, 1500.0, 500.0]},
+    {'t': 22.5, 'position': [2120.0, 2188.0, 105.7]},
+    {'t': 32.0, 'position': [2908.2, 2953.2, 248.3]}]}}
+
+
+def _with_max(scenario, m, epsilon=None):
+    planning = dataclasses.replace(scenario.planning, max_trajectories=m,
+                                   epsilon=epsilon or scenario.planning.epsilon)
+    return dataclasses.replace(scenario, planning=planning)
+
+
+@pytest.mark.parametrize('position', [[1800.0, 1500.0, 500.0], [1000.0, 1500.0, 500.0],
+                                      [1126.0, 1133.0, 101.6]])
+def test_family_grows_until_the_mean_settles(position):
+    sc = load_scenario({'drone': {'sightings': [{'t': 0.0, 'position': position}]}})
+    result = assess(sc)
+    m = result.updates[0].trajectories
+    converged = result.updates[0].converged
+    levels = [len(x) for x in tolerance_levels(sc.min_collision_radius, 256)]
+    assert m in levels
+    eps = sc.planning.epsilon
+    # Evaluating the family of exactly M, and of each smaller level, independently:
+    series = {k: assess(_with_max(sc, k, 1e-300)).probability for k in levels[:levels.index(m) + 1]}
+    np.testing.assert_array_equal(series[m], result.probability)
+    ks = sorted(series)
+    for small, big in zip(ks, ks[1:]):
+        change = np.max(np.abs(series[big] - series[small]))
+        settled = change <= eps * np.max(series[big])
+        assert settled == (big == m) or (big == m == levels[-1] and not converged)
+    # Only a family cut at max_trajectories may be unsettled, and it says so.
+    assert converged == (m < levels[-1] or settled)
+
+
+def test_tolerances_span_zero_to_r_min():
+    sc = load_scenario({})
+    levels = tolerance_levels(sc.min_collision_radius, 256)
+    assert [len(x) for x in levels] == [2, 3, 5, 9, 17, 33, 65, 129]
+    for coarse, fine in zip(levels, levels[1:]):
+        assert np.isin(coarse, fine).all()      # nested: no course planned twice
+    assert levels[-1][0] == 0.0 and levels[-1][-1] == pytest.approx(18.946)
+
+
+def test_each_stretch_comes_from_the_latest_sighting():
+    sc = load_scenario(UPDATES)
+    result = assess(sc)
+    assert [u.t[0] for u in result.updates] == pytest.approx([0.0, 22.5, 32.0])
+    np.testing.assert_allclose(result.t, output_times(0.0, 0.1, sc.horizon))
+    for j, sighting in enumerate(sc.drone.sightings):
+        alone = assess(dataclasses.replace(sc, drone=dataclasses.replace(
+            sc.drone, sightings=(sighting,))))
+        end = sc.drone.sightings[j + 1].t if j + 1 < len(sc.drone.sightings) else np.inf
+        stretch = (result.t >= sighting.t - 1e-9) & (result.t < end - 1e-9)
+        # The single-sighting series (what the node publishes) on its own grid ...
+        np.testing.assert_allclose(alone.t, output_times(sighting.t, 0.1, sc.horizon))
+        # ... agrees with the piecewise series where they share times.
+        shared = np.isin(np.round(alone.t, 6), np.round(result.t[stretch], 6))
+        np.testing.assert_allclose(alone.probability[shared], result.probability[stretch],
+                                   rtol=1e-9, atol=1e-15)
+    assert result.peak['probability'] == pytest.approx(result.probability.max())
+
+
+def test_sighting_before_liftoff_gives_zero_before_liftoff():
+    sc = load_scenario({'drone': {'sightings': [{'t': -15.0, 'position': [1500.0, 1300.0,
+                                                                          300.0]}]}})
+    result = assess(sc)
+    assert result.t[0] == pytest.approx(-15.0)
+    assert np.all(result.probability[result.t < 0] == 0.0)
+    assert result.probability.max() > 0.01
+    c = result.updates[0].courses
+    assert np.all(c.target_times >= 0.0)
+
+
+def test_known_trajectory_replaces_planning():
+    sc = load_scenario({'drone': {'sightings': [{'t': 0.0, 'position': [1800, 1500, 500]}],
+                                  'trajectory': [{'t': 0.0, 'velocity': [-10.0, -5.0, -2.0]}]}})
+    u = assess(sc).updates[0]
+    assert u.mode == 'given' and u.trajectories == 1
+    d = u.to_dict()
+    assert d['courses'][0]['velocity'] == [-10.0, -5.0, -2.0]
+    assert d['collision_angle_deg'] is None
+
+
+def test_to_dict_has_the_design_fields():
+    d = assess(load_scenario(UPDATES)).to_dict()
+    assert {'t', 'probability', 'peak', 'updates'} <= set(d)
+    assert len(d['t']) == len(d['probability'])
+    for u in d['updates']:
+        assert {'t', 'mode', 'trajectories', 'collision_angle_deg', 'courses',
+                'converged'} <= set(u)
+        assert len(u['courses']) == u['trajectories']
+        for c in u['courses']:
+            assert {'tolerance', 'velocity', 'collision_time', 'collision_angle_deg'} <= set(c)
+
+
+def test_empty_sightings_give_an_empty_series():
+    result = assess(load_scenario({'drone': {'sightings': []}}))
+    assert len(result.t) == 0 and result.peak == {'t': None, 'probability': None}
+
+
+# A fixed family (M = 5): with convergence on, M itself could change with the zone.
+BASE = load_scenario({'time_step': 1.0, 'planning': {'max_trajectories': 5,
+                                                     'epsilon': 1e-300}})
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(-3000, 5000), y=st.floats(-3000, 5000), z=st.floats(0, 1500),
+       t_s=st.floats(-20, 60), r=st.floats(20, 1500), h=st.floats(20, 800),
+       grow=st.floats(1.01, 3.0))
+def test_probability_is_a_probability_and_grows_with_the_zone(x, y, z, t_s, r, h, grow):
+    sighting = dataclasses.replace(BASE.drone.sightings[0], t=t_s, position=np.array([x, y, z]))
+
+    def series(radius, height):
+        zone = dataclasses.replace(BASE.collision_zone, radius=radius, height=height)
+        return assess_sighting(dataclasses.replace(BASE, collision_zone=zone), sighting
+                               ).probability
+
+    p = series(r, h)
+    assert np.all((p >= 0.0) & (p <= 1.0))
+    # The courses do not depend on the zone, so P grows pointwise with r and with h.
+    assert np.all(series(r * grow, h) >= p - 1e-10)
+    assert np.all(series(r, h * grow) >= p - 1e-10)

@@ -2,12 +2,11 @@
 
 import dataclasses
 
+from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
+from drone_risk_ros.core.assessment import tolerance_levels
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
-
-from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
-from drone_risk_ros.core.assessment import tolerance_levels
 
 UPDATES = {'drone': {'sightings': [
     {'t': 0.0, 'position': [1800.0, 1500.0, 500.0]},
@@ -32,7 +31,8 @@ def test_family_grows_until_the_mean_settles(position):
     assert m in levels
     eps = sc.planning.epsilon
     # Evaluating the family of exactly M, and of each smaller level, independently:
-    series = {k: assess(_with_max(sc, k, 1e-300)).probability for k in levels[:levels.index(m) + 1]}
+    series = {k: assess(_with_max(sc, k, 1e-300)).probability
+              for k in levels[:levels.index(m) + 1]}
     np.testing.assert_array_equal(series[m], result.probability)
     ks = sorted(series)
     for small, big in zip(ks, ks[1:]):

@@ -1,10 +1,5 @@
 """Error covariance growth and P_V against independent numerical integration."""
 
-import mpmath
-import numpy as np
-import pytest
-from scipy.integrate import quad
-
 from drone_risk_ros.core import FlightPlan, Phase
 from drone_risk_ros.core.diffusion import (
     BrownianDiffusion, noise_covariance, PaielliErzbergerDiffusion, rotations,
@@ -12,6 +7,10 @@ from drone_risk_ros.core.diffusion import (
 )
 from drone_risk_ros.core.probability import collision_probability, vertical_probability
 from drone_risk_ros.core.trajectory import constant_velocity
+import mpmath
+import numpy as np
+import pytest
+from scipy.integrate import quad
 
 PLAN = FlightPlan.from_phases([0, 0, 0], [Phase(10.0, 60.0, 1.5, 20.0, 8.0),
                                           Phase(15.0, 75.0, 0.0, 80.0, 5.0),

@@ -1,10 +1,9 @@
 """The CA flight plan: closed-form positions against numerical integration."""
 
+from drone_risk_ros.core import FlightPlan, load_scenario, Phase
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-from drone_risk_ros.core import FlightPlan, load_scenario, Phase
 
 PHASES = [Phase(3.3, 61.03, 1.471, 45.0, 10.0), Phase(19.0, 65.98, 0.0, 45.0, 10.0),
           Phase(10.0, 65.98, 2.942, 30.0, 0.0), Phase(37.6, 95.98, 0.0, 60.0, 7.0)]
@@ -64,7 +63,8 @@ def test_before_liftoff_and_after_end():
 
 
 def test_waypoints_constant_velocity():
-    plan = FlightPlan.from_waypoints([0.0, 10.0, 30.0], [[0, 0, 0], [600, 0, 50], [600, 1000, 150]])
+    plan = FlightPlan.from_waypoints([0.0, 10.0, 30.0],
+                                     [[0, 0, 0], [600, 0, 50], [600, 1000, 150]])
     np.testing.assert_allclose(plan.position(5.0), [300, 0, 25])
     np.testing.assert_allclose(plan.position(20.0), [600, 500, 100])
     np.testing.assert_allclose(plan.velocity(15.0), [0, 50, 5])

@@ -1,12 +1,11 @@
 """Collision-course planning: speed, tolerance, earliest intercept, limits, fallbacks."""
 
-import numpy as np
-import pytest
-
 from drone_risk_ros.core import FlightPlan, load_scenario, Phase
 from drone_risk_ros.core.planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, DronePerformance, ENVELOPE, plan_courses,
 )
+import numpy as np
+import pytest
 
 PLAN = load_scenario({}).aircraft.flight_plan
 FREE = DronePerformance(20.0, 1e3, 1e3)        # no vertical limit in practice

@@ -1,4 +1,5 @@
-"""The numerical core of drone_risk_ros: pure numpy/scipy, no ROS.
+"""
+The numerical core of drone_risk_ros: pure numpy/scipy, no ROS.
 
 The node, the command line and the tests all go through these functions.
 """

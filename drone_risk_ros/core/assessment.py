@@ -1,4 +1,5 @@
-"""The assessment: collision probability over time after each sighting (DESIGN 2.2-2.4).
+"""
+The assessment: collision probability over time after each sighting (DESIGN 2.2-2.4).
 
 ``assess`` plans the drone's courses from every sighting, turns each course into the
 Gaussian relative position of DESIGN 2.3 (mean and covariance in closed form) and
@@ -18,7 +19,7 @@ from .diffusion import noise_covariance, straight_leg_covariance
 from .planner import CoursePlanner, Courses, DronePerformance, GIVEN
 from .probability import collision_probability
 from .scenario import Scenario, Sighting
-from .trajectory import PiecewiseTrajectory, piecewise_velocity
+from .trajectory import piecewise_velocity, PiecewiseTrajectory
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +100,7 @@ def _opt(x: float) -> float | None:
 
 
 def output_times(start: float, time_step: float, horizon: float) -> np.ndarray:
-    """Samples ``start, start + dt, ...`` up to the horizon (included within 1e-9 dt)."""
+    """Sample ``start, start + dt, ...`` up to the horizon (included within 1e-9 dt)."""
     n = int(np.floor((horizon - start) / time_step + 1e-9)) + 1
     return start + time_step * np.arange(max(n, 0))
 
@@ -139,7 +140,8 @@ def assess_sighting(scenario: Scenario, sighting: Sighting,
 
 
 def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
-    """Nested tolerance grids over [0, r_min]: 2, 3, 5, 9, ... points, capped at the maximum.
+    """
+    Nested tolerance grids over [0, r_min]: 2, 3, 5, 9, ... points, capped at the maximum.
 
     Each level adds the midpoints of the previous one, so no course is planned twice.
     """
@@ -154,7 +156,8 @@ def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
 
 def _converged_family(scenario: Scenario, sighting: Sighting, encounter: '_Encounter'
                       ) -> tuple[Courses, np.ndarray, bool]:
-    """Grow the course family until the mean P(t) settles (paper Eq. 19-20).
+    """
+    Grow the course family until the mean P(t) settles (paper Eq. 19-20).
 
     All courses of the finest level are planned in one vectorised call (planning is cheap);
     the probabilities, which are not, are evaluated level by level and only for courses

@@ -1,4 +1,5 @@
-"""Position-error growth of one vehicle (DESIGN 2.3, paper Eq. 3-8 and Appendix A).
+"""
+Position-error growth of one vehicle (DESIGN 2.3, paper Eq. 3-8 and Appendix A).
 
 A vehicle's error is ``e0 + integral of R(theta) dW`` where ``dW`` has covariance
 ``Q(tau) dtau`` in the vehicle's along-track / cross-track / vertical axes.  Both models
@@ -33,7 +34,8 @@ class BrownianDiffusion:
 
 @dataclass(frozen=True)
 class PaielliErzbergerDiffusion:
-    """Paielli and Erzberger's error growth (paper Eq. 6-8).
+    """
+    Paielli and Erzberger's error growth (paper Eq. 6-8).
 
     sigma_a = along_rate * tau, sigma_c = min(cross_rate * s, cross_max),
     sigma_v = vertical_rate * tau; rates in m/s, m per m flown, and m/s.
@@ -72,7 +74,8 @@ def rotations(headings: np.ndarray) -> np.ndarray:
 
 def noise_covariance(trajectory: PiecewiseTrajectory, model: Diffusion, start: float,
                      times: np.ndarray) -> np.ndarray:
-    """Covariance of the diffusion part of the error, started at ``start``, at ``times``.
+    """
+    Covariance of the diffusion part of the error, started at ``start``, at ``times``.
 
     Exact for the piecewise-constant headings of ``trajectory``: each segment adds
     ``R_k diag(S(t_k,end) - S(t_k,start)) R_k^T``.  Zero at and before ``start``.
@@ -91,7 +94,8 @@ def noise_covariance(trajectory: PiecewiseTrajectory, model: Diffusion, start: f
 
 def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,
                             tau: np.ndarray) -> np.ndarray:
-    """Noise covariance of vehicles each flying one straight leg, ``tau`` after its start.
+    """
+    Noise covariance of vehicles each flying one straight leg, ``tau`` after its start.
 
     ``headings`` and ``speeds`` have shape (M,), ``tau`` shape (N,) with ``tau >= 0``;
     returns (M, N, 3, 3).  The one-segment case of :func:`noise_covariance`, for many legs

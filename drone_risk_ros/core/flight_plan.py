@@ -21,14 +21,15 @@ class Phase:
     climb: float           # deg, flight-path angle
 
     def direction(self) -> np.ndarray:
-        """Unit vector of the direction of flight."""
+        """Return the unit vector of the direction of flight."""
         h, c = np.radians(self.heading), np.radians(self.climb)
         return np.array([np.cos(c) * np.cos(h), np.cos(c) * np.sin(h), np.sin(c)])
 
 
 @dataclass(frozen=True, eq=False)
 class FlightPlan:
-    """The CA's nominal trajectory, ``t = 0`` at liftoff, exact in closed form.
+    """
+    The CA's nominal trajectory, ``t = 0`` at liftoff, exact in closed form.
 
     After its last phase or waypoint the aircraft keeps its final velocity, so a horizon
     past the end of the plan still has a well-defined nominal path.

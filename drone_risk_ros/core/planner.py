@@ -1,4 +1,5 @@
-"""Collision-course planning of the intruding drone (DESIGN 2.2, paper Section 2.2).
+"""
+Collision-course planning of the intruding drone (DESIGN 2.2, paper Section 2.2).
 
 For a sighting ``X_D`` at ``t_s`` the collision time for tolerance ``L`` is the earliest
 ``t > max(t_s, 0)`` with ``|X_CA(t) - X_D| = V (t - t_s) + L``.  On a CA segment of
@@ -61,7 +62,7 @@ class Courses:
     modes: tuple[str, ...]         # (M,)
 
     def subset(self, index: np.ndarray) -> 'Courses':
-        """The courses at ``index``."""
+        """Return the courses at ``index``."""
         return Courses(self.start_time, self.start, self.tolerances[index],
                        self.velocities[index], self.collision_times[index],
                        self.target_times[index], self.miss_distances[index],
@@ -69,7 +70,7 @@ class Courses:
 
     @property
     def mode(self) -> str:
-        """The update's mode: the most constrained one among its courses."""
+        """Return the most constrained mode among the courses (the update's mode)."""
         for mode in (CLOSEST_APPROACH, ENVELOPE, COLLISION_COURSE, GIVEN):
             if mode in self.modes:
                 return mode
@@ -144,7 +145,8 @@ class CoursePlanner:
         return times, _reach_offset(rel, tau, self.drone) / tau[:, None], ~hit
 
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Root of distance(t) = tol in [lo, hi] (outside at lo, inside at hi).
+        """
+        Root of distance(t) = tol in [lo, hi] (outside at lo, inside at hi).
 
         Illinois-type regula falsi, vectorised over the tolerances: superlinear where the
         distance is smooth, never leaving the bracket where it has a kink; it stops once
@@ -203,7 +205,8 @@ def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerf
 
 def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
                      times: np.ndarray) -> np.ndarray:
-    """Collision angle gamma (deg) of each course, paper Eq. 1.
+    """
+    Collision angle gamma (deg) of each course, paper Eq. 1.
 
     The angle between the course and the perpendicular from ``x_d`` to the CA's phase
     line that holds ``X_CA(times)``; positive when the course leans in the CA's
@@ -251,7 +254,8 @@ def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, s
 
 
 def _real_roots(coeffs: np.ndarray) -> np.ndarray:
-    """Real roots of the polynomials ``coeffs[m]`` (degree <= 4, highest first), nan-padded.
+    """
+    Real roots of the polynomials ``coeffs[m]`` (degree <= 4, highest first), nan-padded.
 
     Leading zero coefficients are allowed (constant-velocity segments give quadratics).
     Roots come from batched companion-matrix eigenvalues and are then polished with

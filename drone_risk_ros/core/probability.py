@@ -1,4 +1,5 @@
-"""Collision probability of one Gaussian relative position (DESIGN 2.4, paper Eq. 21-28).
+"""
+Collision probability of one Gaussian relative position (DESIGN 2.4, paper Eq. 21-28).
 
 The collision zone is a vertical cylinder of radius ``r`` and height ``h`` centred on the
 CA.  With no correlation between the horizontal and the vertical errors (the model of
@@ -19,7 +20,8 @@ NEGLIGIBLE = 1e-16
 
 
 def vertical_probability(mean_z: np.ndarray, var_z: np.ndarray, height: float) -> np.ndarray:
-    """P(|z| <= h/2) for z ~ N(mean_z, var_z), closed form (paper Eq. 28).
+    """
+    P(|z| <= h/2) for z ~ N(mean_z, var_z), closed form (paper Eq. 28).
 
     Zero variance gives the indicator of ``|mean_z| <= h/2``.  The two normal-CDF values
     are taken on the side of the mean where they are small, so nothing cancels in the

@@ -1,4 +1,5 @@
-"""The scenario: one encounter described in full (DESIGN 3.1), loaded and checked.
+"""
+The scenario: one encounter described in full (DESIGN 3.1), loaded and checked.
 
 ``load_scenario`` takes a YAML path or a dict, lays it over the defaults of
 ``config/default_scenario.yaml`` and turns it into frozen dataclasses.  Every problem
@@ -102,7 +103,7 @@ class Scenario:
 # --- reading -------------------------------------------------------------------------
 
 def read_scenario_dict(source: str | Path | Mapping[str, Any]) -> dict[str, Any]:
-    """The scenario as a plain dict laid over the defaults, not yet checked."""
+    """Return the scenario as a plain dict laid over the defaults, not yet checked."""
     user = _read_mapping(source) if not isinstance(source, Mapping) else dict(source)
     from ..paths import default_scenario_path   # the package's share lookup, no ROS
     defaults = _read_mapping(default_scenario_path())
@@ -196,7 +197,7 @@ class _Node:
 
 def number(value: Any, key: str, low: float | None = None, strict: bool = False,
            high: float | None = None) -> float:
-    """A finite real number within the bounds, or a ScenarioError naming ``key``."""
+    """Check and return a finite real number within the bounds."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(f'{key}: must be a number (got {value!r})')
     x = float(value)
@@ -210,14 +211,14 @@ def number(value: Any, key: str, low: float | None = None, strict: bool = False,
 
 
 def vector(value: Any, key: str, size: int = 3, low: float | None = None) -> np.ndarray:
-    """A list of ``size`` finite numbers."""
+    """Check and return a list of ``size`` finite numbers as an array."""
     if not isinstance(value, (list, tuple)) or len(value) != size:
         raise ScenarioError(f'{key}: must be a list of {size} numbers (got {value!r})')
     return np.array([number(v, f'{key}[{i}]', low) for i, v in enumerate(value)])
 
 
 def covariance(value: Any, key: str) -> np.ndarray:
-    """A symmetric positive semi-definite 3x3 matrix with no horizontal-vertical terms."""
+    """Check and return a symmetric PSD 3x3 matrix with no horizontal-vertical terms."""
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ScenarioError(f'{key}: must be a 3x3 matrix (a list of 3 rows of 3 numbers)')
     c = np.array([vector(row, f'{key}[{i}]') for i, row in enumerate(value)])

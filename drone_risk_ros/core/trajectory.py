@@ -9,7 +9,8 @@ import numpy as np
 
 @dataclass(frozen=True, eq=False)
 class PiecewiseTrajectory:
-    """A path made of segments of constant acceleration.
+    """
+    A path made of segments of constant acceleration.
 
     Segment ``k`` starts at ``start_times[k]`` with position ``positions[k]`` and velocity
     ``velocities[k]`` and accelerates at ``accelerations[k]`` until the next segment starts;
@@ -26,7 +27,7 @@ class PiecewiseTrajectory:
 
     @property
     def segment_count(self) -> int:
-        """Number of segments."""
+        """Return the number of segments."""
         return len(self.start_times)
 
     def segment_index(self, t: np.ndarray) -> np.ndarray:
@@ -56,7 +57,8 @@ class PiecewiseTrajectory:
         return np.where((self.segment_index(t) < 0)[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:
-        """Heading of each segment's horizontal velocity (rad, from +x towards +y).
+        """
+        Heading of each segment's horizontal velocity (rad, from +x towards +y).
 
         A segment that moves only vertically takes the heading of its acceleration, or 0:
         the rotation then only matters for anisotropic horizontal noise, which has no
@@ -71,8 +73,8 @@ class PiecewiseTrajectory:
     def distance_flown(self, t: np.ndarray | float) -> np.ndarray:
         """Path length flown from the first segment's start to ``t`` (0 before it)."""
         speed0 = np.linalg.norm(self.velocities, axis=1)
-        along = np.einsum('ki,ki->k', self.accelerations, unit_rows(self.velocities,
-                                                                     self.accelerations))
+        direction = unit_rows(self.velocities, self.accelerations)
+        along = np.einsum('ki,ki->k', self.accelerations, direction)
         durations = np.diff(self.start_times)
         lengths = speed0[:-1] * durations + 0.5 * along[:-1] * durations ** 2
         cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
@@ -81,7 +83,7 @@ class PiecewiseTrajectory:
 
 
 def unit_rows(primary: np.ndarray, fallback: np.ndarray) -> np.ndarray:
-    """Unit vectors along ``primary`` rows, along ``fallback`` where a row is zero."""
+    """Return unit vectors along ``primary`` rows, along ``fallback`` where a row is 0."""
     n = np.linalg.norm(primary, axis=1, keepdims=True)
     nf = np.linalg.norm(fallback, axis=1, keepdims=True)
     out = np.zeros_like(primary)
@@ -103,7 +105,8 @@ def constant_velocity(start_time: float, position: np.ndarray,
 
 def piecewise_velocity(start_time: float, position: np.ndarray, times: np.ndarray,
                        velocities: np.ndarray) -> PiecewiseTrajectory:
-    """Legs of constant velocity: ``velocities[i]`` from ``times[i]`` on, from ``position``.
+    """
+    Legs of constant velocity: ``velocities[i]`` from ``times[i]`` on, from ``position``.
 
     The legs that end before ``start_time`` are dropped; the leg in force at
     ``start_time`` (the first one if none has started yet) is flown from there.

@@ -45,9 +45,9 @@ class Update:
     @property
     def collision_angle_deg(self) -> tuple[float, float] | None:
         """Range [lo, hi] of the collision angle over the courses (None for a given path)."""
-        if self.mode == GIVEN:
+        a = self.courses.angles_deg[np.isfinite(self.courses.angles_deg)]
+        if self.mode == GIVEN or not a.size:
             return None
-        a = self.courses.angles_deg
         return float(np.min(a)), float(np.max(a))
 
     def to_dict(self) -> dict[str, Any]:

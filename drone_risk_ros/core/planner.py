@@ -219,10 +219,12 @@ def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
     perp = np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
-    c = velocities / np.linalg.norm(velocities, axis=1, keepdims=True)
+    vn = np.linalg.norm(velocities, axis=1, keepdims=True)
+    c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
-    return np.degrees(sign * np.arccos(cos_g))
+    # A course of zero speed (the drone sighted on the CA's path) has no angle.
+    return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)
 
 
 def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, speed: float,

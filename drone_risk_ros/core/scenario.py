@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -121,10 +122,12 @@ def _read_mapping(path: str | Path) -> dict[str, Any]:
         text = path.read_text(encoding='utf-8')
     except FileNotFoundError:
         raise ScenarioError(f'{path}: no such file') from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f'{path}: not UTF-8 text') from None
     except OSError as exc:
         raise ScenarioError(f'{path}: cannot read ({exc.strerror or exc})') from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
@@ -135,6 +138,23 @@ def _read_mapping(path: str | Path) -> dict[str, Any]:
         raise ScenarioError(f'{path}: the top level must be a mapping of keys')
     return data
 
+
+class _Loader(yaml.SafeLoader):
+    """
+    Safe YAML loader that reads floats the YAML 1.2 way.
+
+    PyYAML follows YAML 1.1, where ``1e-3`` (no dot, no exponent sign) is a string.
+    """
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
 
 # Sub-trees that a user's file replaces whole instead of merging key by key: their keys
 # depend on a choice (the model name, phases or waypoints).
@@ -195,14 +215,28 @@ class _Node:
         return _Node(self.raw(name), self.key(name), allowed)
 
 
+# No value of an airport encounter in SI units comes near this; larger ones are typos (and
+# would overflow squares and products downstream).
+MAGNITUDE_LIMIT = 1e9
+MAX_TIME = 1e5                # s: any time, duration or horizon
+MAX_SPEED = 1e3               # m/s
+MAX_SAMPLES = 1_000_000       # output samples of one assessment
+MAX_TRAJECTORIES = 4097       # finest tolerance level 2^12 + 1
+
+
 def number(value: Any, key: str, low: float | None = None, strict: bool = False,
            high: float | None = None) -> float:
-    """Check and return a finite real number within the bounds."""
+    """Check and return a finite real number within the bounds (and +-MAGNITUDE_LIMIT)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(f'{key}: must be a number (got {value!r})')
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ScenarioError(f'{key}: too large (got {value!r:.40})') from None
     if not math.isfinite(x):
         raise ScenarioError(f'{key}: must be finite (got {value!r})')
+    if abs(x) > MAGNITUDE_LIMIT:
+        raise ScenarioError(f'{key}: absurdly large (got {x:g}; limit {MAGNITUDE_LIMIT:g})')
     if low is not None and (x <= low if strict else x < low):
         raise ScenarioError(f'{key}: must be {">" if strict else ">="} {low:g} (got {x:g})')
     if high is not None and x > high:
@@ -276,7 +310,7 @@ def _flight_plan(a: _Node) -> FlightPlan:
         times, positions = [], []
         for i, w in enumerate(wps):
             wn = _Node(w, f'{key}[{i}]', {'t', 'position'})
-            times.append(wn.number('t'))
+            times.append(wn.number('t', 0.0, high=MAX_TIME))
             positions.append(vector(wn.raw('position'), wn.key('position')))
             if i and times[-1] <= times[-2]:
                 raise ScenarioError(f'{wn.key("t")}: waypoint times must increase strictly')
@@ -292,9 +326,9 @@ def _flight_plan(a: _Node) -> FlightPlan:
     phases = []
     for i, p in enumerate(phases_raw):
         pn = _Node(p, f'{key}[{i}]', {'duration', 'speed', 'acceleration', 'heading', 'climb'})
-        phase = Phase(duration=pn.number('duration', 0.0, strict=True),
-                      speed=pn.number('speed', 0.0),
-                      acceleration=pn.number('acceleration'),
+        phase = Phase(duration=pn.number('duration', 0.0, strict=True, high=MAX_TIME),
+                      speed=pn.number('speed', 0.0, high=MAX_SPEED),
+                      acceleration=pn.number('acceleration', -MAX_SPEED, high=MAX_SPEED),
                       heading=pn.number('heading'),
                       climb=pn.number('climb', -90.0, high=90.0))
         if phase.speed + phase.acceleration * phase.duration < 0:
@@ -322,14 +356,14 @@ def build_scenario(data: Mapping[str, Any]) -> Scenario:
     d = top.child('drone', {'speed', 'max_climb_rate', 'max_descent_rate', 'dimensions',
                             'uncertainty', 'sighting_covariance', 'sightings', 'trajectory'})
     default_cov = covariance(d.raw('sighting_covariance'), d.key('sighting_covariance'))
-    time_step = top.number('time_step', 0.0, strict=True)
-    horizon = (top.number('horizon', 0.0, strict=True) if top.has('horizon')
+    time_step = top.number('time_step', 0.0, strict=True, high=MAX_TIME)
+    horizon = (top.number('horizon', 0.0, strict=True, high=MAX_TIME) if top.has('horizon')
                else aircraft.flight_plan.end_time)
     if time_step > horizon:
         raise ScenarioError(f'time_step: must not exceed the horizon ({horizon:g} s)')
-    drone = Drone(speed=d.number('speed', 0.0, strict=True),
-                  max_climb_rate=d.number('max_climb_rate', 0.0),
-                  max_descent_rate=d.number('max_descent_rate', 0.0),
+    drone = Drone(speed=d.number('speed', 0.0, strict=True, high=MAX_SPEED),
+                  max_climb_rate=d.number('max_climb_rate', 0.0, high=MAX_SPEED),
+                  max_descent_rate=d.number('max_descent_rate', 0.0, high=MAX_SPEED),
                   dimensions=_dimensions(d, 'dimensions', ('length', 'width', 'height')),
                   uncertainty=_uncertainty(d, 'uncertainty'),
                   sighting_covariance=default_cov,
@@ -337,10 +371,17 @@ def build_scenario(data: Mapping[str, Any]) -> Scenario:
                   trajectory=_trajectory(d) if d.has('trajectory') else None)
     p = top.child('planning', {'epsilon', 'max_trajectories'})
     max_traj = p.raw('max_trajectories')
-    if isinstance(max_traj, bool) or not isinstance(max_traj, int) or max_traj < 1:
-        raise ScenarioError(f'{p.key("max_trajectories")}: must be an integer >= 1 '
-                            f'(got {max_traj!r})')
+    if (isinstance(max_traj, bool) or not isinstance(max_traj, int)
+            or not 1 <= max_traj <= MAX_TRAJECTORIES):
+        raise ScenarioError(f'{p.key("max_trajectories")}: must be an integer from 1 to '
+                            f'{MAX_TRAJECTORIES} (got {max_traj!r})')
     planning = Planning(p.number('epsilon', 0.0, strict=True), max_traj)
+    if drone.sightings:
+        samples = (horizon - drone.sightings[0].t) / time_step
+        if samples > MAX_SAMPLES:
+            raise ScenarioError(f'time_step: {time_step:g} s from the first sighting to the '
+                                f'horizon makes {samples:.3g} output samples (limit '
+                                f'{MAX_SAMPLES:g})')
     return Scenario(time_step, horizon, collision_zone, aircraft, drone, planning)
 
 
@@ -352,7 +393,7 @@ def _sightings(d: _Node, default_cov: np.ndarray, horizon: float) -> tuple[Sight
     out: list[Sighting] = []
     for i, s in enumerate(raw):
         sn = _Node(s, f'{key}[{i}]', {'t', 'position', 'covariance'})
-        t = sn.number('t')
+        t = sn.number('t', -MAX_TIME, high=MAX_TIME)
         if t >= horizon:
             raise ScenarioError(f'{sn.key("t")}: must be before the horizon ({horizon:g} s)')
         if out and t <= out[-1].t:
@@ -371,7 +412,7 @@ def _trajectory(d: _Node) -> KnownTrajectory:
     times, vel = [], []
     for i, leg in enumerate(raw):
         ln = _Node(leg, f'{key}[{i}]', {'t', 'velocity'})
-        times.append(ln.number('t'))
+        times.append(ln.number('t', -MAX_TIME, high=MAX_TIME))
         vel.append(vector(ln.raw('velocity'), ln.key('velocity')))
         if i and times[-1] <= times[-2]:
             raise ScenarioError(f'{ln.key("t")}: times must increase strictly')

@@ -1,0 +1,289 @@
+"""
+Malformed scenario files: one clear message naming the key, exit status 2 (DESIGN 3.1).
+
+Every case is written as a YAML file and run through ``drone-risk assess`` in-process
+(``cli.main``) and through ``load_scenario``, which must raise ``ScenarioError`` (a
+ValueError) whose message names the dotted key.  A few cases also go through the installed
+console script, to show that no traceback reaches the terminal.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+from typing import NamedTuple
+
+from drone_risk_ros import cli
+from drone_risk_ros.core import load_scenario, ScenarioError
+import pytest
+
+PHASE = '{duration: 3.3, speed: 61.03, acceleration: 1.471, heading: 45.0, climb: 10.0}'
+SIGHTING = '{t: 0.0, position: [1800.0, 1500.0, 500.0]}'
+WAYPOINTS = '[{t: 0.0, position: [0, 0, 0]}, {t: 10.0, position: [600, 600, 100]}]'
+PATH = '<path>'     # stands for the scenario file's own path in the expected message
+
+
+class Case(NamedTuple):
+    """A malformed scenario: file content (None: no file) and what the message names."""
+
+    text: str | bytes | None
+    key: str
+
+
+CASES = {
+    'missing-file': Case(None, PATH),
+    'yaml-syntax-error': Case('collision_zone: {radius: 500.0\ntime_step: [0.1\n', PATH),
+    'yaml-tab-indent': Case('time_step:\t0.1\n\tfoo: 1\n', PATH),
+    'top-level-list': Case('- time_step: 0.1\n- horizon: 70\n', PATH),
+    'top-level-scalar': Case('42\n', PATH),
+    'unknown-top-key': Case('colision_zone: {radius: 500.0}\n', 'colision_zone'),
+    'unknown-nested-key': Case('collision_zone: {radius: 500.0, hieght: 300.0}\n',
+                               'collision_zone.hieght'),
+    'section-not-mapping': Case('collision_zone: 500.0\n', 'collision_zone'),
+    'mistyped-value': Case('collision_zone: {radius: five hundred}\n',
+                           'collision_zone.radius'),
+    'bool-for-number': Case('drone: {speed: true}\n', 'drone.speed'),
+    'yaml11-yes-for-number': Case('collision_zone: {height: yes}\n', 'collision_zone.height'),
+    'list-for-number': Case('time_step: [0.1]\n', 'time_step'),
+    'nan': Case('time_step: .nan\n', 'time_step'),
+    'nan-nested': Case('drone: {sightings: [{t: 0.0, position: [1800.0, .NaN, 500.0]}]}\n',
+                       'drone.sightings[0].position[1]'),
+    'inf': Case('horizon: .inf\n', 'horizon'),
+    'minus-inf': Case(f'aircraft: {{phases: [{PHASE.replace("45.0", "-.inf")}]}}\n',
+                      'aircraft.phases[0].heading'),
+    'negative-duration': Case(
+        f'aircraft: {{phases: [{PHASE.replace("3.3", "-3.3")}]}}\n',
+        'aircraft.phases[0].duration'),
+    'zero-duration': Case(f'aircraft: {{phases: [{PHASE}, {PHASE.replace("3.3", "0.0")}]}}\n',
+                          'aircraft.phases[1].duration'),
+    'negative-horizon': Case('horizon: -70.0\n', 'horizon'),
+    'negative-radius': Case('collision_zone: {radius: -5.0}\n', 'collision_zone.radius'),
+    'zero-height': Case('collision_zone: {height: 0}\n', 'collision_zone.height'),
+    'zero-time-step': Case('time_step: 0\n', 'time_step'),
+    'negative-time-step': Case('time_step: -0.1\n', 'time_step'),
+    'time-step-over-horizon': Case('time_step: 10.0\nhorizon: 5.0\n', 'time_step'),
+    'non-symmetric-covariance': Case(
+        'drone: {sighting_covariance: [[25, 1, 0], [0, 25, 0], [0, 0, 9]]}\n',
+        'drone.sighting_covariance'),
+    'non-psd-covariance': Case(
+        'aircraft: {initial_covariance: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}\n',
+        'aircraft.initial_covariance'),
+    'negative-variance': Case(
+        'drone: {sighting_covariance: [[25, 0, 0], [0, 25, 0], [0, 0, -9]]}\n',
+        'drone.sighting_covariance'),
+    'covariance-xz-terms': Case(
+        'drone: {sightings: [{t: 0.0, position: [1800.0, 1500.0, 500.0], '
+        'covariance: [[25, 0, 1], [0, 25, 0], [1, 0, 9]]}]}\n',
+        'drone.sightings[0].covariance'),
+    'covariance-2x2': Case('drone: {sighting_covariance: [[25, 0], [0, 25]]}\n',
+                           'drone.sighting_covariance'),
+    'covariance-short-row': Case(
+        'aircraft: {initial_covariance: [[0, 0, 0], [0, 0], [0, 0, 0]]}\n',
+        'aircraft.initial_covariance[1]'),
+    'start-2-vector': Case('aircraft: {start: [0.0, 0.0]}\n', 'aircraft.start'),
+    'position-4-vector': Case('drone: {sightings: [{t: 0.0, position: [1, 2, 3, 4]}]}\n',
+                              'drone.sightings[0].position'),
+    'diffusion-2-vector': Case('drone: {uncertainty: {model: brownian, diffusion: [4, 4]}}\n',
+                               'drone.uncertainty.diffusion'),
+    'negative-diffusion': Case(
+        'drone: {uncertainty: {model: brownian, diffusion: [4, -4, 1]}}\n',
+        'drone.uncertainty.diffusion[1]'),
+    'velocity-2-vector': Case('drone: {trajectory: [{t: 0.0, velocity: [-10.0, -5.0]}]}\n',
+                              'drone.trajectory[0].velocity'),
+    'unknown-uncertainty-model': Case(
+        'drone: {uncertainty: {model: wiener, diffusion: [4, 4, 1]}}\n',
+        'drone.uncertainty.model'),
+    'uncertainty-without-model': Case('aircraft: {uncertainty: {diffusion: [40, 40, 10]}}\n',
+                                      'aircraft.uncertainty.model'),
+    'brownian-with-pe-keys': Case(
+        'drone: {uncertainty: {model: brownian, diffusion: [4, 4, 1], along_rate: 2.78}}\n',
+        'drone.uncertainty.along_rate'),
+    'pe-missing-key': Case(
+        'aircraft: {uncertainty: {model: paielli_erzberger, along_rate: 2.78, '
+        'cross_rate: 0.0037, vertical_rate: 2.99}}\n',
+        'aircraft.uncertainty.cross_max'),
+    'phases-and-waypoints': Case(f'aircraft: {{phases: [{PHASE}], waypoints: {WAYPOINTS}}}\n',
+                                 'aircraft.waypoints'),
+    'empty-phases': Case('aircraft: {phases: []}\n', 'aircraft.phases'),
+    'phase-not-mapping': Case('aircraft: {phases: [3.3]}\n', 'aircraft.phases[0]'),
+    'phase-missing-key': Case(
+        'aircraft: {phases: [{duration: 3.3, speed: 61.03, heading: 45.0, climb: 10.0}]}\n',
+        'aircraft.phases[0].acceleration'),
+    'single-waypoint': Case('aircraft: {waypoints: [{t: 0.0, position: [0, 0, 0]}]}\n',
+                            'aircraft.waypoints'),
+    'non-increasing-waypoint-times': Case(
+        'aircraft: {waypoints: [{t: 0.0, position: [0, 0, 0]}, {t: 10.0, position: '
+        '[600, 600, 100]}, {t: 10.0, position: [900, 900, 150]}]}\n',
+        'aircraft.waypoints[2].t'),
+    'first-waypoint-not-liftoff': Case(
+        'aircraft: {waypoints: [{t: 1.0, position: [0, 0, 0]}, {t: 10.0, position: '
+        '[600, 600, 100]}]}\n',
+        'aircraft.waypoints[0].t'),
+    'sightings-out-of-order': Case(
+        'drone: {sightings: [{t: 10.0, position: [1800, 1500, 500]}, '
+        '{t: 5.0, position: [1700, 1400, 500]}]}\n',
+        'drone.sightings[1].t'),
+    'sighting-after-horizon': Case(
+        'horizon: 50.0\ndrone: {sightings: [{t: 60.0, position: [1800, 1500, 500]}]}\n',
+        'drone.sightings[0].t'),
+    'sighting-without-position': Case('drone: {sightings: [{t: 0.0}]}\n',
+                                      'drone.sightings[0].position'),
+    'sightings-not-list': Case('drone: {sightings: {t: 0.0}}\n', 'drone.sightings'),
+    'trajectory-times-not-increasing': Case(
+        'drone: {trajectory: [{t: 5.0, velocity: [1, 0, 0]}, {t: 5.0, velocity: [0, 1, 0]}]}\n',
+        'drone.trajectory[1].t'),
+    'max-trajectories-0': Case('planning: {max_trajectories: 0}\n', 'planning.max_trajectories'),
+    'max-trajectories-2.5': Case('planning: {max_trajectories: 2.5}\n',
+                                 'planning.max_trajectories'),
+    'max-trajectories-string': Case('planning: {max_trajectories: many}\n',
+                                    'planning.max_trajectories'),
+    'epsilon-0': Case('planning: {epsilon: 0}\n', 'planning.epsilon'),
+    'negative-epsilon': Case('planning: {epsilon: -0.001}\n', 'planning.epsilon'),
+    'deceleration-below-zero-speed': Case(
+        'aircraft: {phases: [{duration: 10.0, speed: 5.0, acceleration: -1.0, heading: 45.0, '
+        'climb: 0.0}]}\n',
+        'aircraft.phases[0].acceleration'),
+    'climb-120-deg': Case(
+        f'aircraft: {{phases: [{PHASE.replace("climb: 10.0", "climb: 120")}]}}\n',
+        'aircraft.phases[0].climb'),
+    'zero-drone-speed': Case('drone: {speed: 0}\n', 'drone.speed'),
+    'negative-climb-rate': Case('drone: {max_climb_rate: -5.0}\n', 'drone.max_climb_rate'),
+    'negative-dimension': Case('aircraft: {dimensions: {length: -37.57}}\n',
+                               'aircraft.dimensions.length'),
+    'unknown-dimension': Case('drone: {dimensions: {diameter: 0.3}}\n',
+                              'drone.dimensions.diameter'),
+}
+
+# Inputs that once escaped the loader as another exception; now refused by name.
+CASES.update({
+    'int-too-large-for-float': Case('time_step: 1' + '0' * 400 + '\n', 'time_step'),
+    'not-utf8': Case(b'time_step: 0.1  # \xff\xfe\n', PATH),
+    'covariance-1e308': Case(
+        'aircraft: {initial_covariance: [[1.0e+308, 0, 0], [0, 1.0e+308, 0], [0, 0, 1]]}\n',
+        'aircraft.initial_covariance'),
+    'drone-speed-1e300': Case('drone: {speed: 1.0e+300}\n', 'drone.speed'),
+})
+
+# Sizes that would exhaust memory if accepted: run only in a child process whose address
+# space is capped, so that a regression cannot hurt a shared machine.
+HUGE = {
+    # assessment.output_times(): 7e13 output samples.
+    'time-step-1e-12': Case('time_step: 1.0e-12\n', 'time_step'),
+    # 1e13 output samples from a sighting long before liftoff.
+    'sighting-1e12-s-before-liftoff': Case(
+        'drone: {sightings: [{t: -1.0e+12, position: [1800.0, 1500.0, 500.0]}]}\n',
+        'drone.sightings[0].t'),
+    # assessment.tolerance_levels() builds every grid up to 1e12 points before planning.
+    'max-trajectories-1e12': Case('planning: {max_trajectories: 1000000000000}\n',
+                                  'planning.max_trajectories'),
+}
+
+
+def _write(tmp_path: Path, name: str, case: Case) -> tuple[Path, str]:
+    """Write the case's file; return its path and the text the message must contain."""
+    path = tmp_path / f'{name}.yaml'
+    if isinstance(case.text, bytes):
+        path.write_bytes(case.text)
+    elif case.text is not None:
+        path.write_text(case.text, encoding='utf-8')
+    return path, (path.name if case.key == PATH else case.key)
+
+
+def _check_one_line_error(status: int, out: str, err: str, key: str) -> None:
+    assert 'Traceback' not in err
+    assert status == 2, f'exit status {status}, stderr: {err!r}'
+    lines = err.splitlines()
+    assert len(lines) == 1, f'expected one line on stderr, got {err!r}'
+    assert lines[0].startswith('drone-risk: error: '), lines[0]
+    assert key in lines[0], f'{key!r} not named in {lines[0]!r}'
+    assert out == ''
+
+
+CLEAN = [pytest.param(name, case, id=name) for name, case in CASES.items()]
+
+
+@pytest.mark.parametrize(('name', 'case'), CLEAN)
+def test_cli_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                   name: str, case: Case) -> None:
+    path, key = _write(tmp_path, name, case)
+    status = cli.main(['assess', str(path)])
+    out, err = capsys.readouterr()
+    _check_one_line_error(status, out, err, key)
+
+
+@pytest.mark.parametrize(('name', 'case'), CLEAN)
+def test_load_scenario_raises_scenario_error(tmp_path: Path, name: str, case: Case) -> None:
+    path, key = _write(tmp_path, name, case)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert isinstance(info.value, ValueError)
+    assert key in str(info.value)
+    assert '\n' not in str(info.value)
+
+
+@pytest.mark.parametrize('name', ['unknown-top-key', 'nan', 'non-psd-covariance',
+                                  'sightings-out-of-order'])
+def test_validate_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                        name: str) -> None:
+    path, key = _write(tmp_path, name, CASES[name])
+    status = cli.main(['validate', str(path), '--samples', '10'])
+    out, err = capsys.readouterr()
+    _check_one_line_error(status, out, err, key)
+
+
+def _command() -> list[str]:
+    """Return the installed console script, or ``python -m drone_risk_ros.cli``."""
+    script = Path(sys.executable).with_name('drone-risk')
+    if script.is_file() and os.access(script, os.X_OK):
+        return [str(script)]
+    return [sys.executable, '-m', 'drone_risk_ros.cli']
+
+
+def _cap_memory() -> None:  # pragma: no cover - runs in the child process
+    import resource
+    limit = 1536 * 2 ** 20
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+
+def _run(args: list[str], cwd: Path, cap_memory: bool = False
+         ) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, MPLBACKEND='Agg')
+    return subprocess.run(_command() + args, cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300, preexec_fn=_cap_memory if cap_memory else None)
+
+
+@pytest.mark.parametrize('name', ['missing-file', 'yaml-syntax-error', 'mistyped-value',
+                                  'covariance-xz-terms'])
+def test_console_script_rejects_with_one_line(tmp_path: Path, name: str) -> None:
+    path, key = _write(tmp_path, name, CASES[name])
+    proc = _run(['assess', str(path), '--json'], tmp_path)
+    _check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
+
+
+@pytest.mark.skipif(sys.platform != 'linux', reason='address-space cap needs Linux')
+@pytest.mark.parametrize(('name', 'case'), [pytest.param(n, c, id=n) for n, c in HUGE.items()])
+def test_unbounded_sizes_are_refused(tmp_path: Path, name: str, case: Case) -> None:
+    path, key = _write(tmp_path, name, case)
+    proc = _run(['assess', str(path), '--json'], tmp_path, cap_memory=True)
+    _check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
+
+
+@pytest.mark.parametrize('text', ['', '# nothing but a comment\n', '{}\n', '---\n'],
+                         ids=['empty', 'comment-only', 'empty-mapping', 'document-marker'])
+def test_empty_file_means_all_defaults(tmp_path: Path, text: str) -> None:
+    # Decision: an empty scenario file is valid and is the default scenario.
+    path = tmp_path / 'empty.yaml'
+    path.write_text(text, encoding='utf-8')
+    scenario = load_scenario(path)
+    default = load_scenario({})
+    assert scenario.time_step == default.time_step
+    assert scenario.horizon == default.horizon
+    assert scenario.collision_zone == default.collision_zone
+    assert len(scenario.drone.sightings) == len(default.drone.sightings) == 1
+    assert scenario.drone.sightings[0].position.tolist() == [1800.0, 1500.0, 500.0]
+
+
+def test_scenario_error_is_value_error() -> None:
+    assert issubclass(ScenarioError, ValueError)

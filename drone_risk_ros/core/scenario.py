@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-import re
 from pathlib import Path
+import re
 from typing import Any, Mapping
 
 import numpy as np
@@ -149,11 +149,11 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_implicit_resolver(
     'tag:yaml.org,2002:float',
-    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                 |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                 |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                 |[-+]?\.(?:inf|Inf|INF)
-                |\.(?:nan|NaN|NAN))$''', re.X),
+                |\.(?:nan|NaN|NAN))$""", re.X),
     list('-+0123456789.'))
 
 # Sub-trees that a user's file replaces whole instead of merging key by key: their keys

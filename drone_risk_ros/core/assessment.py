@@ -106,7 +106,13 @@ def output_times(start: float, time_step: float, horizon: float) -> np.ndarray:
 
 
 def assess(scenario: Scenario) -> Assessment:
-    """Evaluate the scenario: every sighting re-plans from itself (paper Fig. 3, 14)."""
+    """
+    Evaluate the scenario: every sighting re-plans from itself (paper Fig. 3, 14).
+
+    Each update is evaluated from its sighting to the horizon, as the node publishes it,
+    and its family converges on that whole series; the piecewise series takes from each
+    update the stretch up to the next sighting.
+    """
     sightings = scenario.drone.sightings
     if not sightings:
         return Assessment(np.empty(0), np.empty(0), [])
@@ -116,9 +122,9 @@ def assess(scenario: Scenario) -> Assessment:
     starts = [s.t for s in sightings]
     owner = np.searchsorted(starts, t + 1e-9 * scenario.time_step, side='right') - 1
     for j, sighting in enumerate(sightings):
-        times = t[owner == j]
-        update = assess_sighting(scenario, sighting, times)
-        probability[owner == j] = update.probability
+        later = owner >= j
+        update = assess_sighting(scenario, sighting, t[later])
+        probability[owner == j] = update.probability[owner[later] == j]
         updates.append(update)
     return Assessment(t, probability, updates)
 

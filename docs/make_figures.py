@@ -1,0 +1,247 @@
+#!/usr/bin/env python3
+"""
+Regenerate docs/figures/*.png, our versions of the paper's Sec. 4 figures.
+
+Every picture comes from a scenario of examples/ (or a variant of one built here: the
+drone's climb/descent limits lifted, the updates left out, the paper's printed X_D1 of
+Fig. 14(c), the minimum collision zone of Fig. 4), assessed with the package's own
+``assess`` and drawn with ``drone_risk_ros.plotting``.  docs/paper-reproduction.md
+explains each one and quotes the numbers that ``--summary`` prints.
+
+    python docs/make_figures.py              # write docs/figures/*.png
+    python docs/make_figures.py --summary    # also print the numbers (markdown)
+    python docs/make_figures.py --only fig14 # just the pictures whose name starts so
+
+The PNGs are written at 100 dpi and reduced to a 128-colour palette (line art loses
+nothing visible), which keeps each well under 200 KB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+from pathlib import Path
+import sys
+from typing import Any, Callable
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:           # run from a source checkout without installing
+    sys.path.insert(0, str(ROOT))
+
+from drone_risk_ros.core import (  # noqa: E402  (after the path set-up above)
+    assess, Assessment, build_scenario, read_scenario_dict, Scenario,
+)
+from drone_risk_ros.plotting import plot_assessment, plot_series  # noqa: E402
+
+EXAMPLES = ROOT / 'examples'
+FIGURES = ROOT / 'docs' / 'figures'
+
+Variant = Callable[[dict[str, Any]], None]
+
+
+def lift_limits(data: dict[str, Any]) -> None:
+    """Let the drone climb and descend as fast as it flies (the paper's assumption)."""
+    drone = data['drone']
+    drone['max_climb_rate'] = drone['speed']
+    drone['max_descent_rate'] = drone['speed']
+
+
+def minimum_zone(data: dict[str, Any]) -> None:
+    """
+    Shrink the collision zone to the minimum one of paper Fig. 4 (the two bodies touch).
+
+    r_min = (max(CA length, wingspan) + max(drone length, width)) / 2 = 18.95 m and
+    h_min = CA height + drone height = 11.84 m, with the Table 1 dimensions.
+    """
+    ca = data['aircraft']['dimensions']
+    drone = data['drone']['dimensions']
+    data['collision_zone'] = {
+        'radius': 0.5 * (max(ca['length'], ca['wingspan'])
+                         + max(drone['length'], drone['width'])),
+        'height': ca['height'] + drone['height']}
+
+
+def first_sighting_only(data: dict[str, Any]) -> None:
+    """Drop the updates: plan from the first sighting only."""
+    data['drone']['sightings'] = data['drone']['sightings'][:1]
+
+
+def paper_x_d1(data: dict[str, Any]) -> None:
+    """Fig. 14(c) with X_D1 = (800, 1500, 500) m as printed in the paper."""
+    data['drone']['sightings'][0]['position'] = [800.0, 1500.0, 500.0]
+
+
+def scenario(name: str, *variants: Variant) -> Scenario:
+    """Load the example ``name`` with the variants applied to its merged dict."""
+    data = copy.deepcopy(read_scenario_dict(EXAMPLES / f'{name}.yaml'))
+    for variant in variants:
+        variant(data)
+    return build_scenario(data)
+
+
+class Cases:
+    """Assessments computed once, by (example, variants)."""
+
+    def __init__(self) -> None:
+        self._done: dict[tuple[str, tuple[Variant, ...]], tuple[Scenario, Assessment]] = {}
+
+    def get(self, name: str, *variants: Variant) -> tuple[Scenario, Assessment]:
+        key = (name, variants)
+        if key not in self._done:
+            s = scenario(name, *variants)
+            self._done[key] = (s, assess(s))
+        return self._done[key]
+
+    def items(self) -> list[tuple[str, tuple[Variant, ...], Scenario, Assessment]]:
+        return [(n, v, s, a) for (n, v), (s, a) in self._done.items()]
+
+
+def compact_png(path: Path) -> None:
+    """Re-save a PNG with a 128-colour palette (about a third of the size)."""
+    from PIL import Image
+    with Image.open(path) as image:
+        rgb = image.convert('RGB')
+    rgb.quantize(colors=128, method=Image.Quantize.FASTOCTREE,
+                 dither=Image.Dither.NONE).save(path, optimize=True)
+
+
+def figures(cases: Cases) -> dict[str, Callable[[Path], None]]:
+    """Name of each PNG -> how to draw it."""
+    jobs: dict[str, Callable[[Path], None]] = {}
+
+    def encounter(png: str, name: str, title: str, *variants: Variant) -> None:
+        def draw(path: Path) -> None:
+            s, a = cases.get(name, *variants)
+            plot_assessment(s, a, path, title=f'{title}: peak P = '
+                            f'{a.peak["probability"]:.3g} at t = {a.peak["t"]:.1f} s')
+        jobs[png] = draw
+
+    def series(png: str, title: str, members: list[tuple[str, str, tuple[Variant, ...]]],
+               updates: tuple[float, ...] = ()) -> None:
+        def draw(path: Path) -> None:
+            named = {label: cases.get(name, *variants)[1]
+                     for label, name, variants in members}
+            plot_series(named, path, title, updates=updates)
+        jobs[png] = draw
+
+    sigma = [('0', 'zero'), ('1', 'basic'), ('1.5', '1.5 x basic'), ('6', '6 x basic')]
+    series('fig07_sigma.png', 'Fig. 7: drone at (1500, 1000, 500) m, drone error sigma '
+           'scaled (climb/descent limits on: closest approach)',
+           [(f'drone sigma {label}', f'fig07_drone_sigma_{k}', ()) for k, label in sigma])
+    series('fig07_sigma_lifted.png', 'Fig. 7 with the climb/descent limits lifted '
+           "(collision course, the paper's planning)",
+           [(f'drone sigma {label}', f'fig07_drone_sigma_{k}', (lift_limits,))
+            for k, label in sigma])
+    encounter('fig07_encounter.png', 'fig07_drone_sigma_1', 'Fig. 7, basic drone error')
+    encounter('fig07_encounter_lifted.png', 'fig07_drone_sigma_1',
+              'Fig. 7, basic drone error, limits lifted', lift_limits)
+    encounter('fig08_collision.png', 'fig08_collision', 'Fig. 8(a) collision case')
+    encounter('fig08_noncollision.png', 'fig08_noncollision', 'Fig. 8(b) non-collision case')
+    series('fig09_series.png', 'Fig. 9: collision vs non-collision, drone at (1353.9, '
+           '1253.9, 497.2) m', [('collision (meets the CA at 35 s)', 'fig08_collision', ()),
+                                ('non-collision (climbs instead)', 'fig08_noncollision', ())])
+    series('fig09_series_min_zone.png', 'Fig. 9 cases with the minimum collision zone of '
+           'Fig. 4 (r = 18.95 m, h = 11.84 m)',
+           [('collision (meets the CA at 35 s)', 'fig08_collision', (minimum_zone,)),
+            ('non-collision (climbs instead)', 'fig08_noncollision', (minimum_zone,))])
+    encounter('fig10_three_stage.png', 'fig10_three_stage',
+              'Figs. 10-11: three-stage drone path (0-34 s approach, 34-43 s turn, leave)')
+    for k in (1, 2, 3):
+        encounter(f'fig12_trajectory{k}.png', f'fig12_trajectory{k}',
+                  f'Fig. 12 trajectory {k}')
+    series('fig13_series.png', 'Fig. 13: three given drone paths from (1800, 1500, 500) m',
+           [('trajectory 1 (at X_3 at 23.3 s, CA at 35.0 s)', 'fig12_trajectory1', ()),
+            ('trajectory 2 (meets CA at 27.4 s)', 'fig12_trajectory2', ()),
+            ('trajectory 3 (at X_2 at 56.0 s, CA at 20.0 s)', 'fig12_trajectory3', ())])
+    series('fig13_series_min_zone.png', 'Fig. 13 cases with the minimum collision zone of '
+           'Fig. 4 (r = 18.95 m, h = 11.84 m)',
+           [(f'trajectory {k}', f'fig12_trajectory{k}', (minimum_zone,)) for k in (1, 2, 3)])
+    for name, tag, times in (('fig14a_update_far', 'Fig. 14(a) update far', (0.0, 22.5)),
+                             ('fig14b_update_approach', 'Fig. 14(b) update approach',
+                              (0.0, 22.5)),
+                             ('fig14c_two_updates', 'Fig. 14(c) two updates',
+                              (0.0, 22.5, 32.0))):
+        png = name.split('_')[0]
+        encounter(f'{png}.png', name, tag)
+        encounter(f'{png}_lifted.png', name, f'{tag}, limits lifted', lift_limits)
+        members = [('with climb/descent limits', name, ()),
+                   ('limits lifted (paper)', name, (lift_limits,)),
+                   ('no update, limits on', name, (first_sighting_only,)),
+                   ('no update, limits lifted', name, (first_sighting_only, lift_limits))]
+        if png == 'fig14c':
+            members += [('X_D1 = (800, 1500, 500) as printed, limits on', name,
+                         (paper_x_d1,)),
+                        ('X_D1 = (800, 1500, 500) as printed, lifted', name,
+                         (paper_x_d1, lift_limits))]
+        series(f'{png}_series.png', f'{tag}: P(t) with and without the update and the '
+               'limits', members, updates=times)
+    series('fig15a_radius.png', 'Fig. 15(a): zone radius r at h = 300 m, drone at '
+           '(1000, 1500, 500) m (limits on)',
+           [(f'r = {r} m', f'fig15_radius_{r}', ()) for r in (200, 300, 450, 600)])
+    series('fig15b_height.png', 'Fig. 15(b): zone height h at r = 500 m (limits on)',
+           [(f'h = {h} m', f'fig15_height_{h}', ()) for h in (150, 200, 280, 400)])
+    series('fig15a_radius_lifted.png', 'Fig. 15(a) with the limits lifted',
+           [(f'r = {r} m', f'fig15_radius_{r}', (lift_limits,)) for r in (200, 300, 450, 600)])
+    series('fig15b_height_lifted.png', 'Fig. 15(b) with the limits lifted',
+           [(f'h = {h} m', f'fig15_height_{h}', (lift_limits,)) for h in (150, 200, 280, 400)])
+    encounter('fig15_encounter.png', 'fig15_radius_450', 'Fig. 15, r = 450 m, h = 300 m')
+    encounter('fig15_encounter_lifted.png', 'fig15_radius_450',
+              'Fig. 15, r = 450 m, h = 300 m, limits lifted', lift_limits)
+    return jobs
+
+
+def _variant_names(variants: tuple[Variant, ...]) -> str:
+    return ' + '.join(v.__name__ for v in variants) or 'as given'
+
+
+def summary(cases: Cases) -> str:
+    """Markdown table of every assessment drawn: modes, M, angles, peaks."""
+    rows = ['| example | variant | update t (s) | mode | M | angle range (deg) | '
+            'target t (s) | miss (m) | peak P | t of peak (s) |',
+            '|---|---|---|---|---|---|---|---|---|---|']
+    for name, variants, _, a in sorted(cases.items(), key=lambda i: (i[0], len(i[1]))):
+        for j, u in enumerate(a.updates):
+            c = u.courses
+            angle = ('-' if u.collision_angle_deg is None
+                     else '[{:.4f}, {:.4f}]'.format(*u.collision_angle_deg))
+            target = '-' if u.mode == 'given' else '{:.2f} .. {:.2f}'.format(
+                min(c.target_times), max(c.target_times))
+            miss = '-' if u.mode == 'given' else '{:.1f} .. {:.1f}'.format(
+                min(c.miss_distances), max(c.miss_distances))
+            first = j == 0
+            cells = [name if first else '', _variant_names(variants) if first else '',
+                     f'{u.sighting.t:g}', u.mode, str(u.trajectories), angle, target, miss,
+                     f'{a.peak["probability"]:.4g}' if first else '',
+                     f'{a.peak["t"]:.1f}' if first else '']
+            rows.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write the figures; print the summary table when asked."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--out', type=Path, default=FIGURES, help='output directory')
+    parser.add_argument('--only', default='', help='only PNGs whose name starts with this')
+    parser.add_argument('--summary', action='store_true',
+                        help='print the numbers of every case drawn (markdown)')
+    parser.add_argument('--no-compact', action='store_true',
+                        help="keep matplotlib's full-colour PNGs")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    cases = Cases()
+    for png, draw in figures(cases).items():
+        if not png.startswith(args.only):
+            continue
+        path = args.out / png
+        draw(path)
+        if not args.no_compact:
+            compact_png(path)
+        print(f'wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path} '
+              f'({path.stat().st_size // 1024} KB)', file=sys.stderr)
+    if args.summary:
+        print(summary(cases))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,359 @@
+"""
+P_H, the 2-D Gaussian mass of a disc: accuracy against independent references.
+
+The main reference integrates along the MAJOR principal axis (the module integrates along the
+minor one, in another variable and with other panels) with mpmath at 30 digits and adaptive
+tanh-sinh quadrature; circular covariances are also checked against the noncentral
+chi-square CDF (Marcum Q) of scipy.
+"""
+
+import functools
+
+from drone_risk_ros.core.disc_probability import disc_probability
+from hypothesis import given, settings, strategies as st
+import mpmath as mp
+import numpy as np
+import pytest
+from scipy.stats import ncx2
+
+TOL = 1e-10          # DESIGN 2.4 / 4: absolute error against a high-precision reference
+_CUT = 12            # |normal argument| beyond which Phi is 0 or 1 to 1e-33
+
+
+# ------------------------------------------------------------------ 30-digit reference
+def _phi(x):
+    """Return the normal CDF in mpmath (erfc: exact in the lower tail, quicker than ncdf)."""
+    return mp.erfc(-x / mp.sqrt(2)) / 2
+
+
+def _phi_diff(u, v):
+    """Phi(u) - Phi(v) (u >= v) in mpmath, the far tails short-circuited."""
+    if u < -_CUT or v > _CUT:
+        return mp.mpf(0)
+    pu = mp.mpf(1) if u > _CUT else _phi(u)
+    pv = mp.mpf(0) if v < -_CUT else _phi(v)
+    return pu - pv
+
+
+def reference(mean, cov, radius):
+    """
+    P(|X| < radius), X ~ N(mean, cov), to 30 digits (the float inputs taken exactly).
+
+    P = integral over x of phi1(x) [Phi((h(x) - m2)/s2) - Phi((-h(x) - m2)/s2)], x the major
+    axis, h the half chord, with x = r sin(psi) and breakpoints at the ends of the 12-sigma
+    window, at the mean and where the inner argument crosses 0.
+    """
+    with mp.workdps(30):
+        mx, my = (mp.mpf(float(v)) for v in mean)
+        a = mp.mpf(float(cov[0][0]))
+        c = mp.mpf(float(cov[1][1]))
+        b = (mp.mpf(float(cov[0][1])) + mp.mpf(float(cov[1][0]))) / 2
+        r = mp.mpf(float(radius))
+        if r == 0:
+            return mp.mpf(0)
+        l1 = (a + c) / 2 + mp.sqrt(((a - c) / 2) ** 2 + b * b)
+        if l1 == 0:
+            return mp.mpf(1) if mx * mx + my * my < r * r else mp.mpf(0)
+        l2 = (a * c - b * b) / l1
+        v = (l1 - c, b) if a >= c else (b, l1 - a)          # major eigenvector
+        nv = mp.sqrt(v[0] ** 2 + v[1] ** 2)
+        u1 = (v[0] / nv, v[1] / nv) if nv > 0 else (mp.mpf(1), mp.mpf(0))
+        m1 = mx * u1[0] + my * u1[1]
+        m2 = abs(my * u1[0] - mx * u1[1])
+        s1 = mp.sqrt(l1)
+        if l2 <= 0:                                         # the line y = m2
+            if m2 >= r:
+                return mp.mpf(0)
+            h = mp.sqrt(r * r - m2 * m2)
+            return _phi_diff((h - m1) / s1, (-h - m1) / s1)
+        s2 = mp.sqrt(l2)
+        k = 1 / (s1 * mp.sqrt(2 * mp.pi))
+
+        def f(psi):
+            z = (r * mp.sin(psi) - m1) / s1
+            if abs(z) > _CUT:
+                return mp.mpf(0)
+            h = r * mp.cos(psi)
+            return k * mp.exp(-z * z / 2) * _phi_diff((h - m2) / s2, (-h - m2) / s2) * h
+
+        lo = mp.asin(max(-1, min(1, (m1 - _CUT * s1) / r)))
+        hi = mp.asin(max(-1, min(1, (m1 + _CUT * s1) / r)))
+        pts = {lo, hi}
+        if -r < m1 < r:
+            pts.add(mp.asin(m1 / r))
+        if m2 < r:                                          # the inner step h = m2
+            pc = mp.acos(m2 / r)
+            pts.update({pc, -pc})
+        pts = sorted(p for p in pts if lo <= p <= hi)
+        if len(pts) < 2:
+            return mp.mpf(0)
+        return mp.quad(f, pts)
+
+
+# ------------------------------------------------------------------------- test cases
+def _cov(s1, s2, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, -s], [s, c]])
+    cov = rot @ np.diag([s1 * s1, s2 * s2]) @ rot.T
+    return 0.5 * (cov + cov.T)
+
+
+def _stress_cases(n=200, seed=20240611):
+    """
+    Return the random stress set.
+
+    Log-uniform sigma/r in [1e-6, 1e6], aspect up to 1e6, rotations, means up to 50 sigma
+    and around the edge (in units of the major, the minor and the along-mean sigma).
+    """
+    rng = np.random.default_rng(seed)
+    cases = []
+    for _ in range(n):
+        r = 10 ** rng.uniform(-3, 4)
+        s1 = r * 10 ** rng.uniform(-6, 6)
+        aspect = (1.0, 1.0 + 1e-9, 1e6, 10 ** rng.uniform(0, 6))[rng.integers(4)]
+        angle = rng.uniform(0, np.pi) if rng.random() < 0.8 else rng.integers(4) * np.pi / 2
+        cov = _cov(s1, s1 / aspect, angle)
+        beta = angle + (0.0, np.pi / 2, rng.uniform(0, 2 * np.pi),
+                        rng.normal(0, 1e-3))[rng.integers(4)]
+        u = np.array([np.cos(beta), np.sin(beta)])
+        su = np.sqrt(u @ cov @ u)
+        kind = rng.integers(6)
+        if kind == 0:
+            d = r
+        elif kind == 1:
+            d = r + su * rng.uniform(-12, 12)
+        elif kind == 2:
+            d = r + s1 / aspect * rng.uniform(-12, 12)
+        elif kind == 3:
+            d = r + s1 * rng.uniform(-12, 12)
+        elif kind == 4:
+            d = s1 * rng.uniform(0, 50)
+        else:
+            d = r * rng.uniform(0, 3)
+        cases.append((abs(d) * u, cov, r))
+    return cases
+
+
+def _named_cases():
+    """Each degenerate or extreme geometry of DESIGN 2.4, by name."""
+    eye = np.eye(2)
+    diag = np.diag
+    cases = {
+        'zero cov inside': ([0.3, -0.4], 0 * eye, 1.0),
+        'zero cov outside': ([0.8, 0.7], 0 * eye, 1.0),
+        'zero cov on the circle (open disc: 0)': ([0.6, 0.8], 0 * eye, 1.0),
+        'radius 0': ([0.0, 0.0], eye, 0.0),
+        'radius 0, zero cov at the centre': ([0.0, 0.0], 0 * eye, 0.0),
+        'rank 1 along x': ([0.3, 0.5], diag([0.04, 0.0]), 1.0),
+        'rank 1 at 45 deg': ([0.3, 0.5], np.full((2, 2), 0.02), 1.0),
+        'rank 1, line misses the disc': ([0.3, 1.5], diag([4.0, 0.0]), 1.0),
+        'rank 1, line through the centre, huge sigma': ([0.0, 0.0], diag([0.0, 1e12]), 1.0),
+        'sigma/r 1e-6 at the centre': ([0.0, 0.0], 1e-12 * eye, 1.0),
+        'sigma/r 1e-6 on the edge': ([0.0, 1.0], 1e-12 * eye, 1.0),
+        'sigma/r 1e-6 3 sigma inside': ([0.6, 0.8 - 3e-6], 1e-12 * eye, 1.0),
+        'sigma/r 1e6 at the centre': ([0.0, 0.0], 1e12 * eye, 1.0),
+        'sigma/r 1e6, mean 50 sigma away': ([5e7, 0.0], 1e12 * eye, 1.0),
+        'mean 50 sigma away': ([0.0, 1.0 + 50e-2], 1e-4 * eye, 1.0),
+        'mean 50 sigma (ellipse) away': ([3.0, 4.0], _cov(0.1, 0.01, 0.3), 0.1),
+        'aspect 1e6, tangent to the edge': ([0.0, 1.0], diag([1e-2, 1e-14]), 1.0),
+        'aspect 1e6, normal to the edge': ([1.0, 0.0], diag([1e-2, 1e-14]), 1.0),
+        'aspect 1e6 rotated, on the edge': ([0.6, 0.8], _cov(0.1, 1e-7, 0.7), 1.0),
+        'aspect 1e6, huge': ([0.5, 0.5], _cov(1e4, 1e-2, 1.1), 1.0),
+        'aspect 1e6, tiny, on the edge': ([0.0, 1.0 - 1e-12], diag([1e-12, 1e-24]), 1.0),
+        'aspect 1e6, minor 1e-12 r, across the edge': ([1e-7, 1.0], _cov(1e-6, 1e-12, 0.2), 1.0),
+        'circle, mean at the edge': ([1.0, 0.0], 0.01 * eye, 1.0),
+        'near-circular, far': ([-0.0496, -0.078], _cov(0.0172, 0.0172 * (1 + 1e-15), 0.3),
+                               0.0215),
+        'large radius, m and sigma in km': ([2500.0, -1200.0], _cov(300.0, 5.0, 2.0), 600.0),
+    }
+    return {k: (np.array(m, float), np.array(c, float), float(r))
+            for k, (m, c, r) in cases.items()}
+
+
+NAMED = _named_cases()
+
+
+@functools.lru_cache(maxsize=None)
+def _stress_inputs():
+    cases = _stress_cases()
+    return (np.array([c[0] for c in cases]), np.array([c[1] for c in cases]),
+            np.array([c[2] for c in cases]))
+
+
+@functools.lru_cache(maxsize=None)
+def _stress_reference():
+    return np.array([float(reference(*c)) for c in _stress_cases()])
+
+
+# ------------------------------------------------------------------------------- accuracy
+def test_stress_set_within_1e_10_of_the_30_digit_reference():
+    mean, cov, radius = _stress_inputs()
+    ref = _stress_reference()
+    p = disc_probability(mean, cov, radius)       # one vectorised call
+    err = np.abs(p - ref)
+    worst = int(np.argmax(err))
+    assert err[worst] <= TOL, (worst, mean[worst], cov[worst], radius[worst], p[worst])
+    # The set does exercise the whole range: small and large P, and every regime.
+    assert np.sum((ref > 1e-6) & (ref < 1 - 1e-6)) > 80
+    assert np.sum(ref < 1e-12) > 10 and np.sum(ref > 1 - 1e-12) > 5
+
+
+@pytest.mark.parametrize('name', sorted(NAMED))
+def test_named_cases_within_1e_10_of_the_reference(name):
+    mean, cov, radius = NAMED[name]
+    p = disc_probability(mean, cov, radius)
+    assert p.shape == ()
+    assert abs(float(p) - float(reference(mean, cov, radius))) <= TOL
+
+
+def test_degenerate_cases_exact():
+    for name, expected in [('zero cov inside', 1.0), ('zero cov outside', 0.0),
+                           ('zero cov on the circle (open disc: 0)', 0.0), ('radius 0', 0.0),
+                           ('radius 0, zero cov at the centre', 0.0),
+                           ('rank 1, line misses the disc', 0.0)]:
+        assert disc_probability(*NAMED[name]) == expected, name
+
+
+def test_rank_one_is_the_chord_formula():
+    """A 1-D Gaussian along a line: Phi((h - m1)/s) - Phi((-h - m1)/s), h the half chord."""
+    s, m1, m2, r = 0.3, 0.2, 0.6, 1.0
+    h = np.sqrt(r * r - m2 * m2)
+    with mp.workdps(30):
+        exact = float(_phi((h - m1) / s) - _phi((-h - m1) / s))
+    for angle in (0.0, 0.4, np.pi / 2, 2.0):
+        c, sn = np.cos(angle), np.sin(angle)
+        mean = np.array([m1 * c - m2 * sn, m1 * sn + m2 * c])
+        cov = s * s * np.outer([c, sn], [c, sn])
+        assert abs(disc_probability(mean, cov, r) - exact) <= 1e-12
+
+
+@pytest.mark.parametrize('sigma', [1e-5, 1e-4, 1e-2, 0.3, 1.0, 3.0, 1e2, 1e4, 1e6])
+def test_circular_against_noncentral_chi_square(sigma):
+    """
+    Circular covariance: P = F_ncx2(r^2/s^2; 2, |m|^2/s^2) = 1 - Q_1(|m|/s, r/s).
+
+    (scipy's ncx2 returns NaN for a noncentrality near 1e12: sigma/r stops at 1e-5 here.)
+    """
+    r = 1.0
+    dist = np.array([0.0, 0.5, 1 - 3 * sigma, 1.0, 1 + 3 * sigma, 2.0, 50 * sigma])
+    dist = dist[dist >= 0]
+    ang = np.linspace(0.1, 6.0, dist.size)
+    mean = np.stack([dist * np.cos(ang), dist * np.sin(ang)], axis=-1)
+    cov = np.broadcast_to(sigma * sigma * np.eye(2), (dist.size, 2, 2))
+    p = disc_probability(mean, cov, r)
+    expected = ncx2.cdf(r * r / sigma ** 2, 2, dist ** 2 / sigma ** 2)
+    assert np.all(np.isfinite(expected))
+    np.testing.assert_allclose(p, expected, rtol=0, atol=TOL)
+
+
+# ----------------------------------------------------------------------------- properties
+finite = {'allow_nan': False, 'allow_infinity': False}
+geometry = st.tuples(
+    st.floats(-3, 3, **finite), st.floats(-3, 3, **finite),        # log10 sigma1 / r
+    st.floats(0, 3, **finite), st.floats(0, np.pi, **finite),      # log10 aspect, angle
+    st.floats(-4, 4, **finite), st.floats(-4, 4, **finite),        # mean / r
+    st.floats(-2, 2, **finite))                                    # log10 r
+
+
+def _case(g):
+    ls1, _, lasp, angle, mx, my, lr = g
+    r = 10 ** lr
+    s1 = r * 10 ** ls1
+    return np.array([mx, my]) * r, _cov(s1, s1 / 10 ** lasp, angle), r
+
+
+@settings(max_examples=200, deadline=None)
+@given(geometry)
+def test_probability_is_in_the_unit_interval(g):
+    p = disc_probability(*_case(g))
+    assert 0.0 <= p <= 1.0
+
+
+@settings(max_examples=150, deadline=None)
+@given(geometry, st.floats(0, 2 * np.pi, **finite))
+def test_rotation_invariance(g, phi):
+    mean, cov, r = _case(g)
+    # Exact rotations by quarter turns and the reflection: same floats, permuted.
+    quarter = np.array([[0.0, -1.0], [1.0, 0.0]])
+    flip = np.array([[1.0, 0.0], [0.0, -1.0]])
+    p = disc_probability(mean, cov, r)
+    for t in (quarter, quarter @ quarter, flip, flip @ quarter):
+        assert abs(disc_probability(t @ mean, t @ cov @ t.T, r) - p) <= 1e-13
+    # Any rotation: the rotated floats are a slightly different problem (rounding of the
+    # mean by eps |m| moves P by up to eps |m| / sigma_min).
+    c, s = np.cos(phi), np.sin(phi)
+    rot = np.array([[c, -s], [s, c]])
+    sigma_min = np.sqrt(max(np.linalg.eigvalsh(cov)[0], 1e-300))
+    slack = 1e-13 + 1e-15 * (np.linalg.norm(mean) + r) / sigma_min
+    assert abs(disc_probability(rot @ mean, rot @ cov @ rot.T, r) - p) <= slack
+
+
+@settings(max_examples=150, deadline=None)
+@given(geometry, st.lists(st.floats(0, 5, **finite), min_size=2, max_size=8))
+def test_monotone_in_radius(g, radii):
+    mean, cov, r = _case(g)
+    radii = np.sort(np.array(radii)) * r
+    p = disc_probability(mean, cov, radii)       # radius broadcast over the cases
+    assert np.all(np.diff(p) >= -1e-13)
+
+
+# ------------------------------------------------------------------ vectorisation and API
+def test_broadcasting_and_shapes():
+    rng = np.random.default_rng(3)
+    mean = rng.normal(size=(3, 4, 2))
+    cov = _cov(0.7, 0.2, 0.5)                       # one covariance for all cases
+    radius = np.array([0.5, 1.0, 2.0, 0.0])         # broadcast along the last axis
+    p = disc_probability(mean, cov, radius)
+    assert p.shape == (3, 4)
+    for i in range(3):
+        for j in range(4):
+            assert abs(p[i, j] - disc_probability(mean[i, j], cov, radius[j])) <= 1e-15
+    assert disc_probability(np.zeros((0, 2)), np.zeros((0, 2, 2)), 1.0).shape == (0,)
+
+
+def test_one_call_equals_case_by_case():
+    mean, cov, radius = _stress_inputs()
+    p = disc_probability(mean, cov, radius)
+    for k in range(0, len(radius), 7):
+        assert abs(disc_probability(mean[k], cov[k], radius[k]) - p[k]) <= 1e-15
+
+
+@pytest.mark.parametrize('mean, cov, radius, match', [
+    ([np.nan, 0.0], np.eye(2), 1.0, 'finite'),
+    ([0.0, 0.0], [[np.inf, 0.0], [0.0, 1.0]], 1.0, 'finite'),
+    ([0.0, 0.0], np.eye(2), np.nan, 'finite'),
+    ([0.0, 0.0], np.eye(2), -1.0, 'radius'),
+    ([0.0, 0.0], [[1.0, 0.5], [0.0, 1.0]], 1.0, 'symmetric'),
+    ([0.0, 0.0], [[1.0, 2.0], [2.0, 1.0]], 1.0, 'semi-definite'),
+    ([0.0, 0.0], [[-1.0, 0.0], [0.0, 1.0]], 1.0, 'semi-definite'),
+    ([0.0, 0.0, 0.0], np.eye(2), 1.0, 'shape'),
+    ([0.0, 0.0], np.eye(3), 1.0, 'shape'),
+])
+def test_invalid_input_raises_value_error(mean, cov, radius, match):
+    with pytest.raises(ValueError, match=match):
+        disc_probability(np.array(mean), np.array(cov), radius)
+
+
+@pytest.mark.parametrize('k', [2.0 ** -400, 2.0 ** -100, 2.0 ** 100, 2.0 ** 450])
+def test_exact_rescaling_and_extreme_magnitudes(k):
+    """Scaling mean, sigma and r by a power of two changes nothing, even near the limits."""
+    mean, cov, radius = _stress_inputs()
+    with np.errstate(all='ignore'):
+        mk, ck, rk = mean * k, cov * k * k, radius * k
+        # The cases whose scaled inputs are exact (no overflow, no underflow).
+        ok = (np.all(mk / k == mean, axis=1) & np.all(ck / k / k == cov, axis=(1, 2))
+              & (rk / k == radius))
+    assert ok.sum() > 20
+    p = disc_probability(mean[ok], cov[ok], radius[ok])
+    with np.errstate(over='raise', invalid='raise', divide='raise'):
+        pk = disc_probability(mk[ok], ck[ok], rk[ok])
+    np.testing.assert_array_equal(pk, p)
+
+
+def test_rounding_level_negative_eigenvalue_is_accepted():
+    """A rank-1 covariance built in floating point may have det slightly below 0."""
+    v = np.array([np.cos(0.3), np.sin(0.3)])
+    cov = 0.04 * np.outer(v, v)
+    cov[0, 0] *= 1 - 1e-15
+    p = disc_probability(np.array([0.1, 0.2]), cov, 1.0)
+    assert 0.0 < p < 1.0

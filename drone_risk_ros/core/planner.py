@@ -35,6 +35,7 @@ CLOSEST_APPROACH = 'closest_approach'
 GIVEN = 'given'
 
 _GRID_POINTS = 4097
+_ZOOM_ROUNDS = 5
 _BISECTIONS = 48   # halvings of a grid step of ~0.02 s: below 1e-15 s
 
 
@@ -175,25 +176,26 @@ class CoursePlanner:
         return b
 
     def _closest_time(self) -> float:
-        """Time of least envelope distance: grid minimum refined by golden-section search."""
+        """
+        Time of least envelope distance: the grid minimum, refined by zooming in.
+
+        Each round evaluates 65 points across the bracket around the best point so far and
+        keeps the two sub-steps beside the new best: the bracket shrinks 32-fold per round,
+        from two grid steps (~0.03 s) to below 1e-9 s in five vectorised calls.
+        """
         if self._closest is None:
             grid, dist = self._distance_grid()
             i = int(np.argmin(dist))
             a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-            g = (np.sqrt(5.0) - 1.0) / 2.0
-            c, d = b - g * (b - a), a + g * (b - a)
-            fc, fd = self._distance(np.array([c, d]))
-            for _ in range(_BISECTIONS):
-                if fc <= fd:
-                    b, d, fd = d, c, fc
-                    c = b - g * (b - a)
-                    fc = float(self._distance(np.array(c)))
-                else:
-                    a, c, fc = c, d, fd
-                    d = a + g * (b - a)
-                    fd = float(self._distance(np.array(d)))
-            t = 0.5 * (a + b)
-            self._closest = t if self._distance(np.array(t)) <= dist[i] else float(grid[i])
+            best_t, best_d = float(grid[i]), float(dist[i])
+            for _ in range(_ZOOM_ROUNDS):
+                t = np.linspace(a, b, 65)
+                d = self._distance(t)
+                k = int(np.argmin(d))
+                if d[k] <= best_d:
+                    best_t, best_d = float(t[k]), float(d[k])
+                a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+            self._closest = best_t
         return self._closest
 
 

@@ -1,0 +1,311 @@
+"""
+The node's parameters: declarations, descriptors, and the mapping to scenario keys.
+
+Model parameters carry the dotted name of the scenario key they override
+(``collision_zone.radius`` is ``collision_zone: {radius: ...}`` of DESIGN 3.1), so a
+parameters file reads like a scenario file. Their defaults are the values of the scenario
+file named by the ``scenario`` parameter (itself laid over config/default_scenario.yaml),
+so ``ros2 param get`` shows what the node really uses; values given with ``-p`` or
+``--params-file`` override them. Only scalar and fixed-size keys are parameters (3x3
+matrices as 9 numbers, row-major); lists of phases, waypoints and sightings are not.
+
+Uncertainty parameters belong to one diffusion model: ``diffusion`` to ``brownian``,
+``along_rate``/``cross_rate``/``cross_max``/``vertical_rate`` to ``paielli_erzberger``.
+Only the ones of the model selected by ``<vehicle>.uncertainty.model`` reach the scenario.
+
+The functions that build scenario dicts are pure (no rclpy) and unit-tested; only
+:func:`declare` and :func:`descriptor` touch rclpy types.
+"""
+
+import copy
+from dataclasses import dataclass
+import math
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+
+from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterType
+
+from .alerting import check_thresholds
+from .input_guard import GuardLimits
+
+DOUBLE, INTEGER, STRING, BOOL = 'double', 'integer', 'string', 'bool'
+VECTOR3, MATRIX3 = 'vector3', 'matrix3'   # double arrays of 3 and 9 (row-major 3x3)
+
+_ROS_TYPES = {DOUBLE: ParameterType.PARAMETER_DOUBLE,
+              INTEGER: ParameterType.PARAMETER_INTEGER,
+              STRING: ParameterType.PARAMETER_STRING,
+              BOOL: ParameterType.PARAMETER_BOOL,
+              VECTOR3: ParameterType.PARAMETER_DOUBLE_ARRAY,
+              MATRIX3: ParameterType.PARAMETER_DOUBLE_ARRAY}
+
+BROWNIAN, PAIELLI_ERZBERGER = 'brownian', 'paielli_erzberger'
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: name (= dotted scenario key for model parameters), type, limits."""
+
+    name: str
+    kind: str
+    description: str
+    low: Optional[float] = None
+    high: Optional[float] = None
+    default: Any = None            # node parameters; model parameters: only if unset
+    model: Optional[str] = None    # uncertainty parameters: the model they belong to
+    read_only: bool = False
+    constraints: str = ''
+
+
+def _uncertainty_specs(vehicle: str, what: str, diffusion: List[float]) -> List[Spec]:
+    p = f'{vehicle}.uncertainty'
+    return [
+        Spec(f'{p}.model', STRING, f'diffusion model of the {what} position error',
+             constraints=f'{BROWNIAN!r} or {PAIELLI_ERZBERGER!r}'),
+        Spec(f'{p}.diffusion', VECTOR3, f'{BROWNIAN}: diffusion q_a, q_c, q_v (m^2/s) along '
+             'track, cross track, vertical', default=diffusion, model=BROWNIAN,
+             constraints='3 numbers >= 0'),
+        Spec(f'{p}.along_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_a, along-track sigma growth '
+             '(m/s)', 0.0, 1e3, default=2.78, model=PAIELLI_ERZBERGER),
+        Spec(f'{p}.cross_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_c, cross-track sigma growth '
+             '(m per m flown)', 0.0, 10.0, default=0.003685, model=PAIELLI_ERZBERGER),
+        Spec(f'{p}.cross_max', DOUBLE, f'{PAIELLI_ERZBERGER}: cap of the cross-track sigma (m)',
+             0.0, 1e5, default=100.0, model=PAIELLI_ERZBERGER),
+        Spec(f'{p}.vertical_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_v, vertical sigma growth '
+             '(m/s)', 0.0, 1e3, default=2.99, model=PAIELLI_ERZBERGER),
+    ]
+
+
+#: Model parameters, overriding the scenario file's keys of the same dotted name.
+SCENARIO_SPECS: Tuple[Spec, ...] = (
+    Spec('time_step', DOUBLE, 'time between output samples (s)', 1e-3, 60.0),
+    Spec('horizon', DOUBLE, 'end of the assessment (s after liftoff); 0: end of the flight '
+         'plan', 0.0, 86400.0, constraints='0 or >= time_step'),
+    Spec('collision_zone.radius', DOUBLE, 'radius r of the collision cylinder (m)', 1e-3, 1e5),
+    Spec('collision_zone.height', DOUBLE, 'height h of the collision cylinder (m)', 1e-3, 1e5),
+    Spec('aircraft.start', VECTOR3, 'CA position at liftoff (m) for the phases of the default '
+         'flight plan', constraints='3 finite numbers'),
+    Spec('aircraft.initial_covariance', MATRIX3, 'CA position covariance at liftoff (m^2), '
+         '9 numbers row-major', constraints='symmetric, positive semi-definite'),
+    *_uncertainty_specs('aircraft', 'CA', [40.0, 40.0, 10.0]),
+    Spec('aircraft.dimensions.length', DOUBLE, 'CA length (m)', 0.0, 1e3),
+    Spec('aircraft.dimensions.wingspan', DOUBLE, 'CA wingspan (m)', 0.0, 1e3),
+    Spec('aircraft.dimensions.height', DOUBLE, 'CA height (m)', 0.0, 1e3),
+    Spec('drone.speed', DOUBLE, 'assumed intruder speed V, its maximum (m/s)', 1e-3, 1e3),
+    Spec('drone.max_climb_rate', DOUBLE, 'drone climb limit (m/s)', 0.0, 1e3),
+    Spec('drone.max_descent_rate', DOUBLE, 'drone descent limit (m/s)', 0.0, 1e3),
+    Spec('drone.dimensions.length', DOUBLE, 'drone length (m)', 0.0, 1e3),
+    Spec('drone.dimensions.width', DOUBLE, 'drone width (m)', 0.0, 1e3),
+    Spec('drone.dimensions.height', DOUBLE, 'drone height (m)', 0.0, 1e3),
+    *_uncertainty_specs('drone', 'drone', [4.0, 4.0, 1.0]),
+    Spec('drone.sighting_covariance', MATRIX3, 'covariance (m^2) of sightings that carry none '
+         '(PointStamped), 9 numbers row-major', constraints='symmetric, positive semi-definite'),
+    Spec('planning.epsilon', DOUBLE, 'convergence of the trajectory family: relative change '
+         'of the mean P(t) to its peak (paper Eq. 20)', 1e-12, 1.0),
+    Spec('planning.max_trajectories', INTEGER, 'largest number M of planned trajectories',
+         1, 100000),
+)
+
+#: Node parameters (not in the scenario file).
+NODE_SPECS: Tuple[Spec, ...] = (
+    Spec('scenario', STRING, 'scenario YAML file for every model setting (its sightings are '
+         "not replayed); '': config/default_scenario.yaml", default='', read_only=True),
+    Spec('frame_id', STRING, 'the frame of sightings, flight plans and outputs', default='map',
+         constraints='not empty'),
+    Spec('default_flight_plan', BOOL, "use the scenario's flight plan, lifting off at "
+         'liftoff_time, until a flight_plan message arrives', default=True),
+    Spec('liftoff_time', DOUBLE, 'ROS time (s) of liftoff for the default flight plan',
+         0.0, 1e10, default=0.0),
+    Spec('alert.on_threshold', DOUBLE, 'alert switches on when the peak probability reaches '
+         'this', 0.0, 1.0, default=0.01),
+    Spec('alert.off_threshold', DOUBLE, 'an active alert switches off when the peak falls '
+         'below this', 0.0, 1.0, default=0.005, constraints='<= alert.on_threshold'),
+    Spec('input.max_future', DOUBLE, 'refuse sightings stamped more than this ahead of the '
+         'node clock (s)', 0.0, 1e6, default=1.0),
+    Spec('input.stale_after', DOUBLE, 'refuse sightings older than this on arrival; '
+         'diagnostics warn when the latest is older (s)', 1e-3, 1e9, default=5.0),
+    Spec('input.max_abs_coordinate', DOUBLE, 'refuse positions with a coordinate larger in '
+         'magnitude (m)', 1.0, 1e9, default=1.0e5),
+    Spec('diagnostics_period', DOUBLE, 'period of /diagnostics between re-plans (s, node '
+         'clock)', 0.05, 3600.0, default=1.0, read_only=True),
+)
+
+ALL_SPECS: Tuple[Spec, ...] = SCENARIO_SPECS + NODE_SPECS
+SPECS_BY_NAME: Dict[str, Spec] = {s.name: s for s in ALL_SPECS}
+
+
+# --- pure mapping ----------------------------------------------------------------------------
+
+def _get(tree: Mapping[str, Any], dotted: str) -> Any:
+    node: Any = tree
+    for part in dotted.split('.'):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _set(tree: Dict[str, Any], dotted: str, value: Any) -> None:
+    parts = dotted.split('.')
+    node = tree
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            node[part] = {}
+        node = node[part]
+    node[parts[-1]] = value
+
+
+def _to_param(spec: Spec, value: Any) -> Any:
+    """Convert a scenario value to the parameter's (flat matrices, floats for doubles)."""
+    if value is None:
+        if spec.name == 'horizon':
+            return 0.0
+        return copy.deepcopy(spec.default)
+    if spec.kind == MATRIX3:
+        return [float(x) for row in value for x in row]
+    if spec.kind == VECTOR3:
+        return [float(x) for x in value]
+    if spec.kind == DOUBLE:
+        return float(value)
+    if spec.kind == INTEGER:
+        return int(value)
+    return value
+
+
+def _to_scenario(spec: Spec, value: Any) -> Any:
+    """Convert a parameter value to the scenario file's."""
+    if spec.kind == MATRIX3:
+        flat = [float(x) for x in value]
+        if len(flat) != 9:
+            return flat   # build_scenario names the key and says what is wrong
+        return [flat[0:3], flat[3:6], flat[6:9]]
+    if spec.kind == VECTOR3:
+        return [float(x) for x in value]
+    if spec.name == 'horizon' and value == 0.0:
+        return None
+    return value
+
+
+def parameter_defaults(scenario: Mapping[str, Any]) -> Dict[str, Any]:
+    """Return every parameter's default; the model ones from a merged scenario dict."""
+    values = {s.name: _to_param(s, _get(scenario, s.name)) for s in SCENARIO_SPECS}
+    values.update({s.name: copy.deepcopy(s.default) for s in NODE_SPECS})
+    return values
+
+
+def scenario_dict(base: Mapping[str, Any], values: Mapping[str, Any],
+                  waypoints: Optional[Sequence[Mapping[str, Any]]] = None) -> Dict[str, Any]:
+    """
+    Build the scenario dict the node evaluates: ``base`` with the parameters over it.
+
+    ``base`` is the merged scenario file (with its sightings removed); ``waypoints``, when a
+    flight plan arrived, replace the aircraft's phases. Nothing here is checked: pass the
+    result to ``core.load_scenario``, which names the key of any problem.
+    """
+    out = copy.deepcopy(dict(base))
+    for spec in SCENARIO_SPECS:
+        if spec.name not in values or spec.model is not None:
+            continue
+        if spec.name.endswith('.uncertainty.model'):
+            vehicle = spec.name.split('.')[0]
+            model = values[spec.name]
+            block: Dict[str, Any] = {'model': model}
+            for sub in SCENARIO_SPECS:
+                if sub.model == model and sub.name.startswith(vehicle + '.uncertainty.'):
+                    block[sub.name.rsplit('.', 1)[1]] = _to_scenario(sub, values[sub.name])
+            _set(out, f'{vehicle}.uncertainty', block)
+            continue
+        _set(out, spec.name, _to_scenario(spec, values[spec.name]))
+    if waypoints is not None:
+        aircraft = out.setdefault('aircraft', {})
+        aircraft.pop('phases', None)
+        aircraft['waypoints'] = [copy.deepcopy(dict(w)) for w in waypoints]
+    return out
+
+
+def without_sightings(scenario: Mapping[str, Any]) -> Dict[str, Any]:
+    """Return a scenario dict without its sightings (the node plans from live ones)."""
+    out = copy.deepcopy(dict(scenario))
+    drone = out.get('drone')
+    if isinstance(drone, dict):
+        drone['sightings'] = []
+    return out
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    """The node parameters in a checked, typed form."""
+
+    frame_id: str
+    default_flight_plan: bool
+    liftoff_ns: int
+    on_threshold: float
+    off_threshold: float
+    limits: GuardLimits
+    diagnostics_period: float
+
+
+def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
+    """Check the node parameters together: (settings, None) or (None, reason)."""
+    frame_id = str(values['frame_id'])
+    if not frame_id:
+        return None, 'frame_id: must not be empty'
+    on, off = float(values['alert.on_threshold']), float(values['alert.off_threshold'])
+    reason = check_thresholds(on, off)
+    if reason is not None:
+        return None, reason
+    for name in ('liftoff_time', 'input.max_future', 'input.stale_after',
+                 'input.max_abs_coordinate'):
+        if not math.isfinite(float(values[name])):
+            return None, f'{name}: must be finite (got {values[name]!r})'
+    limits = GuardLimits(frame_id=frame_id, max_future=float(values['input.max_future']),
+                         stale_after=float(values['input.stale_after']),
+                         max_abs_coordinate=float(values['input.max_abs_coordinate']))
+    return NodeSettings(frame_id=frame_id,
+                        default_flight_plan=bool(values['default_flight_plan']),
+                        liftoff_ns=int(round(float(values['liftoff_time']) * 1e9)),
+                        on_threshold=on, off_threshold=off, limits=limits,
+                        diagnostics_period=float(values['diagnostics_period'])), None
+
+
+# --- rclpy ---------------------------------------------------------------------------------
+
+def descriptor(spec: Spec) -> ParameterDescriptor:
+    """Build the ParameterDescriptor of a parameter: type, description, range, read-only."""
+    d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.kind],
+                            description=spec.description, read_only=spec.read_only)
+    constraints = []
+    if spec.low is not None and spec.kind == DOUBLE:
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                     to_value=float(spec.high), step=0.0)]
+        constraints.append(f'in [{spec.low:g}, {spec.high:g}]')
+    elif spec.low is not None and spec.kind == INTEGER:
+        d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high),
+                                        step=1)]
+        constraints.append(f'in [{int(spec.low)}, {int(spec.high)}]')
+    if spec.kind == MATRIX3:
+        constraints.append('9 numbers')
+    if spec.constraints:
+        constraints.append(spec.constraints)
+    if spec.model is not None:
+        constraints.append(f'used when the model is {spec.model!r}')
+    d.additional_constraints = '; '.join(constraints)
+    return d
+
+
+def declare(node: Any, scenario: Mapping[str, Any]) -> Dict[str, Any]:
+    """
+    Declare every parameter but ``scenario`` (declared first, to find the file).
+
+    Defaults come from the merged scenario dict; overrides from the command line or a
+    parameters file win. Returns the resulting values by name.
+    """
+    defaults = parameter_defaults(scenario)
+    values = {}
+    for spec in ALL_SPECS:
+        if spec.name == 'scenario':
+            continue
+        param = node.declare_parameter(spec.name, defaults[spec.name], descriptor(spec))
+        values[spec.name] = param.value
+    return values

@@ -1,0 +1,150 @@
+"""Parameter declarations and the mapping ROS parameters <-> scenario keys (no node)."""
+
+from drone_risk_ros import node_params
+from drone_risk_ros.core import load_scenario
+from drone_risk_ros.core import read_scenario_dict
+from drone_risk_ros.core import ScenarioError
+import numpy as np
+import pytest
+from rcl_interfaces.msg import ParameterType
+
+
+@pytest.fixture(scope='module')
+def merged():
+    return read_scenario_dict({})
+
+
+def test_every_spec_has_a_description_and_a_type():
+    names = [s.name for s in node_params.ALL_SPECS]
+    assert len(names) == len(set(names))
+    for spec in node_params.ALL_SPECS:
+        d = node_params.descriptor(spec)
+        assert d.description and d.name == spec.name
+        assert d.type != ParameterType.PARAMETER_NOT_SET
+
+
+def test_ranges_in_descriptors():
+    d = node_params.descriptor(node_params.SPECS_BY_NAME['collision_zone.radius'])
+    assert d.floating_point_range[0].from_value > 0.0
+    d = node_params.descriptor(node_params.SPECS_BY_NAME['planning.max_trajectories'])
+    assert d.integer_range[0].from_value == 1
+    assert node_params.descriptor(node_params.SPECS_BY_NAME['scenario']).read_only
+
+
+def test_model_parameters_mirror_scenario_keys(merged):
+    """Every model parameter names a scalar or fixed-size key of the default scenario."""
+    for spec in node_params.SCENARIO_SPECS:
+        node = merged
+        for part in spec.name.split('.')[:-1]:
+            node = node[part]
+        leaf = spec.name.split('.')[-1]
+        if spec.model is None and spec.name != 'horizon':
+            assert leaf in node, spec.name
+
+
+def test_defaults_are_the_scenario_values(merged):
+    values = node_params.parameter_defaults(merged)
+    assert values['collision_zone.radius'] == 500.0
+    assert values['drone.speed'] == 20.0
+    assert values['horizon'] == 0.0                         # null: end of the flight plan
+    assert values['planning.max_trajectories'] == 256
+    assert values['drone.sighting_covariance'] == [25.0, 0.0, 0.0, 0.0, 25.0, 0.0, 0.0, 0.0,
+                                                   9.0]
+    assert values['aircraft.uncertainty.model'] == 'paielli_erzberger'
+    assert values['aircraft.uncertainty.along_rate'] == 2.78
+    assert values['drone.uncertainty.diffusion'] == [4.0, 4.0, 1.0]
+    assert values['frame_id'] == 'map'
+    for spec in node_params.ALL_SPECS:   # the declared types
+        value = values[spec.name]
+        kind = {node_params.DOUBLE: float, node_params.INTEGER: int, node_params.STRING: str,
+                node_params.BOOL: bool, node_params.VECTOR3: list,
+                node_params.MATRIX3: list}[spec.kind]
+        assert type(value) is kind, spec.name
+
+
+def test_unchanged_parameters_give_the_scenario(merged):
+    base = node_params.without_sightings(merged)
+    data = node_params.scenario_dict(base, node_params.parameter_defaults(merged))
+    got, want = load_scenario(data), load_scenario(base)
+    assert got.horizon == want.horizon == 69.9
+    np.testing.assert_array_equal(got.drone.sighting_covariance, want.drone.sighting_covariance)
+    assert got.drone.sightings == ()
+
+
+def test_overrides_reach_the_scenario(merged):
+    base = node_params.without_sightings(merged)
+    values = node_params.parameter_defaults(merged)
+    values.update({'collision_zone.radius': 250.0, 'horizon': 40.0,
+                   'aircraft.initial_covariance': [4.0, 0, 0, 0, 4.0, 0, 0, 0, 1.0],
+                   'drone.uncertainty.model': 'paielli_erzberger',
+                   'planning.max_trajectories': 9})
+    data = node_params.scenario_dict(base, values)
+    assert data['drone']['uncertainty'] == {'model': 'paielli_erzberger', 'along_rate': 2.78,
+                                            'cross_rate': 0.003685, 'cross_max': 100.0,
+                                            'vertical_rate': 2.99}
+    assert data['aircraft']['initial_covariance'] == [[4.0, 0, 0], [0, 4.0, 0], [0, 0, 1.0]]
+    s = load_scenario(data)
+    assert (s.collision_zone.radius, s.horizon, s.planning.max_trajectories) == (250.0, 40.0, 9)
+    # The inactive model's parameters do not reach the scenario.
+    values['aircraft.uncertainty.model'] = 'brownian'
+    assert node_params.scenario_dict(base, values)['aircraft']['uncertainty'] == {
+        'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}
+
+
+def test_waypoints_replace_phases(merged):
+    base = node_params.without_sightings(merged)
+    wps = [{'t': 0.0, 'position': [0.0, 0.0, 0.0]}, {'t': 10.0, 'position': [600.0, 0, 50.0]}]
+    data = node_params.scenario_dict(base, node_params.parameter_defaults(merged), wps)
+    assert 'phases' not in data['aircraft']
+    s = load_scenario(data)
+    assert s.horizon == 10.0
+    np.testing.assert_array_equal(s.aircraft.flight_plan.position(5.0), [300.0, 0.0, 25.0])
+
+
+@pytest.mark.parametrize('name, value, fragment', [
+    ('collision_zone.radius', -1.0, 'collision_zone.radius'),
+    ('aircraft.initial_covariance', [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0],
+     'aircraft.initial_covariance'),
+    ('aircraft.initial_covariance', [1.0, 2.0], 'aircraft.initial_covariance'),
+    ('drone.uncertainty.model', 'nope', 'drone.uncertainty.model'),
+    ('horizon', 0.05, 'time_step'),
+])
+def test_bad_values_are_named_by_the_core(merged, name, value, fragment):
+    values = node_params.parameter_defaults(merged)
+    values[name] = value
+    with pytest.raises(ScenarioError, match=fragment.replace('.', r'\.')):
+        load_scenario(node_params.scenario_dict(node_params.without_sightings(merged), values))
+
+
+def test_node_settings(merged):
+    values = node_params.parameter_defaults(merged)
+    settings, reason = node_params.node_settings(values)
+    assert reason is None and settings.frame_id == 'map' and settings.default_flight_plan
+    assert settings.limits.max_abs_coordinate == 1e5 and settings.liftoff_ns == 0
+    values.update({'liftoff_time': 1767225600.0, 'frame_id': 'airport'})
+    settings, _ = node_params.node_settings(values)
+    assert settings.liftoff_ns == 1767225600 * 10 ** 9 and settings.limits.frame_id == 'airport'
+    for change, fragment in [({'frame_id': ''}, 'frame_id'),
+                             ({'alert.off_threshold': 0.5}, 'alert.off_threshold')]:
+        bad = dict(values, **change)
+        settings, reason = node_params.node_settings(bad)
+        assert settings is None and fragment in reason
+
+
+def test_packaged_params_file_declares_known_parameters():
+    import yaml
+    from drone_risk_ros import paths
+    data = yaml.safe_load(paths.config_file('drone_risk_node.yaml').read_text())
+    params = data['/**/drone_risk']['ros__parameters']
+
+    def flatten(tree, prefix=''):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from flatten(value, f'{prefix}{key}.')
+            else:
+                yield f'{prefix}{key}', value
+    defaults = node_params.parameter_defaults(read_scenario_dict({}))
+    for name, value in flatten(params):
+        assert name in node_params.SPECS_BY_NAME, name
+        assert type(value) is type(defaults[name]), name   # strictly typed: 500.0, not 500
+        assert value == defaults[name], name                # the file documents the defaults

@@ -1,0 +1,172 @@
+"""Messages <-> core types (pure functions)."""
+
+import math
+
+from builtin_interfaces.msg import Time
+from drone_risk_ros import ros_convert
+from drone_risk_ros.core import load_scenario
+from drone_risk_ros.core import Sighting
+from nav_msgs.msg import Path
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import Marker
+
+NS = 1_000_000_000
+
+
+@pytest.mark.parametrize('ns', [0, 1, NS - 1, NS, 1_767_225_622_500_000_000])
+def test_stamp_round_trip(ns):
+    stamp = ros_convert.ns_to_stamp(ns)
+    assert 0 <= stamp.nanosec < NS
+    assert ros_convert.stamp_to_ns(stamp) == ns
+
+
+def test_time_since_liftoff_is_exact():
+    liftoff = 1_767_225_600 * NS
+    assert ros_convert.seconds_since(liftoff + 22_500_000_000, liftoff) == 22.5
+    assert ros_convert.seconds_since(liftoff - 1_500_000_000, liftoff) == -1.5
+    assert ros_convert.seconds_to_ns(1_767_225_600.0) == liftoff
+    assert ros_convert.stamp_to_ns(Time(sec=3, nanosec=250_000_000)) == 3_250_000_000
+
+
+def test_point_stamped_fields():
+    msg = ros_convert.point_stamped_msg('map', 5 * NS + 7, (1.0, -2.0, 3.5))
+    frame, stamp, position, cov = ros_convert.point_stamped_fields(msg)
+    assert (frame, stamp, cov) == ('map', 5 * NS + 7, None)
+    np.testing.assert_array_equal(position, [1.0, -2.0, 3.5])
+
+
+def test_pose_with_covariance_fields():
+    cov = np.array([[25.0, 1.0, 0.0], [1.0, 16.0, 0.0], [0.0, 0.0, 9.0]])
+    msg = ros_convert.pose_with_covariance_msg('map', NS, (4.0, 5.0, 6.0), cov)
+    # The 6x6 pose covariance holds the position block top-left, row-major.
+    assert msg.pose.covariance[0] == 25.0 and msg.pose.covariance[1] == 1.0
+    assert msg.pose.covariance[6 + 1] == 16.0 and msg.pose.covariance[14] == 9.0
+    frame, stamp, position, got = ros_convert.pose_with_covariance_fields(msg)
+    assert (frame, stamp) == ('map', NS)
+    np.testing.assert_array_equal(position, [4.0, 5.0, 6.0])
+    np.testing.assert_array_equal(got, cov)
+
+
+def test_pose_with_unknown_covariance():
+    msg = ros_convert.pose_with_covariance_msg('map', NS, (4.0, 5.0, 6.0), None)
+    assert msg.pose.covariance[0] == -1.0
+    assert ros_convert.pose_with_covariance_fields(msg)[3] is None
+
+
+def test_make_sighting_uses_default_covariance_when_none():
+    default = load_scenario({}).drone.sighting_covariance
+    s = ros_convert.make_sighting(2.5, [1.0, 2.0, 3.0], None, default)
+    assert isinstance(s, Sighting) and s.t == 2.5
+    np.testing.assert_array_equal(s.covariance, default)
+    own = np.diag([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(
+        ros_convert.make_sighting(2.5, [1.0, 2.0, 3.0], own, default).covariance, own)
+
+
+def test_sighting_dict_is_the_scenario_format():
+    assert ros_convert.sighting_dict(1.0, np.array([1, 2, 3])) == {
+        't': 1.0, 'position': [1.0, 2.0, 3.0]}
+    entry = ros_convert.sighting_dict(1.0, [1, 2, 3], np.eye(3))
+    assert entry['covariance'] == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def test_path_round_trip_and_waypoints():
+    liftoff = 1_767_225_600 * NS
+    stamps = [liftoff + k * NS // 2 for k in range(4)]
+    positions = np.arange(12.0).reshape(4, 3)
+    velocities = np.array([[1.0, 1.0, 0.0]] * 4)
+    msg = ros_convert.path_msg('map', stamps, positions, velocities)
+    msg = deserialize_message(serialize_message(msg), Path)
+    frame, frames, got_stamps, got_positions = ros_convert.path_fields(msg)
+    assert frame == 'map' and frames == ['map'] * 4 and got_stamps == stamps
+    np.testing.assert_array_equal(got_positions, positions)
+    assert ros_convert.stamp_to_ns(msg.header.stamp) == liftoff
+    lift, waypoints = ros_convert.waypoints_from_path(got_stamps, got_positions)
+    assert lift == liftoff
+    assert [w['t'] for w in waypoints] == [0.0, 0.5, 1.0, 1.5]
+    assert waypoints[2]['position'] == [6.0, 7.0, 8.0]
+    # A waypoint plan loads in the core exactly as a scenario file would give it.
+    plan = load_scenario({'aircraft': {'waypoints': waypoints}}).aircraft.flight_plan
+    np.testing.assert_array_equal(plan.position(1.0), [6.0, 7.0, 8.0])
+
+
+def test_empty_path_fields():
+    frame, frames, stamps, positions = ros_convert.path_fields(Path())
+    assert stamps == [] and positions.shape == (0, 3)
+
+
+@pytest.mark.parametrize('velocity, forward', [
+    ((1.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+    ((0.0, 2.0, 0.0), (0.0, 1.0, 0.0)),
+    ((1.0, 1.0, math.sqrt(2.0)), (0.5, 0.5, math.sqrt(0.5))),
+    ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+])
+def test_heading_quaternion_points_x_along_velocity(velocity, forward):
+    q = ros_convert.heading_quaternion(velocity)
+    w, x, y, z = q.w, q.x, q.y, q.z
+    # First column of the rotation matrix: the body x axis in the world frame.
+    axis = (1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y))
+    np.testing.assert_allclose(axis, forward, atol=1e-12)
+    assert w * w + x * x + y * y + z * z == pytest.approx(1.0)
+
+
+def test_series_layout():
+    t = np.array([22.5, 22.6, 22.7])
+    p = np.array([0.0, 1e-3, 0.5])
+    msg = ros_convert.series_msg(t, p)
+    dims = msg.layout.dim
+    assert [(d.label, d.size, d.stride) for d in dims] == [('series', 2, 6), ('sample', 3, 3)]
+    assert msg.layout.data_offset == 0
+    assert list(msg.data) == [22.5, 22.6, 22.7, 0.0, 1e-3, 0.5]
+    msg = deserialize_message(serialize_message(msg), Float64MultiArray)
+    got_t, got_p = ros_convert.series_from_msg(msg)
+    np.testing.assert_array_equal(got_t, t)
+    np.testing.assert_array_equal(got_p, p)
+
+
+def test_series_mismatch_and_bad_layout():
+    with pytest.raises(ValueError):
+        ros_convert.series_msg(np.zeros(3), np.zeros(2))
+    with pytest.raises(ValueError):
+        ros_convert.series_from_msg(Float64MultiArray())
+    msg = ros_convert.series_msg(np.zeros(3), np.zeros(3))
+    msg.data = msg.data[:4]
+    with pytest.raises(ValueError):
+        ros_convert.series_from_msg(msg)
+
+
+def test_diagnostic_array():
+    msg = ros_convert.diagnostic_array(3 * NS, 'drone_risk: collision risk', '/drone_risk',
+                                       ros_convert.LEVEL_WARN, 'hello',
+                                       {'peak': 0.25, 'mode': 'envelope', 'n': 3,
+                                        'angles': [1.5, -2.0], 'none': math.nan,
+                                        'flag': True})
+    assert ros_convert.diagnostic_level(msg) == 1
+    assert msg.status[0].level == b'\x01'
+    assert ros_convert.diagnostic_values(msg) == {
+        'peak': '0.25', 'mode': 'envelope', 'n': '3', 'angles': '[1.5, -2.0]', 'none': 'nan',
+        'flag': 'True'}
+    assert ros_convert.stamp_to_ns(msg.header.stamp) == 3 * NS
+
+
+def test_markers():
+    msg = ros_convert.markers_msg(NS, 'map', (1.0, 2.0, 3.0),
+                                  [((1.0, 2.0, 3.0), (4.0, 5.0, 6.0))] * 2,
+                                  np.zeros((10, 3)), (7.0, 8.0, 9.0), 500.0, 300.0, True)
+    markers = msg.markers
+    assert markers[0].action == Marker.DELETEALL
+    by_ns = {m.ns: m for m in markers[1:]}
+    assert set(by_ns) == {'sighting', 'drone_courses', 'aircraft_path', 'collision_zone'}
+    assert len(by_ns['drone_courses'].points) == 4
+    zone = by_ns['collision_zone']
+    assert zone.type == Marker.CYLINDER
+    assert (zone.scale.x, zone.scale.y, zone.scale.z) == (1000.0, 1000.0, 300.0)
+    assert (zone.pose.position.x, zone.pose.position.z) == (7.0, 9.0)
+    assert all(m.header.frame_id == 'map' for m in markers[1:])
+    no_zone = ros_convert.markers_msg(NS, 'map', (0, 0, 0), [], np.zeros((1, 3)), None, 1.0,
+                                      1.0, False)
+    assert [m.ns for m in no_zone.markers[1:]] == ['sighting']

@@ -3,7 +3,7 @@
 #   make test    lint, then the whole pytest suite (what CI runs, through .ci/run)
 #   make demo    start the node and replay recorded sightings through it
 #   make lint    ament_flake8 + ament_pep257 + package.xml validation
-#   make bench   run the benchmarks in bench/*.py
+#   make bench   run the benchmarks bench/bench_*.py
 #   make venv    only set up the virtual environment
 #
 # Every target sets up what it needs itself on a fresh machine: a venv in $(VENV) with the
@@ -96,7 +96,7 @@ demo: $(STAMP)
 		"$(VPY)" -m drone_risk_ros.demo $(DEMO_ARGS)
 
 bench: $(STAMP)
-	@shopt -s nullglob; files=(bench/*.py); \
+	@shopt -s nullglob; files=(bench/bench_*.py); \
 	if [ $${#files[@]} -eq 0 ]; then echo "no benchmarks in bench/" >&2; exit 1; fi; \
 	for f in "$${files[@]}"; do \
 		echo "== $$f"; MPLBACKEND=Agg "$(VPY)" "$$f"; \

@@ -14,37 +14,20 @@ Benchmark: one full ``assess`` of the default scenario and the Monte-Carlo check
 
 import argparse
 import cProfile
-import datetime
-import os
 from pathlib import Path
-import platform
 import pstats
-import re
 import resource
-import subprocess
 import sys
 import time
 
 from drone_risk_ros.core import assess, load_scenario
 from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
-import scipy
+
+from bench_report import machine, replace_section  # noqa: I100 - bench/ is on sys.path
 
 SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)
-
-
-def machine() -> dict:
-    """CPU model, cores, versions and date."""
-    try:
-        lscpu = subprocess.run(['lscpu'], capture_output=True, text=True, check=False).stdout
-        model = re.search(r'Model name:\s*(.+)', lscpu).group(1).strip()
-    except (OSError, AttributeError):
-        model = platform.processor() or 'unknown'
-    return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
-            'numpy': np.__version__, 'scipy': scipy.__version__,
-            'date': datetime.datetime.now().astimezone().strftime('%Y-%m-%d %H:%M %Z'),
-            'load': ' '.join(f'{x:.2f}' for x in os.getloadavg())}
 
 
 def time_assess(scenario, runs: int) -> tuple[np.ndarray, np.ndarray]:
@@ -167,20 +150,9 @@ def main(argv=None) -> int:
     text = '\n'.join(lines) + '\n'
     print(text)
     if args.record:
-        record(args.record, text)
+        replace_section(args.record, SECTION, text)
         print(f'recorded in {args.record}', file=sys.stderr)
     return 0
-
-
-def record(path: Path, section: str) -> None:
-    """Replace (or append) this benchmark's section of ``path``, leaving the others."""
-    old = path.read_text(encoding='utf-8') if path.exists() else '# Benchmarks\n'
-    pattern = re.compile(rf'^{re.escape(SECTION)}\n.*?(?=^## |\Z)', re.S | re.M)
-    if pattern.search(old):
-        new = pattern.sub(lambda _: section + '\n', old, count=1)
-    else:
-        new = old.rstrip('\n') + '\n\n' + section
-    path.write_text(new.rstrip('\n') + '\n', encoding='utf-8')
 
 
 if __name__ == '__main__':

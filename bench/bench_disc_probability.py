@@ -17,44 +17,22 @@ On an encounter-like set (sigma 5-300 m on each principal axis, any orientation,
 """
 
 import argparse
-import datetime
-import os
 from pathlib import Path
-import platform
-import re
-import subprocess
 import sys
 import time
 
 from drone_risk_ros.core.disc_probability import disc_probability
 import numpy as np
-import scipy
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / 'test'))
+from bench_report import machine, replace_section  # noqa: E402, I100
 from simpson_baseline import simpson_disc_probability  # noqa: E402, I100
 from test_disc_probability import reference  # noqa: E402, I100
 
 SECTION = '## P_H (disc probability)'
 SIMPSON_W = tuple(2 ** k for k in range(2, 15))
-
-
-def machine() -> dict:
-    """CPU model, cores, versions, date and load."""
-    try:
-        lscpu = subprocess.run(['lscpu'], capture_output=True, text=True, check=False).stdout
-        model = re.search(r'Model name:\s*(.+)', lscpu).group(1).strip()
-    except (OSError, AttributeError):
-        lscpu, model = '', platform.processor() or 'unknown'
-    keys = ('Architecture', 'CPU(s)', 'Model name', 'CPU family', 'Model:', 'Thread(s)',
-            'Hypervisor', 'L1d', 'L2', 'L3')
-    excerpt = [' '.join(line.split()) for line in lscpu.splitlines() if line.startswith(keys)]
-    return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
-            'lscpu': excerpt,
-            'numpy': np.__version__, 'scipy': scipy.__version__,
-            'date': datetime.datetime.now().astimezone().strftime('%Y-%m-%d %H:%M %Z'),
-            'load': ' '.join(f'{x:.2f}' for x in os.getloadavg())}
 
 
 def encounter_set(n: int, seed: int = 1):
@@ -227,19 +205,8 @@ def main(argv=None) -> int:
     text = '\n'.join(lines)
     print(text)
     if args.record:
-        record(args.record, text)
+        replace_section(args.record, SECTION, text)
     return 0
-
-
-def record(path: Path, section: str) -> None:
-    """Replace (or append) this benchmark's section of ``path``, leaving the others."""
-    old = path.read_text(encoding='utf-8') if path.exists() else '# Benchmarks\n'
-    pattern = re.compile(rf'^{re.escape(SECTION)}\n.*?(?=^## |\Z)', re.S | re.M)
-    if pattern.search(old):
-        new = pattern.sub(lambda _: section + '\n', old, count=1)
-    else:
-        new = old.rstrip('\n') + '\n\n' + section
-    path.write_text(new.rstrip('\n') + '\n', encoding='utf-8')
 
 
 if __name__ == '__main__':

@@ -22,7 +22,6 @@ import argparse
 import dataclasses
 import os
 from pathlib import Path
-import platform
 import re
 import subprocess
 import sys
@@ -46,6 +45,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray
+
+from bench_report import machine, replace_section  # noqa: I100 - bench/ is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 NS = 1_000_000_000
@@ -235,22 +236,6 @@ def measure_memory(probe: Probe, pid: int, seconds: float, rate_hz: float = 10.0
     return samples
 
 
-def machine() -> str:
-    """Describe the machine this runs on in one line."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path('/proc/cpuinfo').read_text().splitlines():
-            if line.startswith('model name'):
-                cpu = line.split(':', 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = ', '.join(f'{x:.1f}' for x in os.getloadavg())
-    return (f'{cpu}, {os.cpu_count()} logical CPUs (shared; load average {load} at start), '
-            f'Linux {platform.release()}, Python {platform.python_version()}, '
-            f'rclpy (Jazzy wheels) with rmw_fastrtps_cpp')
-
-
 def report(results: List[LatencyResult], memory: List[Tuple[float, float, int]],
            machine_line: str) -> str:
     """Format the markdown section."""
@@ -291,17 +276,6 @@ def report(results: List[LatencyResult], memory: List[Tuple[float, float, int]],
     return '\n'.join(lines)
 
 
-def update_docs(section: str, path: Path) -> None:
-    """Replace (or append) the '## Node latency' section of docs/benchmarks.md."""
-    text = path.read_text() if path.exists() else '# Benchmarks\n'
-    pattern = re.compile(rf'^{re.escape(SECTION)}\n.*?(?=^## |\Z)', re.S | re.M)
-    if pattern.search(text):
-        text = pattern.sub(section.rstrip('\n') + '\n\n', text, count=1)
-    else:
-        text = text.rstrip('\n') + '\n\n' + section
-    path.write_text(text.rstrip('\n') + '\n')
-
-
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the benchmark and print (or write) the markdown section."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -313,7 +287,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                         help='write the section into docs/benchmarks.md')
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
     args = parser.parse_args(argv)
-    machine_line = machine()
+    info = machine()
+    machine_line = (f'{info["cpu"]}, {info["cores"]} logical CPUs (shared; load average '
+                    f'{info["load"]} at start), Linux {info["linux"]}, Python '
+                    f'{info["python"]}, rclpy (Jazzy wheels) with rmw_fastrtps_cpp')
     liftoff_s = float(int(time.time()) - 5)
     probe = Probe(args.domain)
     node = start_node(args.domain, liftoff_s)
@@ -334,7 +311,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     section = report(results, memory, machine_line)
     print(section)
     if args.update_docs:
-        update_docs(section, ROOT / 'docs' / 'benchmarks.md')
+        replace_section(ROOT / 'docs' / 'benchmarks.md', SECTION, section)
     return 0
 
 

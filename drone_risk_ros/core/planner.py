@@ -231,30 +231,34 @@ def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
 
 def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, speed: float,
                      tol: np.ndarray, horizon: float) -> np.ndarray:
-    """Earliest root of |X_CA(t) - x_d| = speed (t - t_s) + L in (t0, horizon], or nan."""
+    """
+    Earliest root of |X_CA(t) - x_d| = speed (t - t_s) + L in (t0, horizon], or nan.
+
+    One quartic per (CA segment, tolerance), all solved in one batch: a waypoint plan has
+    one segment per waypoint, so no Python loop over segments.
+    """
     traj = plan.trajectory
     ends = np.append(traj.start_times[1:], np.inf)
-    best = np.full(tol.shape, np.nan)
-    for k in range(traj.segment_count):   # a handful of phases; vectorised over L
-        lo = max(t0, traj.start_times[k])
-        hi = min(ends[k], horizon)
-        if hi <= lo:
-            continue
-        d0 = traj.positions[k] - x_d
-        v0, a = traj.velocities[k], traj.accelerations[k]
-        c = speed * (traj.start_times[k] - t_s) + tol     # (M,)
-        coeffs = np.empty(tol.shape + (5,))
-        coeffs[:, 0] = a @ a / 4.0
-        coeffs[:, 1] = v0 @ a
-        coeffs[:, 2] = v0 @ v0 + d0 @ a - speed ** 2
-        coeffs[:, 3] = 2.0 * (d0 @ v0) - 2.0 * speed * c
-        coeffs[:, 4] = d0 @ d0 - c ** 2
-        roots = _real_roots(coeffs) + traj.start_times[k]     # (M, 4) absolute, nan if none
-        roots = np.where((roots > lo) & (roots <= hi), roots, np.nan)
-        first = np.nanmin(np.where(np.isnan(roots), np.inf, roots), axis=1)
-        first = np.where(np.isfinite(first), first, np.nan)
-        best = np.where(np.isnan(best), first, best)
-    return best
+    lo = np.maximum(t0, traj.start_times)
+    hi = np.minimum(ends, horizon)
+    live = hi > lo
+    if not np.any(live):
+        return np.full(tol.shape, np.nan)
+    start = traj.start_times[live]
+    d0 = traj.positions[live] - x_d                             # (K, 3)
+    v0, a = traj.velocities[live], traj.accelerations[live]
+    c = speed * (start - t_s)[:, None] + tol[None, :]           # (K, M)
+    coeffs = np.empty(c.shape + (5,))
+    coeffs[..., 0] = (np.einsum('ki,ki->k', a, a) / 4.0)[:, None]
+    coeffs[..., 1] = np.einsum('ki,ki->k', v0, a)[:, None]
+    coeffs[..., 2] = (np.einsum('ki,ki->k', v0, v0) + np.einsum('ki,ki->k', d0, a)
+                      - speed ** 2)[:, None]
+    coeffs[..., 3] = 2.0 * np.einsum('ki,ki->k', d0, v0)[:, None] - 2.0 * speed * c
+    coeffs[..., 4] = np.einsum('ki,ki->k', d0, d0)[:, None] - c ** 2
+    roots = _real_roots(coeffs.reshape(-1, 5)).reshape(c.shape + (4,)) + start[:, None, None]
+    inside = (roots > lo[live][:, None, None]) & (roots <= hi[live][:, None, None])
+    first = np.min(np.where(inside, roots, np.inf), axis=(0, 2))   # earliest over segments
+    return np.where(np.isfinite(first), first, np.nan)
 
 
 def _real_roots(coeffs: np.ndarray) -> np.ndarray:

@@ -1,0 +1,49 @@
+"""
+What the benchmarks share: the machine they ran on, and their section of docs/benchmarks.md.
+
+Not a benchmark itself (``make bench`` runs it and it only prints the machine).
+"""
+
+import datetime
+import os
+from pathlib import Path
+import platform
+import re
+import subprocess
+
+import numpy as np
+import scipy
+
+_LSCPU_KEYS = ('Architecture', 'CPU(s)', 'Model name', 'CPU family', 'Model:', 'Thread(s)',
+               'Hypervisor', 'L1d', 'L2', 'L3')
+
+
+def machine() -> dict:
+    """Return CPU model, cores, an lscpu excerpt, versions, date and load average."""
+    try:
+        lscpu = subprocess.run(['lscpu'], capture_output=True, text=True, check=False).stdout
+        model = re.search(r'Model name:\s*(.+)', lscpu).group(1).strip()
+    except (OSError, AttributeError):
+        lscpu, model = '', platform.processor() or 'unknown'
+    excerpt = [' '.join(line.split()) for line in lscpu.splitlines()
+               if line.startswith(_LSCPU_KEYS)]
+    return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
+            'lscpu': excerpt, 'numpy': np.__version__, 'scipy': scipy.__version__,
+            'linux': platform.release(),
+            'date': datetime.datetime.now().astimezone().strftime('%Y-%m-%d %H:%M %Z'),
+            'load': ' '.join(f'{x:.2f}' for x in os.getloadavg())}
+
+
+def replace_section(path: Path, heading: str, section: str) -> None:
+    """Replace (or append) the ``heading`` section of the markdown file, leaving the others."""
+    old = path.read_text(encoding='utf-8') if path.exists() else '# Benchmarks\n'
+    pattern = re.compile(rf'^{re.escape(heading)}\n.*?(?=^## |\Z)', re.S | re.M)
+    if pattern.search(old):
+        new = pattern.sub(lambda _: section.rstrip('\n') + '\n\n', old, count=1)
+    else:
+        new = old.rstrip('\n') + '\n\n' + section
+    path.write_text(new.rstrip('\n') + '\n', encoding='utf-8')
+
+
+if __name__ == '__main__':
+    print(machine())

@@ -11,7 +11,7 @@ Where that course needs more climb or descent than the drone has, the *envelope*
 intercept is planned instead: the set the drone can reach in ``tau`` seconds with
 horizontal speed up to ``V`` and vertical speed within its limits is a vertical cylinder,
 and the earliest time at which the CA comes within ``L`` of it is bracketed on a fine grid
-and bisected.  A dip of the distance below ``L`` that lasts less than one grid step can
+and refined by regula falsi (Illinois) to 1e-12 s.  A dip of the distance below ``L`` that lasts less than one grid step can
 be missed only if it is shallower than ``lipschitz * step / 2`` (about a metre with the
 defaults); the course is then classed ``closest_approach`` with a miss distance below
 that.  Where no intercept exists before the horizon, the course of closest approach is
@@ -36,7 +36,7 @@ GIVEN = 'given'
 
 _GRID_POINTS = 4097
 _ZOOM_ROUNDS = 5
-_BISECTIONS = 48   # halvings of a grid step of ~0.02 s: below 1e-15 s
+_MAX_ITERATIONS = 48   # regula falsi steps; it stops far earlier, at 1e-12 s or 1e-9 m
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,7 @@ class CoursePlanner:
         fb = self._distance(b) - tol          # <= 0: inside
         true_fb = fb
         last = np.zeros(tol.shape, dtype=int)   # +1: b moved last, -1: a moved last
-        for _ in range(_BISECTIONS):
+        for _ in range(_MAX_ITERATIONS):
             done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
             if np.all(done):
                 break

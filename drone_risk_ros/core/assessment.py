@@ -149,7 +149,8 @@ def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
     """
     Nested tolerance grids over [0, r_min]: 2, 3, 5, 9, ... points, capped at the maximum.
 
-    Each level adds the midpoints of the previous one, so no course is planned twice.
+    Each level adds the midpoints of the previous one: a coarser level is a subset of the
+    finer ones, so growing M never evaluates a course twice.
     """
     if max_trajectories == 1 or r_min == 0:
         return [np.zeros(1)]

@@ -296,7 +296,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         'method': 'analytic', 'samples': None, 'mean_abs_error': None, 'max_abs_error': None,
         'seconds': seconds, 'max_sigma': None, 'max_z': None}]
     for n in args.samples:
-        result = monte_carlo(scenario, n, args.seed)
+        # The planning is shared: each MC run samples the courses of this assessment.
+        result = monte_carlo(scenario, n, args.seed, assessment=assessment)
         rows.append(comparison_row(assessment.t, assessment.probability, result))
     report = {'scenario': args.scenario, 'seed': args.seed, 'times': len(assessment.t),
               'peak': assessment.peak, 'rows': rows}

@@ -266,8 +266,11 @@ def test_validate_arithmetic(coarse_path: Path, monkeypatch: pytest.MonkeyPatch,
     p = analytic.probability
     calls = []
 
-    def fake_monte_carlo(scenario: Any, samples: int, seed: int = 0) -> SimpleNamespace:
+    def fake_monte_carlo(scenario: Any, samples: int, seed: int = 0,
+                         assessment: Any = None) -> SimpleNamespace:
         calls.append((samples, seed))
+        # validate shares its planning with the MC: the same series is handed over.
+        np.testing.assert_array_equal(assessment.probability, p)
         error = np.where(np.arange(len(p)) % 2, 1.0, -1.0) * 10.0 / samples
         mc = np.clip(p + error, 0.0, 1.0)
         return SimpleNamespace(t=analytic.t.copy(), probability=mc,

@@ -6,6 +6,7 @@ The node, the command line and the tests all go through these functions.
 
 from .assessment import assess, assess_sighting, Assessment, output_times, Update
 from .flight_plan import FlightPlan, Phase
+from .monte_carlo import monte_carlo, MonteCarloResult
 from .scenario import (
     build_scenario, CollisionZone, KnownTrajectory, load_scenario, read_scenario_dict,
     Scenario, ScenarioError, Sighting,
@@ -13,6 +14,7 @@ from .scenario import (
 
 __all__ = [
     'assess', 'assess_sighting', 'Assessment', 'build_scenario', 'CollisionZone',
-    'FlightPlan', 'KnownTrajectory', 'load_scenario', 'output_times', 'Phase',
-    'read_scenario_dict', 'Scenario', 'ScenarioError', 'Sighting', 'Update',
+    'FlightPlan', 'KnownTrajectory', 'load_scenario', 'monte_carlo', 'MonteCarloResult',
+    'output_times', 'Phase', 'read_scenario_dict', 'Scenario', 'ScenarioError', 'Sighting',
+    'Update',
 ]

@@ -78,11 +78,12 @@ radius 0 gives P = 0.
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import ndtr
+from scipy.special import erfc, ndtr
 
 __all__ = ['disc_probability']
 
 _SQRT_2PI = np.sqrt(2.0 * np.pi)
+_SQRT1_2 = np.sqrt(0.5)
 _PRUNE = 9.0          # sigmas beyond which 0 or 1 is returned (error < 1e-17)
 _HUGE_SIGMA = 1e-17   # r / s1 below which 0 is returned (P <= 0.8 r / s1)
 _WINDOW = 8.0         # half width of the outer window and of the inner transition zone
@@ -520,12 +521,14 @@ def _panel_sums(mid, half, par, kind, gl_x, gl_w):
             hmm[rows] = np.where(np.abs(d0r) + np.abs(tq) < hpm * hpm, (d0r - tq) / hpm,
                                  hmm[rows])
     # F = Phi(a) - Phi(b), or 1 - F = Phi(-a) + Phi(b) in complement mode, with
-    # a = (h - m1)/s1, b = -(h + m1)/s1 (kind 2 only).
-    hmm *= inv_s1
-    val = ndtr(hmm)
+    # a = (h - m1)/s1, b = -(h + m1)/s1 (kind 2 only).  Phi(x) = erfc(-x / sqrt 2) / 2,
+    # evaluated in place with the 1/2 taken out of the sum: erfc is what ndtr calls
+    # (same accuracy), but the direct in-place call is ~11 % faster on the whole P_H.
+    hmm *= inv_s1 * -_SQRT1_2
+    val = erfc(hmm, out=hmm)
     if kind == 2:
         hb = h + m1
-        hb *= -np.abs(inv_s1)
-        val -= np.sign(inv_s1) * ndtr(hb)
+        hb *= np.abs(inv_s1) * _SQRT1_2
+        val -= np.sign(inv_s1) * erfc(hb, out=hb)
     dens *= val
-    return (dens @ gl_w) * half
+    return (dens @ gl_w) * (0.5 * half)

@@ -19,7 +19,7 @@ from .diffusion import noise_covariance, straight_leg_covariance
 from .planner import CoursePlanner, Courses, DronePerformance, GIVEN
 from .probability import collision_probability
 from .scenario import Scenario, Sighting
-from .trajectory import piecewise_velocity, PiecewiseTrajectory
+from .trajectory import PiecewiseTrajectory
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +46,7 @@ class Update:
     def collision_angle_deg(self) -> tuple[float, float] | None:
         """Range [lo, hi] of the collision angle over the courses (None for a given path)."""
         a = self.courses.angles_deg[np.isfinite(self.courses.angles_deg)]
-        if self.mode == GIVEN or not a.size:
+        if not a.size:      # a given path has no angle (nan), nor has a zero-speed course
             return None
         return float(np.min(a)), float(np.max(a))
 
@@ -65,7 +65,7 @@ class Update:
                 'tolerance': _opt(c.tolerances[i]),
                 'velocity': c.velocities[i].tolist(),
                 'collision_time': _opt(c.collision_times[i]),
-                'collision_angle_deg': None if c.modes[i] == GIVEN else _opt(c.angles_deg[i]),
+                'collision_angle_deg': _opt(c.angles_deg[i]),
                 'mode': c.modes[i],
                 'target_time': _opt(c.target_times[i]),
                 'miss_distance': _opt(c.miss_distances[i]),
@@ -137,8 +137,7 @@ def assess_sighting(scenario: Scenario, sighting: Sighting,
     encounter = _Encounter(scenario, sighting, np.asarray(times, dtype=float))
     drone = scenario.drone
     if drone.trajectory is not None:
-        path = piecewise_velocity(sighting.t, sighting.position, drone.trajectory.times,
-                                  drone.trajectory.velocities)
+        path = drone.trajectory.path_from(sighting)
         return Update(sighting, _given_courses(path, sighting), encounter.times,
                       encounter.given_probability(path))
     courses, probability, converged = _converged_family(scenario, sighting, encounter)
@@ -185,7 +184,8 @@ def _converged_family(scenario: Scenario, sighting: Sighting, encounter: '_Encou
     done = np.zeros(len(unique_v), dtype=bool)
     mean, converged = None, len(levels) == 1
     for level in levels:
-        members = np.arange(0, len(finest), (len(finest) - 1) // max(len(level) - 1, 1))
+        step = (len(finest) - 1) // (len(level) - 1) if len(level) > 1 else 1
+        members = np.arange(0, len(finest), step)
         todo = np.unique(course_of[members])
         todo = todo[~done[todo]]
         if len(todo):
@@ -218,14 +218,15 @@ class _Encounter:
         self.airborne = times >= 0.0
         self.ca_mean = plan.position(times)
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
-        self.ca_cov = aircraft.initial_covariance + noise_covariance(
+        ca_cov = aircraft.initial_covariance + noise_covariance(
             plan.trajectory, aircraft.uncertainty, 0.0, times)
+        # The covariance every course shares: the CA's and the sighting's (N, 3, 3).
+        self.shared_cov = ca_cov + sighting.covariance
         self.tau = times - sighting.t
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray) -> np.ndarray:
         zone = self.scenario.collision_zone
-        p = collision_probability(self.ca_mean - drone_mean,
-                                  self.ca_cov + self.sighting.covariance + drone_cov,
+        p = collision_probability(self.ca_mean - drone_mean, self.shared_cov + drone_cov,
                                   zone.radius, zone.height)
         return np.where(self.airborne, p, 0.0)
 
@@ -237,7 +238,7 @@ class _Encounter:
         return self._probability(mean, cov)
 
     def given_probability(self, path: PiecewiseTrajectory) -> np.ndarray:
-        """P(t) of a known piecewise path, shape (1, N) averaged to (N,)."""
+        """P(t) of a known piecewise path from the sighting, shape (N,)."""
         cov = noise_covariance(path, self.scenario.drone.uncertainty, self.sighting.t,
                                self.times)
         return self._probability(path.position(self.times), cov)

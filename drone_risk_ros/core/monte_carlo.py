@@ -42,7 +42,7 @@ import numpy as np
 from .assessment import assess, Assessment
 from .diffusion import Diffusion, rotations
 from .scenario import Scenario
-from .trajectory import constant_velocity, piecewise_velocity, PiecewiseTrajectory
+from .trajectory import constant_velocity, PiecewiseTrajectory
 
 DEFAULT_CHUNK = 16384
 
@@ -243,8 +243,7 @@ class _Simulation:
                 continue
             s = update.sighting
             if drone.trajectory is not None:
-                paths = [piecewise_velocity(s.t, s.position, drone.trajectory.times,
-                                            drone.trajectory.velocities)]
+                paths = [drone.trajectory.path_from(s)]
             else:
                 paths = [constant_velocity(s.t, s.position, v)
                          for v in update.courses.velocities]

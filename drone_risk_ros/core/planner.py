@@ -11,13 +11,13 @@ Where that course needs more climb or descent than the drone has, the *envelope*
 intercept is planned instead: the set the drone can reach in ``tau`` seconds with
 horizontal speed up to ``V`` and vertical speed within its limits is a vertical cylinder,
 and the earliest time at which the CA comes within ``L`` of it is bracketed on a fine grid
-and refined by regula falsi (Illinois) to 1e-12 s.  A dip of the distance below ``L`` that lasts less than one grid step can
-be missed only if it is shallower than ``lipschitz * step / 2`` (about a metre with the
-defaults); the course is then classed ``closest_approach`` with a miss distance below
-that.  Where no intercept exists before the horizon, the course of closest approach is
-planned: the point of the reachable cylinder nearest the CA at the time where that
-distance is least (exact over all drone paths, since the cylinder is what any path
-within the envelope can reach).
+and refined by regula falsi (Illinois) to 1e-12 s.  A dip of the distance below ``L``
+that lasts less than one grid step can be missed only if it is shallower than
+``lipschitz * step / 2`` (about a metre with the defaults); the course is then classed
+``closest_approach`` with a miss distance below that.  Where no intercept exists before
+the horizon, the course of closest approach is planned: the point of the reachable
+cylinder nearest the CA at the time where that distance is least (exact over all drone
+paths, since the cylinder is what any path within the envelope can reach).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ class Courses:
     @property
     def mode(self) -> str:
         """Return the most constrained mode among the courses (the update's mode)."""
-        for mode in (CLOSEST_APPROACH, ENVELOPE, COLLISION_COURSE, GIVEN):
+        for mode in (CLOSEST_APPROACH, ENVELOPE, COLLISION_COURSE):
             if mode in self.modes:
                 return mode
         return GIVEN

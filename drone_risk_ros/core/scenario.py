@@ -19,6 +19,7 @@ import yaml
 
 from .diffusion import BrownianDiffusion, Diffusion, PaielliErzbergerDiffusion
 from .flight_plan import FlightPlan, Phase
+from .trajectory import piecewise_velocity, PiecewiseTrajectory
 
 
 class ScenarioError(ValueError):
@@ -48,6 +49,10 @@ class KnownTrajectory:
 
     times: np.ndarray
     velocities: np.ndarray
+
+    def path_from(self, sighting: Sighting) -> PiecewiseTrajectory:
+        """Return the path flown from the sighting's time and position on."""
+        return piecewise_velocity(sighting.t, sighting.position, self.times, self.velocities)
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,10 +249,10 @@ def number(value: Any, key: str, low: float | None = None, strict: bool = False,
     return x
 
 
-def vector(value: Any, key: str, size: int = 3, low: float | None = None) -> np.ndarray:
-    """Check and return a list of ``size`` finite numbers as an array."""
-    if not isinstance(value, (list, tuple)) or len(value) != size:
-        raise ScenarioError(f'{key}: must be a list of {size} numbers (got {value!r})')
+def vector(value: Any, key: str, low: float | None = None) -> np.ndarray:
+    """Check and return a list of 3 finite numbers as an array."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ScenarioError(f'{key}: must be a list of 3 numbers (got {value!r})')
     return np.array([number(v, f'{key}[{i}]', low) for i, v in enumerate(value)])
 
 
@@ -281,7 +286,7 @@ def _uncertainty(node: _Node, name: str) -> Diffusion:
     model = u.raw('model')
     if model == BrownianDiffusion.name:
         _Node(u.data, u.path, {'model', 'diffusion'})
-        return BrownianDiffusion(tuple(vector(u.raw('diffusion'), u.key('diffusion'), 3, 0.0)))
+        return BrownianDiffusion(tuple(vector(u.raw('diffusion'), u.key('diffusion'), 0.0)))
     if model == PaielliErzbergerDiffusion.name:
         _Node(u.data, u.path, {'model', 'along_rate', 'cross_rate', 'cross_max',
                                'vertical_rate'})

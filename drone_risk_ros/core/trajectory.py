@@ -34,27 +34,27 @@ class PiecewiseTrajectory:
         """Index of the segment that holds each time (``-1`` before the first)."""
         return np.searchsorted(self.start_times, t, side='right') - 1
 
-    def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Segment index, time into it and the before-the-first-segment mask of ``t``."""
         t = np.asarray(t, dtype=float)
         k = self.segment_index(t)
         before = k < 0
         k = np.maximum(k, 0)
         tau = np.where(before, 0.0, t - self.start_times[k])
-        return k, tau
+        return k, tau, before
 
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
-        k, tau = self._local(t)
+        k, tau, _ = self._local(t)
         tau = tau[..., None]
         return (self.positions[k] + self.velocities[k] * tau
                 + 0.5 * self.accelerations[k] * tau ** 2)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
-        t = np.asarray(t, dtype=float)
-        k, tau = self._local(t)
+        k, tau, before = self._local(t)
         v = self.velocities[k] + self.accelerations[k] * tau[..., None]
-        return np.where((self.segment_index(t) < 0)[..., None], 0.0, v)
+        return np.where(before[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:
         """
@@ -78,7 +78,7 @@ class PiecewiseTrajectory:
         durations = np.diff(self.start_times)
         lengths = speed0[:-1] * durations + 0.5 * along[:-1] * durations ** 2
         cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
-        k, tau = self._local(t)
+        k, tau, _ = self._local(t)
         return cumulative[k] + speed0[k] * tau + 0.5 * along[k] * tau ** 2
 
 

@@ -51,10 +51,10 @@ REASONS: Tuple[str, ...] = SIGHTING_REASONS + PLAN_REASONS
 class GuardLimits:
     """The node's acceptance limits (parameters ``frame_id`` and ``input.*``)."""
 
-    frame_id: str = 'map'
-    max_future: float = 1.0             # s
-    stale_after: float = 5.0            # s
-    max_abs_coordinate: float = 1.0e6   # m
+    frame_id: str
+    max_future: float           # s
+    stale_after: float          # s
+    max_abs_coordinate: float   # m
 
 
 @dataclass(frozen=True)
@@ -89,11 +89,8 @@ def _check_positions(positions: np.ndarray, limits: GuardLimits,
 
 def check_covariance(covariance: np.ndarray) -> Optional[str]:
     """Return why a 3x3 position covariance is unusable (the core's rules), or None."""
-    cov = np.asarray(covariance, dtype=float)
-    if cov.shape != (3, 3):
-        return f'covariance must be 3x3 (got shape {cov.shape})'
     try:
-        core_check_covariance(cov, 'covariance')
+        core_check_covariance(np.asarray(covariance, dtype=float), 'covariance')
     except ScenarioError as exc:
         return str(exc)
     return None
@@ -134,10 +131,15 @@ def check_sighting(limits: GuardLimits, frame_id: str, stamp_ns: int, now_ns: in
     if liftoff_ns is None:
         return Refusal('no_flight_plan', 'no flight plan received and no default flight plan')
     if horizon is not None:
-        t = seconds(stamp_ns - liftoff_ns)
-        if not t < horizon:
-            return Refusal('beyond_horizon', f'sighting at t = {t:.3f} s is not before the '
-                                             f'horizon {horizon:g} s')
+        return check_horizon(seconds(stamp_ns - liftoff_ns), horizon)
+    return None
+
+
+def check_horizon(t: float, horizon: float) -> Optional[Refusal]:
+    """Refuse a sighting at ``t`` s since liftoff that is not before the ``horizon``."""
+    if not t < horizon:
+        return Refusal('beyond_horizon', f'sighting at t = {t:.3f} s is not before the '
+                                         f'horizon {horizon:g} s')
     return None
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
 from std_msgs.msg import Float64MultiArray
@@ -124,18 +125,14 @@ class Monitor(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     """Print until interrupted, or until --count series or --idle seconds without one."""
-    argv = sys.argv[1:] if args is None else list(args)
-    ros_argv: List[str] = []
-    if '--ros-args' in argv:
-        i = argv.index('--ros-args')
-        argv, ros_argv = argv[:i], argv[i:]
+    argv = sys.argv if args is None else ['drone-risk-monitor', *args]
     parser = argparse.ArgumentParser(prog='drone-risk-monitor', description=__doc__.split('\n')[0])
     parser.add_argument('--width', type=int, default=60, help='sparkline width (characters)')
     parser.add_argument('--count', type=int, default=0, help='exit after this many series')
     parser.add_argument('--idle', type=float, default=0.0, metavar='S',
                         help='exit after S seconds without a series (once one arrived)')
-    opts = parser.parse_args(argv)
-    rclpy.init(args=['drone-risk-monitor'] + ros_argv)
+    opts = parser.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
     node = Monitor(width=opts.width)
     try:
         while rclpy.ok():

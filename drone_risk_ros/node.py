@@ -48,6 +48,7 @@ from .core import load_scenario
 from .core import read_scenario_dict
 from .core import Scenario
 from .core import ScenarioError
+from .input_guard import check_horizon
 from .input_guard import InputGuard
 from .input_guard import REASONS
 from .input_guard import Refusal
@@ -158,15 +159,14 @@ class DroneRiskNode(Node):
 
     def _refused(self, what: str, refusal: Refusal) -> None:
         """Warn about a refusal, at most once per WARN_THROTTLE_S per reason."""
-        # rclpy's throttling inspects the caller's stack frame on every call: check the
-        # (monotonic) time first, so that a flood of bad input stays cheap.
+        # Throttled here rather than by rclpy (throttle_duration_sec), whose throttling
+        # inspects the caller's stack frame on every call: a flood of bad input stays cheap.
         now = time.monotonic()
         if now - self._last_warning.get(refusal.reason, -math.inf) < WARN_THROTTLE_S:
             return
         self._last_warning[refusal.reason] = now
         self._warners[refusal.reason].warning(f'refused {what} ({refusal.reason}): '
-                                              f'{refusal.detail}',
-                                              throttle_duration_sec=WARN_THROTTLE_S)
+                                              f'{refusal.detail}')
 
     def _on_point(self, msg: PointStamped) -> None:
         self._on_sighting(*ros_convert.point_stamped_fields(msg))
@@ -282,11 +282,12 @@ class DroneRiskNode(Node):
         super().destroy_node()
 
     def _replan(self, scenario: Scenario, fix: _Fix, t: float) -> None:
-        if not t < scenario.horizon:
+        # Checked on arrival too, but a new flight plan or horizon may have come since.
+        refusal = check_horizon(t, scenario.horizon)
+        if refusal is not None:
             with self._lock:
-                self._guard.count('beyond_horizon')
-            self._refused('sighting', Refusal('beyond_horizon', f'sighting at t = {t:.3f} s is '
-                                              f'not before the horizon {scenario.horizon:g} s'))
+                self._guard.count(refusal.reason)
+            self._refused('sighting', refusal)
             return
         sighting = ros_convert.make_sighting(t, fix.position, fix.covariance,
                                              scenario.drone.sighting_covariance)
@@ -351,7 +352,7 @@ class DroneRiskNode(Node):
             failed = self._assess_failed
             source = ('flight_plan topic' if self._plan_liftoff_ns is not None else
                       'default' if settings.default_flight_plan else 'none')
-            trajectories = self._scenario.planning.max_trajectories
+            max_trajectories = self._scenario.planning.max_trajectories
         level, message = status(alert, result.peak if result else None,
                                 settings.off_threshold, staleness,
                                 settings.limits.stale_after, liftoff_ns is not None)
@@ -364,7 +365,7 @@ class DroneRiskNode(Node):
                                     else [nan, nan]),
             'planning_mode': result.mode if result else 'none',
             'trajectories': result.trajectories if result else 0,
-            'max_trajectories': trajectories,
+            'max_trajectories': max_trajectories,
             'sighting_time': result.t if result else nan,
             'staleness': staleness,
             'flight_plan': source,

@@ -29,6 +29,7 @@ from rcl_interfaces.msg import ParameterType
 
 from .alerting import check_thresholds
 from .input_guard import GuardLimits
+from .ros_convert import seconds_to_ns
 
 DOUBLE, INTEGER, STRING, BOOL = 'double', 'integer', 'string', 'bool'
 VECTOR3, MATRIX3 = 'vector3', 'matrix3'   # double arrays of 3 and 9 (row-major 3x3)
@@ -264,7 +265,7 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                          max_abs_coordinate=float(values['input.max_abs_coordinate']))
     return NodeSettings(frame_id=frame_id,
                         default_flight_plan=bool(values['default_flight_plan']),
-                        liftoff_ns=int(round(float(values['liftoff_time']) * 1e9)),
+                        liftoff_ns=seconds_to_ns(float(values['liftoff_time'])),
                         on_threshold=on, off_threshold=off, limits=limits,
                         diagnostics_period=float(values['diagnostics_period'])), None
 

@@ -31,6 +31,7 @@ from rclpy.qos import HistoryPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rclpy.utilities import remove_ros_args
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2 import ReaderError
 from rosgraph_msgs.msg import Clock
@@ -192,13 +193,9 @@ def _bag_path(path: Path) -> Path:
 
 def main(args: Optional[List[str]] = None) -> int:
     """Replay a bag; exit status 2 for a bag that cannot be read."""
-    argv = sys.argv[1:] if args is None else list(args)
-    ros_argv = []
-    if '--ros-args' in argv:
-        i = argv.index('--ros-args')
-        argv, ros_argv = argv[:i], argv[i:]
-    opts = build_parser().parse_args(argv)
-    rclpy.init(args=['drone-risk-replay'] + ros_argv)
+    argv = sys.argv if args is None else ['drone-risk-replay', *args]
+    opts = build_parser().parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
     node = Node('drone_risk_replay')
     player = None
     code = 0

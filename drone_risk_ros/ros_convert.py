@@ -32,6 +32,9 @@ from std_msgs.msg import MultiArrayDimension
 from visualization_msgs.msg import Marker
 from visualization_msgs.msg import MarkerArray
 
+from .alerting import ERROR
+from .alerting import OK
+from .alerting import WARN
 from .input_guard import NS_PER_S
 
 #: Sightings: best effort, volatile, keep last 100. A best-effort subscription matches reliable
@@ -51,8 +54,9 @@ RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
-#: Diagnostic levels as ints (DiagnosticStatus.level is a one-byte ``bytes`` in rclpy).
-LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
+#: Diagnostic levels as ints, those of ``alerting.status`` (DiagnosticStatus.level is a
+#: one-byte ``bytes`` in rclpy).
+LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = OK, WARN, ERROR
 
 
 # --- time ---------------------------------------------------------------------------------
@@ -144,6 +148,10 @@ def make_sighting(t: float, position: Sequence[float], covariance: Optional[np.n
 
 
 # --- outputs ------------------------------------------------------------------------------
+
+def _point(p: Sequence[float]) -> Point:
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
 
 def series_msg(t: np.ndarray, probability: np.ndarray) -> Float64MultiArray:
     """
@@ -241,7 +249,7 @@ def path_msg(frame_id: str, stamps_ns: Sequence[int], positions: np.ndarray,
         pose = PoseStamped()
         pose.header.frame_id = frame_id
         pose.header.stamp = ns_to_stamp(int(stamp))
-        pose.pose.position = Point(x=float(pos[0]), y=float(pos[1]), z=float(pos[2]))
+        pose.pose.position = _point(pos)
         pose.pose.orientation = (heading_quaternion(velocities[k]) if velocities is not None
                                  else Quaternion(w=1.0))
         msg.poses.append(pose)
@@ -253,7 +261,7 @@ def point_stamped_msg(frame_id: str, stamp_ns: int, position: Sequence[float]) -
     msg = PointStamped()
     msg.header.frame_id = frame_id
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.point = Point(x=float(position[0]), y=float(position[1]), z=float(position[2]))
+    msg.point = _point(position)
     return msg
 
 
@@ -264,8 +272,7 @@ def pose_with_covariance_msg(frame_id: str, stamp_ns: int, position: Sequence[fl
     msg = PoseWithCovarianceStamped()
     msg.header.frame_id = frame_id
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.pose.pose.position = Point(x=float(position[0]), y=float(position[1]),
-                                   z=float(position[2]))
+    msg.pose.pose.position = _point(position)
     msg.pose.pose.orientation = Quaternion(w=1.0)
     cov6 = np.zeros((6, 6))
     if covariance is None:
@@ -274,10 +281,6 @@ def pose_with_covariance_msg(frame_id: str, stamp_ns: int, position: Sequence[fl
         cov6[:3, :3] = np.asarray(covariance, dtype=float).reshape(3, 3)
     msg.pose.covariance = array.array('d', cov6.reshape(-1).tobytes())
     return msg
-
-
-def _point(p: Sequence[float]) -> Point:
-    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:

@@ -4,6 +4,7 @@ import math
 
 from drone_risk_ros.input_guard import check_covariance
 from drone_risk_ros.input_guard import check_flight_plan
+from drone_risk_ros.input_guard import check_horizon
 from drone_risk_ros.input_guard import check_sighting
 from drone_risk_ros.input_guard import GuardLimits
 from drone_risk_ros.input_guard import InputGuard
@@ -61,6 +62,13 @@ def test_limits_are_inclusive():
     assert check(stamp=NOW + NS) is None               # exactly max_future ahead
     assert check(stamp=NOW - 5 * NS) is None           # exactly stale_after old
     assert check(position=(1e5, -1e5, 0.0)) is None    # exactly max_abs_coordinate
+
+
+def test_horizon_check():
+    # The node repeats it before computing, when the plan or horizon changed since arrival.
+    assert check_horizon(69.8, 69.9) is None
+    assert check_horizon(69.9, 69.9).reason == 'beyond_horizon'
+    assert check_horizon(-5.0, 69.9) is None            # before liftoff
 
 
 def test_order_of_checks_frame_before_values():

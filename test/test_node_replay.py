@@ -100,8 +100,12 @@ def test_replay_matches_core(bag_name, probe, tmp_path):
     probe.series.clear()
     probe.alerts.clear()
     probe.diagnostics.clear()
+    # Replayed at 4x, the node's /clock can lag a loaded machine by more than the default
+    # 1 s future / 5 s stale windows (checked in test_node_inputs); widen them here so that
+    # this test is about the series, not about the machine's load.
     node = NodeProcess(DOMAIN, {'use_sim_time': True, 'alert.on_threshold': on,
-                                'alert.off_threshold': off}, tmp_path / 'node.log')
+                                'alert.off_threshold': off, 'input.max_future': 30.0,
+                                'input.stale_after': 60.0}, tmp_path / 'node.log')
     try:
         probe.wait_for_node()
         replay = subprocess.run(

@@ -64,16 +64,21 @@ _venv-setup:
 	"$(VPY)" -m pip install --quiet -r requirements-ros.txt -r requirements-dev.txt
 	"$(VPY)" -m pip install --quiet -e .
 
+# lint has run the checks of test/test_flake8.py and test/test_pep257.py already: the pytest
+# run of `make test` leaves those two out (`make pytest` and colcon test keep them).
+LINT_TESTS := --deselect test/test_flake8.py::test_flake8 --deselect test/test_pep257.py::test_pep257
+PYTEST_SKIP ?=
+
 test: $(STAMP)
 	@status=0; \
 	$(MAKE) --no-print-directory lint || status=1; \
-	$(MAKE) --no-print-directory pytest || status=1; \
+	$(MAKE) --no-print-directory pytest PYTEST_SKIP='$(LINT_TESTS)' || status=1; \
 	if [ $$status -ne 0 ]; then echo "make test: FAILED (see above)" >&2; fi; \
 	exit $$status
 
 # pytest exits 5 when it collected no test: that is a failure here, never a success.
 pytest: $(STAMP)
-	@rc=0; $(TEST_ENV) "$(VPY)" -m pytest test -q $(PYTEST_ARGS) || rc=$$?; \
+	@rc=0; $(TEST_ENV) "$(VPY)" -m pytest test -q $(PYTEST_SKIP) $(PYTEST_ARGS) || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest: no tests were collected" >&2; fi; \
 	exit $$rc
 

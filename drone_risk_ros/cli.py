@@ -68,8 +68,7 @@ def _seed(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'must be a non-negative integer (got {text!r})') from None
+        value = -1
     if value < 0:
         raise argparse.ArgumentTypeError(f'must be a non-negative integer (got {text!r})')
     return value
@@ -126,11 +125,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 # --- assess -------------------------------------------------------------------------------
 
-def _load(path: str) -> Scenario:
-    """Load and check the scenario file (ScenarioError on any problem)."""
-    return load_scenario(path)
-
-
 def _plotting_module() -> Any:
     """Import :mod:`drone_risk_ros.plotting` lazily (it needs matplotlib)."""
     try:
@@ -158,7 +152,7 @@ def _check_output(path: Path) -> None:
 
 
 def _cmd_assess(args: argparse.Namespace) -> int:
-    scenario = _load(args.scenario)
+    scenario = load_scenario(args.scenario)
     plotting = None
     if args.plot is not None:
         _check_output(args.plot)
@@ -285,7 +279,7 @@ def comparison_row(t: np.ndarray, analytic: np.ndarray, result: Any) -> dict[str
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    scenario = _load(args.scenario)
+    scenario = load_scenario(args.scenario)
     if not scenario.drone.sightings:
         raise CliError('drone.sightings: the scenario has no sightings, nothing to validate')
     monte_carlo = _monte_carlo_function()

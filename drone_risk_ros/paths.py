@@ -105,8 +105,3 @@ def config_file(name: Union[str, Path]) -> Path:
 def default_scenario_path() -> Path:
     """Return the path of the default scenario, config/default_scenario.yaml."""
     return config_file('default_scenario.yaml')
-
-
-def examples_dir() -> Path:
-    """Return the directory of the packaged example scenarios (may not exist)."""
-    return share_dir() / 'examples'

@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .core.planner import CLOSEST_APPROACH, GIVEN
-from .core.trajectory import piecewise_velocity
+from .core.trajectory import constant_velocity, piecewise_velocity
 
 # Output size: about 1200 x 900 px at the default dpi, well under 200 KB as PNG.
 DPI = 100
@@ -37,8 +37,7 @@ def _new_figure(width: float, height: float) -> Any:
 
 def _save(fig: Any, path: str | Path) -> None:
     path = Path(path)
-    if path.parent and not path.parent.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI, format='png')
 
 
@@ -211,12 +210,8 @@ def _drone_courses(scenario: Any, update: Any, end: float) -> list[dict[str, Any
                  'miss': miss, 'mode': GIVEN, 'hit': miss <= r_min, 'at': path.position}]
     out = []
     for m in range(len(c.tolerances)):
-        v = c.velocities[m].copy()
         tt = float(c.target_times[m]) if np.isfinite(c.target_times[m]) else end
-
-        def at(t: Any, v: np.ndarray = v) -> np.ndarray:
-            return s.position + np.multiply.outer(np.asarray(t, dtype=float) - s.t, v)
-
+        at = constant_velocity(s.t, s.position, c.velocities[m]).position
         out.append({'main': at(np.array([s.t, tt])),
                     'rest': at(np.array([tt, end])) if end > tt else None,
                     'target_t': tt, 'end_t': tt, 'drone_at': at(tt),

@@ -213,9 +213,9 @@ drone: {sightings: [{t: 0.0, position: [0.0, 0.0, 0.0]}]}
 """
 
 
-@pytest.mark.filterwarnings('ignore::RuntimeWarning')
-def test_json_stays_valid_when_core_gives_nan(tmp_path: Path,
-                                              capsys: pytest.CaptureFixture[str]) -> None:
+def test_json_is_strict_for_a_drone_sighted_at_liftoff(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]
+                                                       ) -> None:
     path = tmp_path / 'at_liftoff.yaml'
     path.write_text(AT_LIFTOFF, encoding='utf-8')
     assert cli.main(['assess', str(path), '--json']) == 0

@@ -65,7 +65,7 @@ def test_example_loads_and_assesses(path):
     for update in assessment.updates:
         assert update.mode in MODES
         assert update.trajectories >= 1
-    json.dumps(assessment.to_dict())
+    json.dumps(assessment.to_dict(), allow_nan=False)
 
 
 # --- Fig. 8 / 9: collision and non-collision ------------------------------------------

@@ -7,6 +7,7 @@ its sampled relative-position moments must match the analytic mean and covarianc
 """
 
 import dataclasses
+import functools
 import tracemalloc
 
 from drone_risk_ros.core import assess, load_scenario
@@ -61,17 +62,14 @@ PLANNED_PE = {
               'sighting_covariance': [[900, 500, 0], [500, 400, 0], [0, 0, 9]]},
 }
 
-_CACHE = {}
 
-
+@functools.lru_cache(maxsize=None)
 def _case(name):
     """Scenario and its analytic assessment, computed once per test session."""
-    if name not in _CACHE:
-        scenario = load_scenario({'known': KNOWN, 'planned': {'time_step': 0.5},
-                                  'update': UPDATE, 'turns': TURNS,
-                                  'planned_pe': PLANNED_PE}[name])
-        _CACHE[name] = scenario, assess(scenario)
-    return _CACHE[name]
+    scenario = load_scenario({'known': KNOWN, 'planned': {'time_step': 0.5},
+                              'update': UPDATE, 'turns': TURNS,
+                              'planned_pe': PLANNED_PE}[name])
+    return scenario, assess(scenario)
 
 
 def _z_scores(analytic, mc):

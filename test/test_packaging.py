@@ -2,7 +2,7 @@
 Packaging checks: the wheel, package.xml and where the installed package finds its data.
 
 A wheel is what both `pip install .` and `pip install -e .` go through, so its contents are
-what a pip user gets. colcon is checked by hand (see README, "Building in a ROS workspace").
+what a pip user gets. colcon is checked by hand (see README, "The ROS 2 node").
 """
 
 import ast

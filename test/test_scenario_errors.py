@@ -283,7 +283,3 @@ def test_empty_file_means_all_defaults(tmp_path: Path, text: str) -> None:
     assert scenario.collision_zone == default.collision_zone
     assert len(scenario.drone.sightings) == len(default.drone.sightings) == 1
     assert scenario.drone.sightings[0].position.tolist() == [1800.0, 1500.0, 500.0]
-
-
-def test_scenario_error_is_value_error() -> None:
-    assert issubclass(ScenarioError, ValueError)

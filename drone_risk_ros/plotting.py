@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .core.planner import CLOSEST_APPROACH, GIVEN
-from .core.trajectory import constant_velocity, piecewise_velocity
+from .core.trajectory import constant_velocity
 
 # Output size: about 1200 x 900 px at the default dpi, well under 200 KB as PNG.
 DPI = 100
@@ -167,24 +167,6 @@ class _GroundTrack:
         return self.start[k] + u[n, k] * self.length[k]
 
 
-def _closest_on_path(plan: Any, path: Any, t_lo: float, t_hi: float) -> float:
-    """Time in [t_lo, t_hi] (airborne CA) of least nominal distance to a known drone path."""
-    from scipy.optimize import minimize_scalar
-
-    t_lo = max(t_lo, 0.0)
-    t_hi = max(t_hi, t_lo)
-    t = np.linspace(t_lo, t_hi, 2001)
-    dist = np.linalg.norm(plan.position(t) - path.position(t), axis=1)
-    i = int(np.argmin(dist))
-    a, b = t[max(i - 1, 0)], t[min(i + 1, len(t) - 1)]
-    if b <= a:
-        return float(t[i])
-    res = minimize_scalar(
-        lambda x: float(np.linalg.norm(plan.position(x) - path.position(x))),
-        bounds=(a, b), method='bounded', options={'xatol': 1e-6})
-    return float(res.x) if res.fun <= dist[i] else float(t[i])
-
-
 def _drone_courses(scenario: Any, update: Any, end: float) -> list[dict[str, Any]]:
     """
     Return the drone's nominal paths of one update: a dict per course (or the given path).
@@ -199,12 +181,12 @@ def _drone_courses(scenario: Any, update: Any, end: float) -> list[dict[str, Any
     r_min = float(scenario.min_collision_radius)
     if update.mode == GIVEN:
         traj = scenario.drone.trajectory
-        path = piecewise_velocity(s.t, s.position, traj.times, traj.velocities)
-        tt = _closest_on_path(plan, path, s.t, end)
+        path = traj.path_from(s)
+        # The core gives the path's closest approach to the CA (over the update's series).
+        tt, miss = float(c.target_times[0]), float(c.miss_distances[0])
         corners = np.concatenate(([s.t], traj.times[(traj.times > s.t) & (traj.times < end)],
                                   [max(end, s.t)]))
         drone_at = path.position(tt)
-        miss = float(np.linalg.norm(plan.position(tt) - drone_at))
         return [{'main': path.position(corners), 'rest': None, 'target_t': tt,
                  'end_t': max(end, s.t), 'drone_at': drone_at, 'ca_at': plan.position(tt),
                  'miss': miss, 'mode': GIVEN, 'hit': miss <= r_min, 'at': path.position}]

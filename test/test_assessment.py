@@ -90,6 +90,27 @@ def test_known_trajectory_replaces_planning():
     d = u.to_dict()
     assert d['courses'][0]['velocity'] == [-10.0, -5.0, -2.0]
     assert d['collision_angle_deg'] is None
+    # Its closest approach to the CA, checked on a dense grid.
+    t = np.linspace(0.0, sc.horizon, 200001)
+    drone = np.array([1800, 1500, 500]) + np.outer(t, [-10.0, -5.0, -2.0])
+    gap = np.linalg.norm(sc.aircraft.flight_plan.position(t) - drone, axis=1)
+    assert d['courses'][0]['target_time'] == pytest.approx(t[np.argmin(gap)], abs=1e-3)
+    assert d['courses'][0]['miss_distance'] == pytest.approx(gap.min(), abs=1e-6)
+
+
+def test_a_single_trajectory_family():
+    # max_trajectories 1: the L = 0 course alone, nothing to converge.
+    sc = load_scenario({'planning': {'max_trajectories': 1}})
+    u = assess(sc).updates[0]
+    assert u.trajectories == 1 and u.converged
+    assert u.courses.tolerances.tolist() == [0.0]
+    # ... and its series is that course's own: the same as the L = 0 course planned and
+    # evaluated as a known path.
+    v = u.courses.velocities[0]
+    known = load_scenario({'planning': {'max_trajectories': 1},
+                           'drone': {'trajectory': [{'t': 0.0, 'velocity': v.tolist()}]}})
+    np.testing.assert_allclose(u.probability, assess(known).probability, rtol=1e-12,
+                               atol=1e-15)
 
 
 def test_to_dict_has_the_design_fields():

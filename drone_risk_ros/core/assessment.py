@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .diffusion import noise_covariance, straight_leg_covariance
-from .planner import CoursePlanner, Courses, DronePerformance, GIVEN
+from .planner import CoursePlanner, Courses, DronePerformance, given_courses
 from .probability import collision_probability
 from .scenario import Scenario, Sighting
 from .trajectory import PiecewiseTrajectory
@@ -138,8 +138,8 @@ def assess_sighting(scenario: Scenario, sighting: Sighting,
     drone = scenario.drone
     if drone.trajectory is not None:
         path = drone.trajectory.path_from(sighting)
-        return Update(sighting, _given_courses(path, sighting), encounter.times,
-                      encounter.given_probability(path))
+        courses = given_courses(scenario.aircraft.flight_plan, path, scenario.horizon)
+        return Update(sighting, courses, encounter.times, encounter.given_probability(path))
     courses, probability, converged = _converged_family(scenario, sighting, encounter)
     return Update(sighting, courses, encounter.times, probability, converged)
 
@@ -198,12 +198,6 @@ def _converged_family(scenario: Scenario, sighting: Sighting, encounter: '_Encou
                 converged = True
                 break
     return every.subset(members), mean, converged
-
-
-def _given_courses(path: PiecewiseTrajectory, sighting: Sighting) -> Courses:
-    nan = np.array([np.nan])
-    return Courses(sighting.t, sighting.position, nan, path.velocities[:1].copy(), nan, nan,
-                   nan, nan, (GIVEN,))
 
 
 class _Encounter:

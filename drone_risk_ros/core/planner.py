@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import FlightPlan
-from .trajectory import unit_rows
+from .trajectory import PiecewiseTrajectory, unit_rows
 
 COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'
@@ -176,27 +176,51 @@ class CoursePlanner:
         return b
 
     def _closest_time(self) -> float:
-        """
-        Time of least envelope distance: the grid minimum, refined by zooming in.
-
-        Each round evaluates 65 points across the bracket around the best point so far and
-        keeps the two sub-steps beside the new best: the bracket shrinks 32-fold per round,
-        from two grid steps (~0.03 s) to below 1e-9 s in five vectorised calls.
-        """
+        """Time of least envelope distance (cached)."""
         if self._closest is None:
             grid, dist = self._distance_grid()
-            i = int(np.argmin(dist))
-            a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-            best_t, best_d = float(grid[i]), float(dist[i])
-            for _ in range(_ZOOM_ROUNDS):
-                t = np.linspace(a, b, 65)
-                d = self._distance(t)
-                k = int(np.argmin(d))
-                if d[k] <= best_d:
-                    best_t, best_d = float(t[k]), float(d[k])
-                a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
-            self._closest = best_t
+            self._closest = least_on_grid(self._distance, grid, dist)[0]
         return self._closest
+
+
+def least_on_grid(f, grid: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    """
+    Return ``(t, f(t))`` at the least value of ``f``: the grid minimum, refined by zooming in.
+
+    Each round evaluates 65 points across the bracket around the best point so far and
+    keeps the two sub-steps beside the new best: the bracket shrinks 32-fold per round, from
+    two grid steps to 1e-7 of one in five vectorised calls of ``f``.
+    """
+    i = int(np.argmin(values))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    best_t, best_v = float(grid[i]), float(values[i])
+    for _ in range(_ZOOM_ROUNDS):
+        t = np.linspace(a, b, 65)
+        v = f(t)
+        k = int(np.argmin(v))
+        if v[k] <= best_v:
+            best_t, best_v = float(t[k]), float(v[k])
+        a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+    return best_t, best_v
+
+
+def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -> Courses:
+    """
+    Describe a known drone path as a one-course family: first velocity and closest approach.
+
+    The path is not planned, so it has no tolerance and no collision time; its target time
+    and miss distance are those of its closest approach to the CA's nominal path.
+    """
+    t_s = float(path.start_times[0])
+    grid = np.linspace(max(t_s, 0.0), max(horizon, t_s, 0.0), _GRID_POINTS)
+
+    def distance(t: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(plan.position(t) - path.position(t), axis=-1)
+
+    t_best, miss = least_on_grid(distance, grid, distance(grid))
+    nan = np.array([np.nan])
+    return Courses(t_s, path.positions[0].copy(), nan, path.velocities[:1].copy(), nan,
+                   np.array([t_best]), np.array([miss]), nan, (GIVEN,))
 
 
 def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,

@@ -357,3 +357,45 @@ def test_rounding_level_negative_eigenvalue_is_accepted():
     cov[0, 0] *= 1 - 1e-15
     p = disc_probability(np.array([0.1, 0.2]), cov, 1.0)
     assert 0.0 < p < 1.0
+
+
+def _hermite_path_cases(n=60, seed=7):
+    """Cases near the acceptance threshold of the Gauss-Hermite path (r - m2 = 14..40 s2)."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for _ in range(n):
+        s1 = 10 ** rng.uniform(-2.5, 0.5)
+        s2 = s1 / 10 ** rng.uniform(0, 2)
+        th = rng.uniform(0, np.pi)
+        c, s = np.cos(th), np.sin(th)
+        cov = np.array([[s1**2 * c * c + s2**2 * s * s, (s1**2 - s2**2) * c * s],
+                        [(s1**2 - s2**2) * c * s, s1**2 * s * s + s2**2 * c * c]])
+        m2 = 1.0 - s2 * rng.uniform(14, 40)
+        m1 = rng.normal() * s1 * rng.uniform(0, 10)
+        cases.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), cov, 1.0))
+    return cases
+
+
+def test_gauss_hermite_path_within_1e_10_of_the_reference():
+    import drone_risk_ros.core.disc_probability as dp
+    cases = _hermite_path_cases()
+    mean = np.array([c[0] for c in cases])
+    cov = np.array([c[1] for c in cases])
+    radius = np.array([c[2] for c in cases])
+    taken = []
+    choice = dp._hermite_choice
+
+    def spy(g):
+        use, n = choice(g)
+        taken.append(int(np.sum(use)))
+        return use, n
+    dp._hermite_choice = spy
+    try:
+        p = disc_probability(mean, cov, radius)
+    finally:
+        dp._hermite_choice = choice
+    assert sum(taken) >= 10                       # the path is exercised (20 of 60)
+    ref = np.array([float(reference(*c)) for c in cases])
+    err = np.abs(p - ref)
+    assert err.max() <= TOL, (int(np.argmax(err)), err.max())
+    assert err.max() <= 1e-13                     # the a-priori bound asks for 1e-15

@@ -46,6 +46,16 @@ Method
     when m2 >= r), so that ``y - m2`` and the half chord have no cancellation even at
     s2/r = 1e-12, and ``h - m1`` is formed as ``(h**2 - m1**2)/(h + m1)`` where that is
     more accurate.
+3a. Gauss-Hermite.  In z = (y - m2)/s2 the integral is E[G(Z)], Z ~ N(0, 1), G(z) =
+    F(h(m2 + s2 z)) with h = sqrt((r - y)(r + y)): the outer density is the weight, the
+    Jacobian cancels and no sine or exponential is needed at the nodes.  G is analytic
+    in |z| < rho while the disc y = m2 + s2 z keeps off the branch points y = +-r
+    (rho s2 < r - m2).  From a Cauchy bound M of |G| on that disc (the complex inner
+    arguments are bounded through |h'| = |y/h|) the Taylor remainder of degree 2n gives
+    an a-priori bound of the error of the n-point rule (``_hermite_choice``).  Where
+    the bound is below 1e-15 for n = 16, 20, 24 or 32 (typically r - m2 >= 14 s2: the
+    outer window is far from the edge and the chord smooth across it) the fewest such
+    nodes are used on the whole line; otherwise the panels above.
 4.  Complement.  When the mean is inside the disc the integrand is
     ``1 - F = Phi((m1 - h)/s1) + Phi((-h - m1)/s1)`` and the result is
     ``1 - P(|y| > r) - integral``: the small quantity 1 - P is computed directly, as the
@@ -61,7 +71,9 @@ the inner zone, 2.6e-15 in all (the density has mass 1). The reflected term, lef
 panels where b < -8.5 throughout: Phi(-8.5) = 1e-17. Gauss-Legendre: the rules integrate
 a Gaussian over 3, 5, 9 units to 7e-16, 1e-15, 1e-15 of its scale, and the panel criteria
 keep the products met here near that (measured against mpmath: 5e-14 worst over 2900
-adversarial cases, 2e-15 over the set of the tests). Rounding: about 1e-16 per panel,
+adversarial cases, 2e-15 over the set of the tests). Gauss-Hermite: the a-priori bound,
+below 1e-15 (1.3e-15 measured against mpmath on cases near its threshold; 1.8e-15 from
+the panels over 117000 random accepted cases). Rounding: about 1e-16 per panel,
 plus the conditioning of the problem itself: the normal arguments carry errors of eps r /
 s1 (at most 2e-14, with the quotient form of ``h - m1`` below s1 = 0.01 r). The tests
 check 1e-10 absolute against an independent 30-digit mpmath reference.
@@ -101,6 +113,33 @@ _LOG_SKIP = np.log(1e-18)  # panels whose integral is bounded below 1e-18 are le
 _QUOT_SIGMA = 1e-2    # below s1 = 0.01 r, h - m1 is also formed as a quotient
 _B_CUT = 8.5          # Phi(-8.5) = 1e-17: the reflected inner term is dropped beyond
 _BLOCK_NODES = 12288  # nodes per block of the node evaluation
+# Gauss-Hermite (step 3a): rules for the weight phi (weights sum to 1), the tolerance
+# of the a-priori bound, the fractions of the distance r - m2 (in units of s2) tried as
+# the analyticity radius rho, and the radius t = q rho of the
+# part of the line where the Taylor remainder is used.
+_GH_N = [16, 20, 24, 32]
+_GH_RULES = []
+for _n in _GH_N:
+    _x, _w = np.polynomial.hermite_e.hermegauss(_n)
+    _GH_RULES.append((_x, _w / np.sum(_w)))
+_GH_LOG_DF = [float(np.sum(np.log(np.arange(2 * _n - 1, 0, -2.0)))) for _n in _GH_N]
+_GH_LOG_DF2 = [float(np.sum(np.log(np.arange(4 * _n - 3, 0, -2.0)))) for _n in _GH_N]
+# t: the nodes lie in |x| <= t (t >= X_n) and 2 Phi(-t) < 1.6e-23 (t >= 10).
+_GH_T = [max(float(_x[-1]), 10.0) for _x, _ in _GH_RULES]
+_GH_TOL = 1e-15
+_GH_QMAX = 0.98
+# Constant parts of the terms of the bound (each below tol / 4; the second, 2 Phi(-t),
+# is by the choice of t), with L = log(2 Phi(-t)) <= log(sqrt(2/pi) exp(-t**2/2) / t):
+# log M - 2n log rho <= log(tol/4) - log 2 - log((2n-1)!!) + log(1 - q_max),
+# log M <= log(tol/4) - log(2n) - L, and
+# log M - (2n-1) log rho <= log(tol/4) - log(2n) - (log((4n-3)!!) + L)/2.
+_GH_LTAIL = [-0.5 * _t * _t + np.log(np.sqrt(2.0 / np.pi) / _t) for _t in _GH_T]
+_GH_C1 = [np.log(_GH_TOL / 4.0) - np.log(2.0) - _ldf + np.log1p(-_GH_QMAX)
+          for _ldf in _GH_LOG_DF]
+_GH_C3 = [np.log(_GH_TOL / 4.0) - np.log(2.0 * _n) - _lt for _n, _lt in zip(_GH_N, _GH_LTAIL)]
+_GH_C2 = [np.log(_GH_TOL / 4.0) - np.log(2.0 * _n) - 0.5 * (_ldf2 + _lt)
+          for _n, _lt, _ldf2 in zip(_GH_N, _GH_LTAIL, _GH_LOG_DF2)]
+_GH_RHO_FRAC = (0.6, 0.75, 0.85, 0.92)
 _SYM_TOL = 1e-9
 _PSD_TOL = 1e-10
 _SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitting constant
@@ -337,6 +376,115 @@ def _delta_at(tau, ya, ha, up, r):
 
 
 def _quadrature(g):
+    """Gauss-Hermite where it is provably accurate (step 3a), panels elsewhere (3, 4)."""
+    use_gh, n_gh = _hermite_choice(g)
+    out = np.empty(g['r'].shape[0])
+    for n in np.unique(n_gh[use_gh]):
+        sel = use_gh & (n_gh == n)
+        out[sel] = _gauss_hermite({k: v[sel] for k, v in g.items()}, int(n))
+    if not np.all(use_gh):
+        out[~use_gh] = _panels({k: v[~use_gh] for k, v in g.items()})
+    return out
+
+
+def _hermite_choice(g):
+    """
+    Decide per case whether an n-point Gauss-Hermite rule in z is accurate (step 3a).
+
+    In z = (y - m2)/s2 the integral is E[G(Z)], Z ~ N(0, 1), G(z) = F(h(m2 + s2 z)) (or
+    1 - F), with h = sqrt((r - y)(r + y)).  G is analytic in the disc |z| < rho as long
+    as the disc y = m2 + s2 z, |z| < rho, keeps off the branch points y = +-r, i.e.
+    delta = rho s2 < r - m2 (m2 >= 0).  There (Cauchy, Taylor) with |G| <= M:
+
+        G = p + R,  p of degree 2n - 1,  |R(z)| <= M (|z|/rho)**(2n) / (1 - |z|/rho).
+
+    The rule integrates p exactly; its nodes lie in |x| <= X_n <= q rho and
+    sum_i w_i x_i**(2n) <= E Z**(2n) = (2n - 1)!!, so with t = q rho the error is at most
+
+        2 M (2n - 1)!! / ((1 - q) rho**(2n))               (R at the nodes and on |z| < t)
+        + 2 Phi(-t)                                          (G on the chord, |G| <= 1)
+        + 2n M 2 Phi(-t)                                     (p beyond t: |p| <= 2n M
+        + 2n M sqrt((4n - 3)!! 2 Phi(-t)) / rho**(2n - 1)    max(1, |z|/rho)**(2n - 1),
+                                                             and Cauchy-Schwarz).
+
+    M: on the y-disc |r -+ y| >= (r -+ m2) - delta, so |h'| = |y/h| <= S = (m2 + delta)
+    / hmin, hmin**2 = (r - m2 - delta)(r + m2 - delta), and the inner arguments a, b
+    move by at most e = delta S / s1 from their real values a0, b0 at z = 0.  Along the
+    segment from 0 to w, |phi| <= exp(Im(w)**2 / 2)/sqrt(2 pi), so |Phi(w)| <= 1/2 + |w|
+    exp(Im(w)**2 / 2) / sqrt(2 pi) and M <= 2 + (|a0| + |b0| + 2 e) exp(e**2/2)/sqrt(2 pi)
+    (also for 1 - F).  The bound is evaluated at a few rho < (r - m2)/s2 and the fewest
+    nodes whose bound is below _GH_TOL are taken; otherwise the panels (step 3) are used.
+    Return (use, n).
+    """
+    r, m1, m2, s1, s2, d_top = g['r'], g['m1'], g['m2'], g['s1'], g['s2'], g['d_top']
+    ha = np.sqrt(np.maximum(d_top, 0.0) * (r + m2))
+    ab0 = (np.abs(ha - m1) + ha + m1) / s1        # |a0| + |b0|
+    n_best = np.full(r.shape, np.iinfo(np.intp).max)
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        for frac in _GH_RHO_FRAC:
+            delta = frac * d_top
+            rho = delta / s2
+            log_rho = np.log(rho)
+            hmin2 = (d_top - delta) * (r + m2 - delta)
+            e = delta * (m2 + delta) / (np.sqrt(hmin2) * s1)
+            log_m = np.log(2.0 + (ab0 + 2.0 * e) * (1.0 / _SQRT_2PI)
+                           * np.exp(0.5 * np.minimum(e * e, 1400.0)))
+            for n, t, c1, c2, c3 in zip(_GH_N, _GH_T, _GH_C1, _GH_C2, _GH_C3):
+                # q = t / rho <= _GH_QMAX (1/(1 - q) <= 50); c1, c2, c3 hold the constant
+                # parts of the terms of the bound (see _GH_C1).
+                ok = ((rho >= t * (1.0 / _GH_QMAX))
+                      & (log_m <= c3)
+                      & (log_m - 2 * n * log_rho <= c1)
+                      & (log_m - (2 * n - 1) * log_rho <= c2))
+                n_best = np.where(ok & (n < n_best), n, n_best)
+    use = n_best < np.iinfo(np.intp).max
+    return use, np.where(use, n_best, 0)
+
+
+def _gauss_hermite(g, n):
+    """
+    E[G(Z)] by the n-point Gauss-Hermite rule in z (step 3a; no sine and no exponential).
+
+    y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
+    r - m2; h - m1 as in _panel_sums.  The reflected term is dropped when b < -8.5 at
+    every node (h is concave in y, so smallest at the outermost node on the side of the
+    edge nearer to m2 >= 0): Phi(-8.5) = 1e-17.
+    """
+    x, w = _GH_RULES[_GH_N.index(n)]
+    r, m1, m2, s1, s2 = g['r'], g['m1'], g['m2'], g['s1'], g['s2']
+    d_top, d0, dist = g['d_top'], g['d0'], g['dist']
+    c_ = np.s_[:, None]
+    comp = dist < r
+    t = s2[c_] * x[None, :]                      # y - m2
+    h = np.sqrt((d_top[c_] - t) * ((r + m2)[c_] + t))
+    hpm = h + m1[c_]
+    hmm = h - m1[c_]
+    quot = s1 < _QUOT_SIGMA * r
+    if np.any(quot):
+        tq = t[quot] * (2.0 * m2[quot][c_] + t[quot])
+        d0q = d0[quot][c_]
+        hq = hpm[quot]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            hmm[quot] = np.where(np.abs(d0q) + np.abs(tq) < hq * hq, (d0q - tq) / hq,
+                                 hmm[quot])
+    sign = np.where(comp, -1.0, 1.0)
+    # F = Phi(a) - Phi(b) or 1 - F = Phi(-a) + Phi(b), a = (h - m1)/s1, b = -(h + m1)/s1.
+    hmm *= (sign * -_SQRT1_2 / s1)[c_]
+    val = erfc(hmm, out=hmm)
+    refl = (h[:, -1] + m1) / s1 < _B_CUT
+    if np.all(refl):
+        hpm *= (_SQRT1_2 / s1)[c_]
+        val -= sign[c_] * erfc(hpm, out=hpm)
+    elif np.any(refl):
+        hb = hpm[refl] * (_SQRT1_2 / s1[refl])[c_]
+        val[refl] -= sign[refl][c_] * erfc(hb)
+    total = 0.5 * (val @ w)
+    strip = ndtr(-d_top / s2) + ndtr(-(r + m2) / s2)
+    p = np.where(comp, 1.0 - strip - total, total)
+    return np.clip(p, 0.0, 1.0)
+
+
+def _panels(g):
     """Panel Gauss-Legendre in theta; see the module docstring, steps 3 and 4."""
     r, m1, m2, s1, s2 = g['r'], g['m1'], g['m2'], g['s1'], g['s2']
     d_top, d0, dist = g['d_top'], g['d0'], g['dist']

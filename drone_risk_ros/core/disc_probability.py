@@ -458,15 +458,7 @@ def _gauss_hermite(g, n):
     t = s2[c_] * x[None, :]                      # y - m2
     h = np.sqrt((d_top[c_] - t) * ((r + m2)[c_] + t))
     hpm = h + m1[c_]
-    hmm = h - m1[c_]
-    quot = s1 < _QUOT_SIGMA * r
-    if np.any(quot):
-        tq = t[quot] * (2.0 * m2[quot][c_] + t[quot])
-        d0q = d0[quot][c_]
-        hq = hpm[quot]
-        with np.errstate(divide='ignore', invalid='ignore'):
-            hmm[quot] = np.where(np.abs(d0q) + np.abs(tq) < hq * hq, (d0q - tq) / hq,
-                                 hmm[quot])
+    hmm = _h_minus_m1(h, t, m1[c_], m2[c_], d0[c_], s1 < _QUOT_SIGMA * r)
     sign = np.where(comp, -1.0, 1.0)
     # F = Phi(a) - Phi(b) or 1 - F = Phi(-a) + Phi(b), a = (h - m1)/s1, b = -(h + m1)/s1.
     hmm *= (sign * -_SQRT1_2 / s1)[c_]
@@ -623,6 +615,27 @@ def _panels(g):
     return np.clip(p, 0.0, 1.0)
 
 
+def _h_minus_m1(h, t, m1, m2, d0, rows):
+    """
+    Return h - m1 at the nodes (rows: cases, columns: nodes), accurately where it cancels.
+
+    h - m1 loses eps * (h + m1) to cancellation; on ``rows`` (s1 small against r) it is
+    taken as (h**2 - m1**2) / (h + m1) with h**2 - m1**2 = (r**2 - |m|**2) - t (2 m2 + t)
+    (error eps * (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.
+    ``t`` is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` are columns, one row per case.
+    """
+    hmm = h - m1
+    if np.any(rows):
+        tr = t[rows]
+        hpm = h[rows] + m1[rows]
+        tq = tr * (2.0 * m2[rows] + tr)
+        d0r = d0[rows]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            hmm[rows] = np.where(np.abs(d0r) + np.abs(tq) < hpm * hpm, (d0r - tq) / hpm,
+                                 hmm[rows])
+    return hmm
+
+
 def _panel_sums(mid, half, par, kind, gl_x, gl_w):
     """
     Gauss-Legendre sums (without the factor 1/(sqrt(2 pi) s2)) over a block of panels.
@@ -655,19 +668,7 @@ def _panel_sums(mid, half, par, kind, gl_x, gl_w):
     dens *= h                                    # times the Jacobian dy/dtheta = h
     if kind == 0:
         return (dens @ gl_w) * half
-    hmm = h - m1
-    # h - m1 loses eps * (h + m1) to cancellation; where s1 is small against r, use
-    # (h**2 - m1**2) / (h + m1) with h**2 - m1**2 = (r**2 - |m|**2) - t (2 m2 + t)
-    # (error eps * (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.
-    rows = quot[:, 0] > 0
-    if np.any(rows):
-        tr = t[rows]
-        hpm = h[rows] + m1[rows]
-        tq = tr * (2.0 * m2[rows] + tr)
-        d0r = d0[rows]
-        with np.errstate(divide='ignore', invalid='ignore'):
-            hmm[rows] = np.where(np.abs(d0r) + np.abs(tq) < hpm * hpm, (d0r - tq) / hpm,
-                                 hmm[rows])
+    hmm = _h_minus_m1(h, t, m1, m2, d0, quot[:, 0] > 0)
     # F = Phi(a) - Phi(b), or 1 - F = Phi(-a) + Phi(b) in complement mode, with
     # a = (h - m1)/s1, b = -(h + m1)/s1 (kind 2 only).  Phi(x) = erfc(-x / sqrt 2) / 2,
     # evaluated in place with the 1/2 taken out of the sum: erfc is what ndtr calls

@@ -23,6 +23,7 @@ paths, since the cylinder is what any path within the envelope can reach).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -183,7 +184,8 @@ class CoursePlanner:
         return self._closest
 
 
-def least_on_grid(f, grid: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                  values: np.ndarray) -> tuple[float, float]:
     """
     Return ``(t, f(t))`` at the least value of ``f``: the grid minimum, refined by zooming in.
 

@@ -16,6 +16,7 @@ import sys
 from types import SimpleNamespace
 from typing import Any
 
+from cli_harness import drone_risk_command
 from drone_risk_ros import cli
 from drone_risk_ros.core import assess, load_scenario
 from drone_risk_ros.paths import default_scenario_path
@@ -106,14 +107,6 @@ def test_assess_json_in_process(default_path: Path, default_reference: dict[str,
     assert data == default_reference
 
 
-def _command() -> list[str]:
-    """Return the installed console script, or ``python -m drone_risk_ros.cli``."""
-    script = Path(sys.executable).with_name('drone-risk')
-    if script.is_file() and os.access(script, os.X_OK):
-        return [str(script)]
-    return [sys.executable, '-m', 'drone_risk_ros.cli']
-
-
 def _run(command: list[str], args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(command + args, cwd=cwd, env=dict(os.environ, MPLBACKEND='Agg'),
                           capture_output=True, text=True, timeout=600)
@@ -122,7 +115,7 @@ def _run(command: list[str], args: list[str], cwd: Path) -> subprocess.Completed
 def test_console_script_json_and_plot(default_path: Path, default_reference: dict[str, Any],
                                       tmp_path: Path) -> None:
     png = tmp_path / 'default.png'
-    proc = _run(_command(), ['assess', str(default_path), '--json', '--plot', str(png)],
+    proc = _run(drone_risk_command(), ['assess', str(default_path), '--json', '--plot', str(png)],
                 tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert 'Traceback' not in proc.stderr

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from typing import NamedTuple
 
+from cli_harness import drone_risk_command
 from drone_risk_ros import cli
 from drone_risk_ros.core import load_scenario, ScenarioError
 import pytest
@@ -233,14 +234,6 @@ def test_validate_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFi
     _check_one_line_error(status, out, err, key)
 
 
-def _command() -> list[str]:
-    """Return the installed console script, or ``python -m drone_risk_ros.cli``."""
-    script = Path(sys.executable).with_name('drone-risk')
-    if script.is_file() and os.access(script, os.X_OK):
-        return [str(script)]
-    return [sys.executable, '-m', 'drone_risk_ros.cli']
-
-
 def _cap_memory() -> None:  # pragma: no cover - runs in the child process
     import resource
     limit = 1536 * 2 ** 20
@@ -250,8 +243,9 @@ def _cap_memory() -> None:  # pragma: no cover - runs in the child process
 def _run(args: list[str], cwd: Path, cap_memory: bool = False
          ) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, MPLBACKEND='Agg')
-    return subprocess.run(_command() + args, cwd=cwd, env=env, capture_output=True, text=True,
-                          timeout=300, preexec_fn=_cap_memory if cap_memory else None)
+    return subprocess.run(drone_risk_command() + args, cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300,
+                          preexec_fn=_cap_memory if cap_memory else None)
 
 
 @pytest.mark.parametrize('name', ['missing-file', 'yaml-syntax-error', 'mistyped-value',

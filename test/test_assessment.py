@@ -3,7 +3,7 @@
 import dataclasses
 
 from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
-from drone_risk_ros.core.assessment import tolerance_levels
+from drone_risk_ros.core.families import tolerance_levels
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -118,6 +118,14 @@ def test_fig12_trajectory2_is_the_most_dangerous():
     assert peaks[2] > 0.9
 
 
+def at_times(update, times):
+    """Return the update's probabilities at grid times ``times`` (from its own series)."""
+    dt = update.t[1] - update.t[0]
+    k = np.round(times / dt).astype(int) - update.first_sample
+    np.testing.assert_allclose(update.t[k], times, rtol=0, atol=1e-9)
+    return update.probability[k]
+
+
 # --- Fig. 14: position updates ---------------------------------------------------------
 
 @pytest.mark.parametrize('name', ['fig14a_update_far', 'fig14b_update_approach',
@@ -134,11 +142,11 @@ def test_fig14_series_is_piecewise_and_changes_at_each_update(name):
         own = (a.t >= update.sighting.t - 1e-9)
         if j + 1 < len(a.updates):
             own &= a.t < a.updates[j + 1].sighting.t - 1e-9
-        alone = assess_sighting(scenario, update.sighting, a.t[own]).probability
+        alone = at_times(assess_sighting(scenario, update.sighting), a.t[own])
         np.testing.assert_allclose(a.probability[own], alone, rtol=0, atol=1e-12)
         if j:
-            before = assess_sighting(scenario, a.updates[j - 1].sighting, a.t[own])
-            assert np.max(np.abs(alone - before.probability)) > 0.01
+            before = at_times(assess_sighting(scenario, a.updates[j - 1].sighting), a.t[own])
+            assert np.max(np.abs(alone - before)) > 0.01
             assert update.collision_angle_deg != a.updates[j - 1].collision_angle_deg
 
 

@@ -4,7 +4,7 @@ The numerical core of drone_risk_ros: pure numpy/scipy, no ROS.
 The node, the command line and the tests all go through these functions.
 """
 
-from .assessment import assess, assess_sighting, Assessment, output_times, Update
+from .assessment import assess, assess_sighting, Assessment, Assessor, output_times, Update
 from .flight_plan import FlightPlan, Phase
 from .monte_carlo import monte_carlo, MonteCarloResult
 from .scenario import (
@@ -13,7 +13,7 @@ from .scenario import (
 )
 
 __all__ = [
-    'assess', 'assess_sighting', 'Assessment', 'build_scenario', 'CollisionZone',
+    'assess', 'assess_sighting', 'Assessment', 'Assessor', 'build_scenario', 'CollisionZone',
     'FlightPlan', 'KnownTrajectory', 'load_scenario', 'monte_carlo', 'MonteCarloResult',
     'output_times', 'Phase', 'read_scenario_dict', 'Scenario', 'ScenarioError', 'Sighting',
     'Update',

@@ -1,25 +1,28 @@
 """
-The assessment: collision probability over time after each sighting (DESIGN 2.2-2.4).
+The assessment: collision probability over time after each sighting (paper Sec. 2-3).
 
 ``assess`` plans the drone's courses from every sighting, turns each course into the
-Gaussian relative position of DESIGN 2.3 (mean and covariance in closed form) and
-averages the per-course probabilities (paper Eq. 19), growing the number of courses
-until that mean settles (Eq. 20).  The series is piecewise: each stretch comes from the
-latest sighting before it.
+Gaussian relative position of the paper's Sec. 3 (mean and covariance in closed form) and
+takes the weighted mean of the per-course probabilities over the collision tolerance
+(paper Eq. 19; see :mod:`.families` for how the family and its weights are chosen).  The
+series is piecewise: each stretch comes from the latest sighting before it.  Every series
+is sampled on the grid of :mod:`.time_grid`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
-from .diffusion import noise_covariance, straight_leg_covariance
-from .planner import CoursePlanner, Courses, DronePerformance, given_courses
-from .probability import collision_probability
+from .encounter import AircraftGrid, Encounter
+from .families import paper_family
+from .planner import Courses, given_courses
 from .scenario import Scenario, Sighting
-from .trajectory import PiecewiseTrajectory
+from .time_grid import output_times, SNAP
+
+__all__ = ['Assessment', 'Assessor', 'assess', 'assess_sighting', 'output_times', 'Update']
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,9 +31,11 @@ class Update:
 
     sighting: Sighting
     courses: Courses
+    weights: np.ndarray         # (M,) weight of each course in the series; they sum to 1
     t: np.ndarray
-    probability: np.ndarray
-    converged: bool = True      # False: max_trajectories reached before Eq. 20 held
+    probability: np.ndarray     # sum over the courses of weight * P_m(t)
+    first_sample: int           # t[0] = first_sample * time_step
+    converged: bool = True      # False: max_trajectories reached before the tolerance held
 
     @property
     def mode(self) -> str:
@@ -39,7 +44,7 @@ class Update:
 
     @property
     def trajectories(self) -> int:
-        """M, the number of courses averaged."""
+        """M, the number of courses in the family."""
         return len(self.courses.tolerances)
 
     @property
@@ -50,8 +55,13 @@ class Update:
             return None
         return float(np.min(a)), float(np.max(a))
 
+    @property
+    def peak(self) -> dict[str, float | None]:
+        """Largest probability of this update's series and its (first) time."""
+        return _peak(self.t, self.probability)
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready planning result (DESIGN 3.1 ``updates`` entry)."""
+        """JSON-ready planning result (an ``updates`` entry of ``drone-risk assess --json``)."""
         c = self.courses
         angle = self.collision_angle_deg
         return {
@@ -63,6 +73,7 @@ class Update:
             'collision_angle_deg': list(angle) if angle else None,
             'courses': [{
                 'tolerance': _opt(c.tolerances[i]),
+                'weight': float(self.weights[i]),
                 'velocity': c.velocities[i].tolist(),
                 'collision_time': _opt(c.collision_times[i]),
                 'collision_angle_deg': _opt(c.angles_deg[i]),
@@ -84,155 +95,88 @@ class Assessment:
     @property
     def peak(self) -> dict[str, float | None]:
         """Largest probability and its (first) time; ``None`` values for an empty series."""
-        if len(self.t) == 0:
-            return {'t': None, 'probability': None}
-        i = int(np.argmax(self.probability))
-        return {'t': float(self.t[i]), 'probability': float(self.probability[i])}
+        return _peak(self.t, self.probability)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready result (DESIGN 3.1)."""
+        """JSON-ready result (what ``drone-risk assess --json`` prints)."""
         return {'t': self.t.tolist(), 'probability': self.probability.tolist(),
                 'peak': self.peak, 'updates': [u.to_dict() for u in self.updates]}
+
+
+def _peak(t: np.ndarray, p: np.ndarray) -> dict[str, float | None]:
+    if len(t) == 0:
+        return {'t': None, 'probability': None}
+    i = int(np.argmax(p))
+    return {'t': float(t[i]), 'probability': float(p[i])}
 
 
 def _opt(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def output_times(start: float, time_step: float, horizon: float) -> np.ndarray:
-    """Sample ``start, start + dt, ...`` up to the horizon (included within 1e-9 dt)."""
-    n = int(np.floor((horizon - start) / time_step + 1e-9)) + 1
-    return start + time_step * np.arange(max(n, 0))
+class Assessor:
+    """
+    Assesses sightings against one scenario's flight plan.
+
+    What depends only on the flight plan (the CA's mean and covariance on the output grid)
+    is computed once, on first use, and shared by every sighting assessed here: the node
+    keeps one Assessor per flight plan and settings.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self._aircraft: AircraftGrid | None = None
+
+    @property
+    def aircraft(self) -> AircraftGrid:
+        """The CA's nominal position and covariance on the output grid."""
+        if self._aircraft is None:
+            self._aircraft = AircraftGrid(self.scenario)
+        return self._aircraft
+
+    def update(self, sighting: Sighting) -> Update:
+        """Plan from one sighting and evaluate P(t) from it to the horizon."""
+        scenario = self.scenario
+        encounter = Encounter(scenario, sighting, self.aircraft)
+        drone = scenario.drone
+        if drone.trajectory is not None:
+            path = drone.trajectory.path_from(sighting)
+            courses = given_courses(scenario.aircraft.flight_plan, path, scenario.horizon)
+            return Update(sighting, courses, np.ones(1), encounter.times,
+                          encounter.given_probability(path), encounter.first_sample)
+        family = paper_family(scenario, sighting, encounter)
+        return Update(sighting, family.courses, family.weights, encounter.times,
+                      family.probability, encounter.first_sample, family.converged)
+
+    def assess(self, sightings: Sequence[Sighting] | None = None) -> Assessment:
+        """
+        Evaluate the sightings (default: the scenario's): each re-plans from itself.
+
+        Each update is evaluated from its sighting to the horizon, as the node publishes
+        it; the piecewise series takes from each update the stretch up to the next
+        sighting (paper Fig. 3, 14).
+        """
+        if sightings is None:
+            sightings = self.scenario.drone.sightings
+        if not sightings:
+            return Assessment(np.empty(0), np.empty(0), [])
+        updates = [self.update(s) for s in sightings]
+        t = updates[0].t
+        probability = np.zeros_like(t)
+        starts = [s.t for s in sightings]
+        owner = np.searchsorted(starts, t + SNAP * self.scenario.time_step, side='right') - 1
+        first = updates[0].first_sample
+        for j, update in enumerate(updates):
+            own = np.flatnonzero(owner == j)
+            probability[own] = update.probability[own + first - update.first_sample]
+        return Assessment(t, probability, updates)
 
 
 def assess(scenario: Scenario) -> Assessment:
-    """
-    Evaluate the scenario: every sighting re-plans from itself (paper Fig. 3, 14).
-
-    Each update is evaluated from its sighting to the horizon, as the node publishes it,
-    and its family converges on that whole series; the piecewise series takes from each
-    update the stretch up to the next sighting.
-    """
-    sightings = scenario.drone.sightings
-    if not sightings:
-        return Assessment(np.empty(0), np.empty(0), [])
-    t = output_times(sightings[0].t, scenario.time_step, scenario.horizon)
-    probability = np.zeros_like(t)
-    updates = []
-    starts = [s.t for s in sightings]
-    owner = np.searchsorted(starts, t + 1e-9 * scenario.time_step, side='right') - 1
-    for j, sighting in enumerate(sightings):
-        later = owner >= j
-        update = assess_sighting(scenario, sighting, t[later])
-        probability[owner == j] = update.probability[owner[later] == j]
-        updates.append(update)
-    return Assessment(t, probability, updates)
+    """Evaluate the scenario: every sighting re-plans from itself (paper Fig. 3, 14)."""
+    return Assessor(scenario).assess()
 
 
-def assess_sighting(scenario: Scenario, sighting: Sighting,
-                    times: np.ndarray | None = None) -> Update:
-    """Plan from one sighting and evaluate P(t) at ``times`` (default: to the horizon)."""
-    if times is None:
-        times = output_times(sighting.t, scenario.time_step, scenario.horizon)
-    encounter = _Encounter(scenario, sighting, np.asarray(times, dtype=float))
-    drone = scenario.drone
-    if drone.trajectory is not None:
-        path = drone.trajectory.path_from(sighting)
-        courses = given_courses(scenario.aircraft.flight_plan, path, scenario.horizon)
-        return Update(sighting, courses, encounter.times, encounter.given_probability(path))
-    courses, probability, converged = _converged_family(scenario, sighting, encounter)
-    return Update(sighting, courses, encounter.times, probability, converged)
-
-
-def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:
-    """
-    Nested tolerance grids over [0, r_min]: 2, 3, 5, 9, ... points, capped at the maximum.
-
-    Each level adds the midpoints of the previous one: a coarser level is a subset of the
-    finer ones, so growing M never evaluates a course twice.
-    """
-    if max_trajectories == 1 or r_min == 0:
-        return [np.zeros(1)]
-    levels, m = [], 2
-    while m <= max_trajectories:
-        levels.append(np.linspace(0.0, r_min, m))
-        m = 2 * m - 1
-    return levels
-
-
-def _converged_family(scenario: Scenario, sighting: Sighting, encounter: '_Encounter'
-                      ) -> tuple[Courses, np.ndarray, bool]:
-    """
-    Grow the course family until the mean P(t) settles (paper Eq. 19-20).
-
-    All courses of the finest level are planned in one vectorised call (planning is cheap);
-    the probabilities, which are not, are evaluated level by level and only for courses
-    not seen before; identical courses (closest approach is the same for every tolerance)
-    once.
-    """
-    d = scenario.drone
-    planner = CoursePlanner(scenario.aircraft.flight_plan, sighting.t, sighting.position,
-                            DronePerformance(d.speed, d.max_climb_rate, d.max_descent_rate),
-                            scenario.horizon)
-    levels = tolerance_levels(scenario.min_collision_radius,
-                              scenario.planning.max_trajectories)
-    finest = levels[-1]
-    every = planner.plan_courses(finest)
-    unique_v, course_of = np.unique(every.velocities, axis=0, return_inverse=True)
-    course_of = course_of.reshape(-1)
-    p_unique = np.zeros((len(unique_v), len(encounter.times)))
-    done = np.zeros(len(unique_v), dtype=bool)
-    mean, converged = None, len(levels) == 1
-    for level in levels:
-        step = (len(finest) - 1) // (len(level) - 1) if len(level) > 1 else 1
-        members = np.arange(0, len(finest), step)
-        todo = np.unique(course_of[members])
-        todo = todo[~done[todo]]
-        if len(todo):
-            p_unique[todo] = encounter.straight_probability(unique_v[todo])
-            done[todo] = True
-        previous, mean = mean, p_unique[course_of[members]].mean(axis=0)
-        if previous is not None:
-            peak = float(np.max(mean, initial=0.0))
-            if np.max(np.abs(mean - previous), initial=0.0) <= scenario.planning.epsilon * peak:
-                converged = True
-                break
-    return every.subset(members), mean, converged
-
-
-class _Encounter:
-    """What all courses from one sighting share: times, the CA's mean and covariance."""
-
-    def __init__(self, scenario: Scenario, sighting: Sighting, times: np.ndarray):
-        self.scenario = scenario
-        self.sighting = sighting
-        self.times = times
-        aircraft = scenario.aircraft
-        plan = aircraft.flight_plan
-        self.airborne = times >= 0.0
-        self.ca_mean = plan.position(times)
-        # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
-        ca_cov = aircraft.initial_covariance + noise_covariance(
-            plan.trajectory, aircraft.uncertainty, 0.0, times)
-        # The covariance every course shares: the CA's and the sighting's (N, 3, 3).
-        self.shared_cov = ca_cov + sighting.covariance
-        self.tau = times - sighting.t
-
-    def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray) -> np.ndarray:
-        zone = self.scenario.collision_zone
-        p = collision_probability(self.ca_mean - drone_mean, self.shared_cov + drone_cov,
-                                  zone.radius, zone.height)
-        return np.where(self.airborne, p, 0.0)
-
-    def straight_probability(self, v: np.ndarray) -> np.ndarray:
-        """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
-        mean = self.sighting.position + v[:, None, :] * self.tau[None, :, None]
-        cov = straight_leg_covariance(np.arctan2(v[:, 1], v[:, 0]), np.linalg.norm(v, axis=1),
-                                      self.scenario.drone.uncertainty, self.tau)
-        return self._probability(mean, cov)
-
-    def given_probability(self, path: PiecewiseTrajectory) -> np.ndarray:
-        """P(t) of a known piecewise path from the sighting, shape (N,)."""
-        cov = noise_covariance(path, self.scenario.drone.uncertainty, self.sighting.t,
-                               self.times)
-        return self._probability(path.position(self.times), cov)
+def assess_sighting(scenario: Scenario, sighting: Sighting) -> Update:
+    """Plan from one sighting and evaluate P(t) from it to the horizon."""
+    return Assessor(scenario).update(sighting)

@@ -1,0 +1,97 @@
+"""
+What the probability of one drone's courses is built from, on the output time grid.
+
+:class:`AircraftGrid` holds what depends only on the flight plan: the CA's nominal position
+and its covariance at every sample from liftoff to the horizon, computed once per plan.
+:class:`Encounter` adds one sighting: the samples from it to the horizon, the covariance
+every course from it shares (the CA's and the sighting's), and evaluates the collision
+probability of straight courses or of a known path there, in blocks of bounded size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .diffusion import noise_covariance, straight_leg_covariance
+from .probability import collision_probability
+from .scenario import Scenario, Sighting
+from .time_grid import sample_range
+from .trajectory import PiecewiseTrajectory
+
+# (course, time) cases evaluated per block: bounds the temporaries of the covariances and
+# of P_H (a few hundred bytes per case) whatever the number of courses and samples.
+BLOCK_CASES = 16384
+
+
+class AircraftGrid:
+    """The CA's nominal position and covariance at ``k * time_step``, k = 0 .. last."""
+
+    def __init__(self, scenario: Scenario):
+        aircraft = scenario.aircraft
+        plan = aircraft.flight_plan
+        _, last = sample_range(0.0, scenario.time_step, scenario.horizon)
+        self.times = scenario.time_step * np.arange(max(last + 1, 0), dtype=float)
+        self.mean = plan.position(self.times)
+        # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
+        self.covariance = aircraft.initial_covariance + noise_covariance(
+            plan.trajectory, aircraft.uncertainty, 0.0, self.times)
+
+
+class Encounter:
+    """One sighting against the aircraft grid: its samples and their shared terms."""
+
+    def __init__(self, scenario: Scenario, sighting: Sighting, aircraft: AircraftGrid):
+        self.scenario = scenario
+        self.sighting = sighting
+        first, last = sample_range(sighting.t, scenario.time_step, scenario.horizon)
+        self.first_sample = first
+        self.times = scenario.time_step * np.arange(first, max(last + 1, first), dtype=float)
+        # Samples before liftoff have P = 0; only the airborne ones are evaluated.
+        self.ground = min(max(-first, 0), len(self.times))
+        rows = slice(max(first, 0), last + 1)
+        self.ca_mean = aircraft.mean[rows]
+        self.shared_cov = aircraft.covariance[rows] + sighting.covariance
+        # A first sample up to SNAP of a step before the sighting counts as at it.
+        self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
+
+    def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
+                     rows: slice) -> np.ndarray:
+        zone = self.scenario.collision_zone
+        return collision_probability(self.ca_mean[rows] - drone_mean,
+                                     self.shared_cov[rows] + drone_cov,
+                                     zone.radius, zone.height)
+
+    def _blocks(self, courses: int) -> list[tuple[slice, slice]]:
+        """Course and time blocks of at most about BLOCK_CASES cases each."""
+        n = len(self.tau)
+        per_block = max(BLOCK_CASES // max(n, 1), 1)
+        step = n if per_block > 1 else BLOCK_CASES
+        return [(slice(m, min(m + per_block, courses)), slice(i, min(i + step, n)))
+                for m in range(0, courses, per_block) for i in range(0, n, step)]
+
+    def straight_probability(self, v: np.ndarray) -> np.ndarray:
+        """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
+        v = np.asarray(v, dtype=float).reshape(-1, 3)
+        out = np.zeros((len(v), len(self.times)))
+        heading = np.arctan2(v[:, 1], v[:, 0])
+        speed = np.linalg.norm(v, axis=1)
+        model = self.scenario.drone.uncertainty
+        for courses, rows in self._blocks(len(v)):
+            tau = self.tau[rows]
+            mean = self.sighting.position + v[courses, None, :] * tau[None, :, None]
+            cov = straight_leg_covariance(heading[courses], speed[courses], model, tau)
+            out[courses, self.ground + rows.start:self.ground + rows.stop] = (
+                self._probability(mean, cov, rows))
+        return out
+
+    def given_probability(self, path: PiecewiseTrajectory) -> np.ndarray:
+        """P(t) of a known piecewise path from the sighting, shape (N,)."""
+        out = np.zeros(len(self.times))
+        times = self.times[self.ground:]
+        model = self.scenario.drone.uncertainty
+        for _, rows in self._blocks(1):
+            t = times[rows]
+            cov = noise_covariance(path, model, self.sighting.t, t)
+            out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
+                path.position(t), cov, rows)
+        return out

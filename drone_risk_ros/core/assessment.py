@@ -129,7 +129,7 @@ class Assessor:
 
     @property
     def aircraft(self) -> AircraftGrid:
-        """The CA's nominal position and covariance on the output grid."""
+        """Return the CA's nominal position and covariance on the output grid (built once)."""
         if self._aircraft is None:
             self._aircraft = AircraftGrid(self.scenario)
         return self._aircraft

@@ -18,7 +18,7 @@ SNAP = 1e-9
 
 
 def sample_range(start: float, time_step: float, horizon: float) -> tuple[int, int]:
-    """Return ``(first, last)``, the indices k of the first and last sample (none: last < first)."""
+    """Return ``(first, last)``: indices k of the first and last sample (none: last < first)."""
     first = math.ceil(start / time_step - SNAP)
     last = math.floor(horizon / time_step + SNAP)
     return first, last

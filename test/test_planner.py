@@ -28,11 +28,21 @@ def _reach_distance(plan, t_s, x_d, perf, t):
     return d.min(axis=(1, 2))
 
 
+def _cylinder_distance(plan, t_s, x_d, perf, t):
+    """Distance from the CA to the reachable cylinder: hypot of radial and vertical excess."""
+    tau = t - t_s
+    rel = plan.position(t) - x_d
+    radial = np.maximum(np.hypot(rel[:, 0], rel[:, 1]) - perf.speed * tau, 0.0)
+    above = rel[:, 2] - perf.max_climb_rate * tau
+    below = -perf.max_descent_rate * tau - rel[:, 2]
+    return np.hypot(radial, np.maximum(np.maximum(above, below), 0.0))
+
+
 @pytest.mark.parametrize('x_d, t_s', [((1800.0, 1500.0, 500.0), 0.0),
                                       ((1000.0, 1500.0, 500.0), 0.0),
                                       ((2120.0, 2188.0, 105.7), 22.5),
                                       ((1126.0, 1133.0, 101.6), 10.0),
-                                      ((300.0, 200.0, 50.0), -20.0)])
+                                      ((1200.0, 900.0, 300.0), -20.0)])
 def test_collision_course_solves_the_equation_at_the_earliest_time(x_d, t_s):
     c = plan_courses(PLAN, t_s, np.array(x_d), FREE, L, 69.9)
     assert set(c.modes) == {COLLISION_COURSE}
@@ -43,12 +53,11 @@ def test_collision_course_solves_the_equation_at_the_earliest_time(x_d, t_s):
     drone_at = np.array(x_d) + c.velocities * (c.collision_times - t_s)[:, None]
     np.testing.assert_allclose(np.linalg.norm(PLAN.position(c.collision_times) - drone_at,
                                               axis=1), L, atol=1e-6)
-    # Earliest: on a dense grid before t_c the equation has no root (f keeps its sign;
-    # it starts negative when a sighting before liftoff leaves the drone time to wait).
+    # Earliest: on a dense grid before t_c the CA is out of reach (f > 0).
     for tc, tol in zip(c.collision_times, L):
         t = np.linspace(max(t_s, 0.0), tc, 20000)[:-1]
         f = np.linalg.norm(PLAN.position(t) - np.array(x_d), axis=1) - 20.0 * (t - t_s) - tol
-        assert np.all(f > -1e-9) or np.all(f < 1e-9)
+        assert np.all(f > -1e-9)
     assert np.all(c.collision_times > max(t_s, 0.0))
     if t_s >= 0:   # a larger tolerance never lets a head-on collision happen later
         assert np.all(np.diff(c.collision_times) <= 1e-9)
@@ -136,3 +145,52 @@ def test_far_drone_has_no_intercept():
     c = plan_courses(PLAN, 0.0, np.array([-4000.0, 4000.0, 100.0]), MAVIC, L, 69.9)
     assert set(c.modes) == {CLOSEST_APPROACH}
     assert c.mode == CLOSEST_APPROACH
+
+
+def test_sighted_before_liftoff_within_reach_intercepts_at_liftoff():
+    # A few hundred metres from the runway 40 s before the roll: the CA's first position
+    # is within reach at liftoff, so the earliest intercept is liftoff itself (the drone
+    # can wait on the departure path), not the last moment of reach later in the climb.
+    x_d = np.array([300.0, 200.0, 50.0])
+    c = plan_courses(PLAN, -40.0, x_d, FREE, L, 69.9)
+    assert set(c.modes) == {COLLISION_COURSE}
+    np.testing.assert_array_equal(c.collision_times, 0.0)
+    # It flies straight at the CA's liftoff point and arrives there at liftoff: slower
+    # than V, since it has time to spare.
+    np.testing.assert_allclose(x_d + c.velocities * 40.0, PLAN.position(np.zeros(9)), atol=1e-9)
+    assert np.all(np.linalg.norm(c.velocities, axis=1) < 20.0)
+    # The same with the Mavic's vertical limits (a descent of 50 m in 40 s is within them).
+    m = plan_courses(PLAN, -40.0, x_d, MAVIC, L, 69.9)
+    np.testing.assert_array_equal(m.collision_times, 0.0)
+    # Brute force: at liftoff the distance is within V (0 - t_s) + L.
+    gap = np.linalg.norm(PLAN.position(0.0) - x_d)
+    assert gap <= 20.0 * 40.0
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_earliest_intercepts_against_a_dense_brute_force(seed):
+    # Random sightings (some before liftoff) and tolerances: the planned intercept time is
+    # the first time on a dense grid (1 ms) at which the CA is within reach, for the
+    # collision course (sphere of radius V tau + L) and for the envelope (distance to the
+    # reachable cylinder from its radial and vertical excess, at L = 0 too).
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        x_d = rng.uniform([-500.0, -500.0, 0.0], [3000.0, 3000.0, 800.0])
+        t_s = float(rng.uniform(-40.0, 30.0))
+        tol = np.array([0.0, float(rng.uniform(0.0, 18.9))])
+        c = plan_courses(PLAN, t_s, x_d, MAVIC, tol, 69.9)
+        for j in range(2):
+            if c.modes[j] == CLOSEST_APPROACH:
+                continue
+            t0 = max(t_s, 0.0)
+            tc = c.collision_times[j]
+            if c.modes[j] == COLLISION_COURSE:
+                t = np.arange(t0, tc + 0.002, 0.001)
+                f = (np.linalg.norm(PLAN.position(t) - x_d, axis=1) - 20.0 * (t - t_s)
+                     - tol[j])
+            else:
+                t = np.arange(t0, tc + 0.002, 0.001)
+                f = _cylinder_distance(PLAN, t_s, x_d, MAVIC, t) - tol[j]
+            reached = np.flatnonzero(f <= 1e-6)
+            first = t[reached[0]] if reached.size else np.inf
+            assert tc == pytest.approx(first, abs=0.0015), (x_d, t_s, tol[j], c.modes[j])

@@ -1,18 +1,25 @@
 """
-Collision-course planning of the intruding drone (DESIGN 2.2, paper Section 2.2).
+Collision-course planning of the intruding drone (paper Sec. 2.2, Eq. 1-2).
 
 For a sighting ``X_D`` at ``t_s`` the collision time for tolerance ``L`` is the earliest
-``t > max(t_s, 0)`` with ``|X_CA(t) - X_D| = V (t - t_s) + L``.  On a CA segment of
-constant acceleration ``X_CA`` is quadratic in time, so squaring gives a quartic in the
-segment's local time: its real roots are found per segment for all tolerances at once
-(batched companion-matrix eigenvalues, polished by Newton steps), no time grid involved.
+``t >= t0 = max(t_s, 0)`` at which the CA is within reach:
+``|X_CA(t) - X_D| <= V (t - t_s) + L``.  After ``t0`` that is the first root of the
+equality: on a CA segment of constant acceleration ``X_CA`` is quadratic in time, so
+squaring gives a quartic in the segment's local time, whose real roots are found per
+segment for all tolerances at once (batched companion-matrix eigenvalues, polished by
+Newton steps), no time grid involved.  A drone sighted before liftoff may already have
+the CA's first position within reach at ``t0``: then it intercepts at ``t0`` itself (it
+could wait on the departure path); the course flies straight at ``X_CA(t0)`` and arrives
+there at ``t0``, slower than ``V`` if it has time to spare.
 
 Where that course needs more climb or descent than the drone has, the *envelope*
 intercept is planned instead: the set the drone can reach in ``tau`` seconds with
 horizontal speed up to ``V`` and vertical speed within its limits is a vertical cylinder,
-and the earliest time at which the CA comes within ``L`` of it is bracketed on a fine grid
-and refined by regula falsi (Illinois) to 1e-12 s.  A dip of the distance below ``L``
-that lasts less than one grid step can be missed only if it is shallower than
+and the earliest time at which the CA comes within ``L`` of it is the first passage of the
+CA's signed distance to that cylinder (negative inside) below ``L``: bracketed on a fine
+time grid (with its local minima refined and added to it) and refined by regula falsi
+(Illinois) to 1e-12 s.  A dip of the distance below ``L`` that lasts less than one grid
+step and shows no local minimum on the grid can be missed only if it is shallower than
 ``lipschitz * step / 2`` (about a metre with the defaults); the course is then classed
 ``closest_approach`` with a miss distance below that.  Where no intercept exists before
 the horizon, the course of closest approach is planned: the point of the reachable
@@ -38,6 +45,7 @@ GIVEN = 'given'
 _GRID_POINTS = 4097
 _ZOOM_ROUNDS = 5
 _MAX_ITERATIONS = 48   # regula falsi steps; it stops far earlier, at 1e-12 s or 1e-9 m
+_QUARTIC_BLOCK = 65536  # (segment, tolerance) quartics solved per batch: bounds memory
 
 
 @dataclass(frozen=True)
@@ -70,6 +78,16 @@ class Courses:
                        self.target_times[index], self.miss_distances[index],
                        self.angles_deg[index], tuple(self.modes[i] for i in index))
 
+    @staticmethod
+    def concatenate(parts: list['Courses']) -> 'Courses':
+        """Join course sets planned from the same sighting."""
+        first = parts[0]
+        return Courses(first.start_time, first.start,
+                       *(np.concatenate([getattr(p, name) for p in parts]) for name in (
+                           'tolerances', 'velocities', 'collision_times', 'target_times',
+                           'miss_distances', 'angles_deg')),
+                       tuple(m for p in parts for m in p.modes))
+
     @property
     def mode(self) -> str:
         """Return the most constrained mode among the courses (the update's mode)."""
@@ -89,19 +107,52 @@ class CoursePlanner:
         self.t0 = max(self.t_s, 0.0)
         self.x_d = np.asarray(x_d, dtype=float)
         self.drone = drone
-        self.horizon = float(horizon)
+        self.horizon = max(float(horizon), self.t0)
         self._grid: tuple[np.ndarray, np.ndarray] | None = None
         self._closest: float | None = None
+
+    # --- the two L-independent passage functions -----------------------------------------
+
+    def reach_distance(self, t: np.ndarray) -> np.ndarray:
+        """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
+        rel = self.plan.position(t) - self.x_d
+        return signed_reach_distance(rel, np.asarray(t) - self.t_s, self.drone)
+
+    def sphere_distance(self, t: np.ndarray) -> np.ndarray:
+        """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
+        rel = self.plan.position(t) - self.x_d
+        return np.linalg.norm(rel, axis=-1) - self.drone.speed * (np.asarray(t) - self.t_s)
+
+    def reach_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the time grid of the envelope passage and the signed distance on it (cached).
+
+        An even grid over [t0, horizon] with the refined points of its local minima
+        inserted, so that a dip between two grid points is seen at its true depth.
+        """
+        if self._grid is None:
+            grid = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+            dist = self.reach_distance(grid)
+            extra = [least_on_grid(self.reach_distance, grid, dist, i)
+                     for i in local_minima(dist)]
+            if extra:
+                t_extra, d_extra = np.array(extra).T
+                order = np.argsort(np.concatenate((grid, t_extra)), kind='stable')
+                grid = np.concatenate((grid, t_extra))[order]
+                dist = np.concatenate((dist, d_extra))[order]
+            self._grid = grid, dist
+        return self._grid
+
+    # --- courses ---------------------------------------------------------------------------
 
     def plan_courses(self, tolerances: np.ndarray) -> Courses:
         """One straight course per tolerance."""
         plan, drone, x_d, t_s = self.plan, self.drone, self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
-        t_c = _collision_times(plan, t_s, self.t0, x_d, drone.speed, tol, self.horizon)
+        t_c = self.collision_times(tol)
         found = np.isfinite(t_c)
         offset = plan.position(np.where(found, t_c, self.t0)) - x_d
-        norm = np.linalg.norm(offset, axis=1, keepdims=True)
-        vel = drone.speed * np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
+        vel = course_velocity(offset, np.where(found, t_c, self.t0) - t_s, drone.speed)
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
@@ -119,81 +170,133 @@ class CoursePlanner:
         angles = collision_angles(plan, x_d, vel, target_t)
         return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
 
-    def _distance(self, t: np.ndarray) -> np.ndarray:
-        """Distance from the CA to the set the drone can reach by ``t`` (L-independent)."""
-        rel = self.plan.position(t) - self.x_d
-        return np.linalg.norm(rel - _reach_offset(rel, t - self.t_s, self.drone), axis=-1)
-
-    def _distance_grid(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._grid is None:
-            grid = np.linspace(self.t0, max(self.horizon, self.t0), _GRID_POINTS)
-            self._grid = grid, self._distance(grid)
-        return self._grid
+    def collision_times(self, tol: np.ndarray) -> np.ndarray:
+        """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
+        t_c = _first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed, tol,
+                           self.horizon)
+        # Within reach at t0 already (a sighting before liftoff): intercept at t0.
+        at_start = self.sphere_distance(np.array([self.t0]))[0] <= tol
+        return np.where(at_start, self.t0, t_c)
 
     def _envelope_courses(self, tol: np.ndarray
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Earliest envelope intercepts (or closest approach): times, velocities, flags."""
-        grid, dist = self._distance_grid()
-        inside = dist[None, :] <= tol[:, None]
-        hit = inside.any(axis=1)
-        first = np.argmax(inside, axis=1)
-        hi = self._first_crossing(tol, grid[np.maximum(first - 1, 0)], grid[first])
-        times = np.where(hit, hi, 0.0)
-        times[hit & (first == 0)] = self.t0
+        grid, dist = self.reach_grid()
+        first = first_passage(dist, tol)
+        hit = first < len(grid)
+        times = np.full(tol.shape, self.t0)
+        inner = hit & (first > 0)
+        if np.any(inner):
+            k = first[inner]
+            times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k])
         if not hit.all():
-            times[~hit] = self._closest_time()
-        tau = np.maximum(times - self.t_s, 1e-9)
+            times[~hit] = self.closest_time()
+        tau = times - self.t_s
         rel = self.plan.position(times) - self.x_d
-        return times, _reach_offset(rel, tau, self.drone) / tau[:, None], ~hit
+        offset = _reach_offset(rel, tau, self.drone)
+        safe = np.where(tau > 0, tau, 1.0)
+        return times, np.where(tau[:, None] > 0, offset / safe[:, None], 0.0), ~hit
 
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """
-        Root of distance(t) = tol in [lo, hi] (outside at lo, inside at hi).
+        """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
+        return regula_falsi(lambda t: self.reach_distance(t) - tol, lo, hi)
 
-        Illinois-type regula falsi, vectorised over the tolerances: superlinear where the
-        distance is smooth, never leaving the bracket where it has a kink; it stops once
-        every bracket is narrower than 1e-12 s or the distance is within 1e-9 m of tol.
-        """
-        a, b = lo, hi
-        fa = self._distance(a) - tol          # > 0: outside
-        fb = self._distance(b) - tol          # <= 0: inside
-        true_fb = fb
-        last = np.zeros(tol.shape, dtype=int)   # +1: b moved last, -1: a moved last
-        for _ in range(_MAX_ITERATIONS):
-            done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
-            if np.all(done):
-                break
-            c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
-            fc = self._distance(c) - tol
-            inside = (fc <= 0) & ~done
-            outside = (fc > 0) & ~done
-            # Illinois: when the same end is kept twice, halve its value.
-            fa = np.where(inside & (last == 1), 0.5 * fa, fa)
-            fb = np.where(outside & (last == -1), 0.5 * fb, fb)
-            b, fb, true_fb = (np.where(inside, c, b), np.where(inside, fc, fb),
-                              np.where(inside, fc, true_fb))
-            a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
-            last = np.where(inside, 1, np.where(outside, -1, last))
-        return b
-
-    def _closest_time(self) -> float:
+    def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""
         if self._closest is None:
-            grid, dist = self._distance_grid()
-            self._closest = least_on_grid(self._distance, grid, dist)[0]
+            grid, dist = self.reach_grid()
+            self._closest = float(grid[int(np.argmin(dist))])
         return self._closest
 
 
-def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
-                  values: np.ndarray) -> tuple[float, float]:
+def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance
+                          ) -> np.ndarray:
     """
-    Return ``(t, f(t))`` at the least value of ``f``: the grid minimum, refined by zooming in.
+    Signed distance from ``rel`` to the cylinder reachable after ``tau`` (< 0: inside).
+
+    Outside it is the Euclidean distance to the nearest reachable point; inside, minus
+    the depth (the distance to the cylinder's nearest face).  It is continuous, so the
+    first passage below a level L >= 0 (L = 0 included) has a sign change to refine.
+    """
+    tau = np.asarray(tau, dtype=float)
+    outside = np.linalg.norm(rel - _reach_offset(rel, tau, drone), axis=-1)
+    radial = drone.speed * tau - np.hypot(rel[..., 0], rel[..., 1])
+    top = drone.max_climb_rate * tau - rel[..., 2]
+    bottom = rel[..., 2] + drone.max_descent_rate * tau
+    depth = np.minimum(np.minimum(radial, top), bottom)
+    return np.where(outside > 0, outside, -np.maximum(depth, 0.0))
+
+
+def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
+    """
+    Velocity of the straight course from the sighting towards ``offset`` reached at ``tau``.
+
+    Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
+    (an intercept at t0 with time to spare: the drone arrives exactly at t0).
+    """
+    norm = np.linalg.norm(offset, axis=1, keepdims=True)
+    tau = np.asarray(tau, dtype=float)[:, None]
+    reach = speed * tau
+    wanted = np.where(norm <= reach, norm / np.where(tau > 0, tau, 1.0), speed)
+    unit = np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
+    return unit * np.where(tau > 0, wanted, speed)
+
+
+def first_passage(values: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """Index of the first grid value <= each level (len(values): none)."""
+    running = np.minimum.accumulate(values)
+    return np.searchsorted(-running, -np.asarray(levels, dtype=float), side='left')
+
+
+def local_minima(values: np.ndarray) -> np.ndarray:
+    """Interior indices where the grid values have a (discrete) local minimum."""
+    v = values
+    inner = (v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & ((v[1:-1] < v[:-2]) | (v[1:-1] < v[2:]))
+    return np.flatnonzero(inner) + 1
+
+
+def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray
+                 ) -> np.ndarray:
+    """
+    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi); returns the inside end.
+
+    Illinois-type regula falsi, vectorised over the brackets: superlinear where ``f`` is
+    smooth, never leaving the bracket where it has a kink; it stops once every bracket is
+    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.
+    """
+    a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    fa, fb = f(a), f(b)
+    true_fb = fb
+    last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
+    for _ in range(_MAX_ITERATIONS):
+        done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
+        if np.all(done):
+            break
+        c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
+        fc = f(c)
+        inside = (fc <= 0) & ~done
+        outside = (fc > 0) & ~done
+        # Illinois: when the same end is kept twice, halve its value.
+        fa = np.where(inside & (last == 1), 0.5 * fa, fa)
+        fb = np.where(outside & (last == -1), 0.5 * fb, fb)
+        b, fb, true_fb = (np.where(inside, c, b), np.where(inside, fc, fb),
+                          np.where(inside, fc, true_fb))
+        a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
+        last = np.where(inside, 1, np.where(outside, -1, last))
+    return b
+
+
+def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                  values: np.ndarray, i: int | None = None) -> tuple[float, float]:
+    """
+    Return ``(t, f(t))`` at the least value of ``f`` near grid point ``i`` (default: least).
 
     Each round evaluates 65 points across the bracket around the best point so far and
     keeps the two sub-steps beside the new best: the bracket shrinks 32-fold per round, from
     two grid steps to 1e-7 of one in five vectorised calls of ``f``.
     """
-    i = int(np.argmin(values))
+    if i is None:
+        i = int(np.argmin(values))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     best_t, best_v = float(grid[i]), float(values[i])
     for _ in range(_ZOOM_ROUNDS):
@@ -255,24 +358,35 @@ def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
     return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)
 
 
-def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, speed: float,
-                     tol: np.ndarray, horizon: float) -> np.ndarray:
+def _first_roots(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, speed: float,
+                 tol: np.ndarray, horizon: float) -> np.ndarray:
     """
     Earliest root of |X_CA(t) - x_d| = speed (t - t_s) + L in (t0, horizon], or nan.
 
-    One quartic per (CA segment, tolerance), all solved in one batch: a waypoint plan has
-    one segment per waypoint, so no Python loop over segments.
+    One quartic per (CA segment, tolerance), solved in batches of bounded size: a waypoint
+    plan has one segment per waypoint, and no Python loop runs over single segments.
     """
     traj = plan.trajectory
     ends = np.append(traj.start_times[1:], np.inf)
     lo = np.maximum(t0, traj.start_times)
     hi = np.minimum(ends, horizon)
-    live = hi > lo
-    if not np.any(live):
-        return np.full(tol.shape, np.nan)
-    start = traj.start_times[live]
-    d0 = traj.positions[live] - x_d                             # (K, 3)
-    v0, a = traj.velocities[live], traj.accelerations[live]
+    live = np.flatnonzero(hi > lo)
+    first = np.full(tol.shape, np.inf)
+    per_batch = max(_QUARTIC_BLOCK // max(len(tol), 1), 1)
+    for b in range(0, len(live), per_batch):
+        k = live[b:b + per_batch]
+        roots = _segment_roots(traj, k, t_s, x_d, speed, tol)        # (K, M, 4)
+        inside = (roots > lo[k][:, None, None]) & (roots <= hi[k][:, None, None])
+        first = np.minimum(first, np.min(np.where(inside, roots, np.inf), axis=(0, 2)))
+    return np.where(np.isfinite(first), first, np.nan)
+
+
+def _segment_roots(traj: PiecewiseTrajectory, k: np.ndarray, t_s: float, x_d: np.ndarray,
+                   speed: float, tol: np.ndarray) -> np.ndarray:
+    """Real roots (absolute times, nan-padded) of the quartics of segments ``k``: (K, M, 4)."""
+    start = traj.start_times[k]
+    d0 = traj.positions[k] - x_d                                # (K, 3)
+    v0, a = traj.velocities[k], traj.accelerations[k]
     c = speed * (start - t_s)[:, None] + tol[None, :]           # (K, M)
     coeffs = np.empty(c.shape + (5,))
     coeffs[..., 0] = (np.einsum('ki,ki->k', a, a) / 4.0)[:, None]
@@ -281,10 +395,7 @@ def _collision_times(plan: FlightPlan, t_s: float, t0: float, x_d: np.ndarray, s
                       - speed ** 2)[:, None]
     coeffs[..., 3] = 2.0 * np.einsum('ki,ki->k', d0, v0)[:, None] - 2.0 * speed * c
     coeffs[..., 4] = np.einsum('ki,ki->k', d0, d0)[:, None] - c ** 2
-    roots = _real_roots(coeffs.reshape(-1, 5)).reshape(c.shape + (4,)) + start[:, None, None]
-    inside = (roots > lo[live][:, None, None]) & (roots <= hi[live][:, None, None])
-    first = np.min(np.where(inside, roots, np.inf), axis=(0, 2))   # earliest over segments
-    return np.where(np.isfinite(first), first, np.nan)
+    return _real_roots(coeffs.reshape(-1, 5)).reshape(c.shape + (4,)) + start[:, None, None]
 
 
 def _real_roots(coeffs: np.ndarray) -> np.ndarray:
@@ -329,6 +440,7 @@ def _real_roots(coeffs: np.ndarray) -> np.ndarray:
 
 def _reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:
     """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
     h = rel[..., :2]
     hn = np.linalg.norm(h, axis=-1, keepdims=True)
     reach = np.minimum(hn, drone.speed * tau[..., None])

@@ -78,18 +78,25 @@ def noise_covariance(trajectory: PiecewiseTrajectory, model: Diffusion, start: f
     Covariance of the diffusion part of the error, started at ``start``, at ``times``.
 
     Exact for the piecewise-constant headings of ``trajectory``: each segment adds
-    ``R_k diag(S(t_k,end) - S(t_k,start)) R_k^T``.  Zero at and before ``start``.
-    Returns shape ``times.shape + (3, 3)``.
+    ``R_k diag(S(t_k,end) - S(t_k,start)) R_k^T``.  The whole segments before a time are
+    a prefix sum, so the work is O(times + segments), not their product.  Zero at and
+    before ``start``.  Returns shape ``times.shape + (3, 3)``.
     """
     times = np.asarray(times, dtype=float)
-    bounds = np.concatenate((trajectory.start_times, [np.inf]))
-    bounds = np.clip(bounds, start, None)
-    s0 = trajectory.distance_flown(start)
-    clipped = np.clip(times[..., None], bounds[:-1], bounds[1:])   # (..., K)
+    bounds = np.clip(np.append(trajectory.start_times, np.inf), start, None)
     dist = trajectory.distance_flown
-    reached = model.body_variance(clipped - start, dist(clipped) - s0)          # (..., K, 3)
-    at_start = model.body_variance(bounds[:-1] - start, dist(bounds[:-1]) - s0)  # (K, 3)
-    return rotated_diagonal(trajectory.headings(), reached - at_start).sum(axis=-3)
+    s0 = dist(start)
+    ends = bounds[1:-1]                                   # ends of all but the last segment
+    variance = model.body_variance(bounds[:-1] - start, dist(bounds[:-1]) - s0)   # (K, 3)
+    end_variance = model.body_variance(ends - start, dist(ends) - s0)             # (K-1, 3)
+    headings = trajectory.headings()
+    whole = rotated_diagonal(headings[:-1], end_variance - variance[:-1])        # (K-1, 3, 3)
+    before = np.concatenate((np.zeros((1, 3, 3)), np.cumsum(whole, axis=0)))   # (K, 3, 3)
+    flat = np.maximum(times.reshape(-1), start)
+    k = np.clip(np.searchsorted(bounds, flat, side='right') - 1, 0, len(headings) - 1)
+    reached = model.body_variance(flat - start, dist(flat) - s0)
+    partial = rotated_diagonal(headings[k], reached - variance[k])
+    return (before[k] + partial).reshape(times.shape + (3, 3))
 
 
 def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,

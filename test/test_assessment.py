@@ -1,4 +1,4 @@
-"""assess(): trajectory-family convergence, re-planning per sighting, series layout."""
+"""assess(): the course family and its weights, re-planning per sighting, series layout."""
 
 import dataclasses
 
@@ -14,16 +14,17 @@ UPDATES = {'drone': {'sightings': [
     {'t': 32.0, 'position': [2908.2, 2953.2, 248.3]}]}}
 
 
-def _with_max(scenario, m, epsilon=None):
+def _with_max(scenario, m, epsilon=None, method='paper'):
     planning = dataclasses.replace(scenario.planning, max_trajectories=m,
-                                   epsilon=epsilon or scenario.planning.epsilon)
+                                   epsilon=epsilon or scenario.planning.epsilon, method=method)
     return dataclasses.replace(scenario, planning=planning)
 
 
 @pytest.mark.parametrize('position', [[1800.0, 1500.0, 500.0], [1000.0, 1500.0, 500.0],
                                       [1126.0, 1133.0, 101.6]])
-def test_family_grows_until_the_mean_settles(position):
+def test_paper_family_grows_until_the_mean_settles(position):
     sc = load_scenario({'drone': {'sightings': [{'t': 0.0, 'position': position}]}})
+    sc = _with_max(sc, sc.planning.max_trajectories)
     result = assess(sc)
     m = result.updates[0].trajectories
     converged = result.updates[0].converged
@@ -98,9 +99,10 @@ def test_known_trajectory_replaces_planning():
     assert d['courses'][0]['miss_distance'] == pytest.approx(gap.min(), abs=1e-6)
 
 
-def test_a_single_trajectory_family():
+@pytest.mark.parametrize('method', ['quadrature', 'paper'])
+def test_a_single_trajectory_family(method):
     # max_trajectories 1: the L = 0 course alone, nothing to converge.
-    sc = load_scenario({'planning': {'max_trajectories': 1}})
+    sc = _with_max(load_scenario({}), 1, method=method)
     u = assess(sc).updates[0]
     assert u.trajectories == 1 and u.converged
     assert u.courses.tolerances.tolist() == [0.0]
@@ -131,8 +133,7 @@ def test_empty_sightings_give_an_empty_series():
 
 
 # A fixed family (M = 5): with convergence on, M itself could change with the zone.
-BASE = load_scenario({'time_step': 1.0, 'planning': {'max_trajectories': 5,
-                                                     'epsilon': 1e-300}})
+BASE = _with_max(load_scenario({'time_step': 1.0}), 5, 1e-300)
 
 
 @settings(max_examples=40, deadline=None)

@@ -25,7 +25,7 @@ import pytest
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 MODES = {'collision_course', 'envelope', 'closest_approach', 'given'}
-COURSE_FIELDS = {'tolerance', 'velocity', 'collision_time', 'collision_angle_deg'}
+COURSE_FIELDS = {'tolerance', 'weight', 'velocity', 'collision_time', 'collision_angle_deg'}
 UPDATE_FIELDS = {'t', 'mode', 'trajectories', 'collision_angle_deg', 'courses'}
 
 # A cheaper variant of the default (0.5 s step) with two sightings, so two updates.
@@ -86,7 +86,7 @@ def check_result(data: dict[str, Any], scenario_path: Path) -> None:
         angles = update['collision_angle_deg']
         if update['mode'] == 'given':
             assert angles is None
-        elif None not in angles:        # None: not finite (a drone sighted on the CA)
+        elif angles is not None:        # None: no course has one (a drone on the CA)
             assert len(angles) == 2 and angles[0] <= angles[1]
         for course in update['courses']:
             assert COURSE_FIELDS <= set(course)

@@ -1,5 +1,5 @@
 """
-Analytic P(t) against the independent Monte-Carlo estimator (DESIGN 2.5, 4).
+Analytic P(t) against the independent Monte-Carlo estimator (paper Sec. 4.1, Table 3).
 
 Every output time must agree within 4.5 binomial sigma (sigma from the analytic P, plus a
 floor of 1/n for P near 0) at 1e5 samples; the MC must also *reject* a wrong model, and
@@ -63,12 +63,24 @@ PLANNED_PE = {
 }
 
 
+# A family of very unequal weights whose courses differ much in P (a small zone, small
+# errors): closest approach (a third of the tolerances) and envelope intercepts.
+WEIGHTED = {
+    'time_step': 0.25,
+    'collision_zone': {'radius': 15.0, 'height': 20.0},
+    'aircraft': {'uncertainty': {'model': 'brownian', 'diffusion': [0.5, 0.5, 0.2]}},
+    'drone': {'uncertainty': {'model': 'brownian', 'diffusion': [0.2, 0.2, 0.05]},
+              'sighting_covariance': [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+              'sightings': [{'t': -2.4, 'position': [1860.6, 2985.3, 664.3]}]},
+}
+
+
 @functools.lru_cache(maxsize=None)
 def _case(name):
     """Scenario and its analytic assessment, computed once per test session."""
     scenario = load_scenario({'known': KNOWN, 'planned': {'time_step': 0.5},
                               'update': UPDATE, 'turns': TURNS,
-                              'planned_pe': PLANNED_PE}[name])
+                              'planned_pe': PLANNED_PE, 'weighted': WEIGHTED}[name])
     return scenario, assess(scenario)
 
 
@@ -81,7 +93,7 @@ def _z_scores(analytic, mc):
 
 
 @pytest.mark.parametrize('name, seed', [('known', 1), ('planned', 2), ('update', 3),
-                                        ('turns', 4), ('planned_pe', 5)])
+                                        ('turns', 4), ('planned_pe', 5), ('weighted', 9)])
 def test_analytic_agrees_with_monte_carlo_at_every_time(name, seed):
     scenario, analytic = _case(name)
     mc = monte_carlo(scenario, SAMPLES, seed=seed, assessment=analytic)
@@ -105,6 +117,18 @@ def test_cases_cover_what_they_claim():
     speeds = np.linalg.norm(planned.courses.velocities, axis=1)
     headings = np.arctan2(planned.courses.velocities[:, 1], planned.courses.velocities[:, 0])
     assert planned.trajectories > 2 and np.ptp(speeds) > 0.1 and np.ptp(headings) > 1e-3
+
+
+def test_monte_carlo_draws_the_courses_by_weight():
+    """Drawing the courses of a weighted family uniformly instead is rejected."""
+    scenario, analytic = _case('weighted')
+    update = analytic.updates[0]
+    assert np.ptp(update.weights) > 0.3
+    uniform = dataclasses.replace(update, weights=np.full(update.trajectories,
+                                                          1.0 / update.trajectories))
+    mc = monte_carlo(scenario, SAMPLES, seed=10,
+                     assessment=dataclasses.replace(analytic, updates=[uniform]))
+    assert np.max(np.abs(_z_scores(analytic, mc))) > 2 * Z_MAX
 
 
 @pytest.mark.parametrize('change', ['drone noise doubled', 'drone axes swapped'])
@@ -132,7 +156,7 @@ def _assert_moments(samples, mean, cov, label):
 
 
 def test_sampled_relative_position_matches_analytic_covariance_on_a_turning_path():
-    """Both vehicles' covariances add (DESIGN 2.3), rotated per segment; exact on a coarse grid."""
+    """Both vehicles' covariances add (paper Eq. 16), rotated per segment, on a coarse grid."""
     scenario = load_scenario(dict(TURNS, time_step=5.0))
     analytic = assess(scenario)
     t = analytic.t

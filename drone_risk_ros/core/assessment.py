@@ -21,6 +21,10 @@ from .families import paper_family
 from .planner import Courses, given_courses
 from .scenario import Scenario, Sighting
 from .time_grid import output_times, SNAP
+from .tolerance_quadrature import quadrature_family
+
+#: The ways of choosing the course family (``planning.method``), see :mod:`.families`.
+QUADRATURE, PAPER = 'quadrature', 'paper'
 
 __all__ = ['Assessment', 'Assessor', 'assess', 'assess_sighting', 'output_times', 'Update']
 
@@ -144,7 +148,8 @@ class Assessor:
             courses = given_courses(scenario.aircraft.flight_plan, path, scenario.horizon)
             return Update(sighting, courses, np.ones(1), encounter.times,
                           encounter.given_probability(path), encounter.first_sample)
-        family = paper_family(scenario, sighting, encounter)
+        family = (paper_family if scenario.planning.method == PAPER else quadrature_family)(
+            scenario, sighting, encounter)
         return Update(sighting, family.courses, family.weights, encounter.times,
                       family.probability, encounter.first_sample, family.converged)
 

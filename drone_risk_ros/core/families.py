@@ -5,7 +5,8 @@ The collision tolerance L runs over [0, r_min] and every L gives one worst-case 
 the probability series is the mean of the courses' P(t; L) over L.
 
 ``paper_family`` is Eq. 19-20 as printed: the plain mean over an even grid of M courses,
-M grown 2, 3, 5, 9, ... until the mean changes by at most epsilon of its peak.
+M grown 2, 3, 5, 9, ... until the mean changes by at most epsilon of its peak.  Its limit
+for M -> infinity is the integral that :mod:`.tolerance_quadrature` computes directly.
 """
 
 from __future__ import annotations

@@ -15,7 +15,8 @@ segment (constant heading ``theta``) the increment is
 ``R(theta) diag(sqrt(S(t_b) - S(t_a))) z``, ``z ~ N(0, I)``, with ``S`` the model's
 body-axis variance.  That is exact, not an Euler step: ``S`` is the integral of the
 diffusion.  Each sample draws its drone course uniformly among the planned ones (per
-sighting), which estimates the plain mean over the courses of paper Eq. 19.  P = 0
+sighting) with the probability of its weight, which estimates the weighted mean over the
+courses that the analytic series is (paper Eq. 19 for equal weights).  P = 0
 before liftoff, as in the analytic series.
 
 Independence.  Shared with the analytic path, on purpose, because they *define* the model:
@@ -164,8 +165,10 @@ class _Process:
     """
 
     def __init__(self, paths: list[PiecewiseTrajectory], model: Diffusion, cov0: np.ndarray,
-                 noise_start: float, grid: np.ndarray, first: int, last: int):
+                 noise_start: float, grid: np.ndarray, first: int, last: int,
+                 weights: np.ndarray | None = None):
         self.first, self.last = first, last
+        self.weights = None if weights is None else np.asarray(weights, dtype=float)
         self.factor = _factor(np.asarray(cov0, dtype=float))
         rows = grid[first:last + 1]
         self.courses = len(paths)
@@ -185,7 +188,7 @@ class _Process:
         """Draw the courses (if several) and the initial error ``e0``: the state, (3, n)."""
         if self.courses == 1:
             return self.factor @ rng.standard_normal((3, n))
-        self.m = rng.integers(0, self.courses, size=n)
+        self.m = rng.choice(self.courses, size=n, p=self.weights / np.sum(self.weights))
         self.cos = np.take(np.cos(self.heading), self.m)
         self.sin = np.take(np.sin(self.heading), self.m)
         self.std_n = np.empty((3, n))
@@ -271,7 +274,8 @@ class _Simulation:
         for j, (update, paths, first, last) in enumerate(stretches):
             i0, i1 = np.searchsorted(grid, [first, last])
             self.drones.append(_Process(paths, drone.uncertainty, update.sighting.covariance,
-                                        update.sighting.t, grid, int(i0), int(i1)))
+                                        update.sighting.t, grid, int(i0), int(i1),
+                                        update.weights))
             self.drone_of_row[i0:i1 + 1] = j
             means = np.stack([p.position(update.t) for p in paths], axis=2)   # (T_j, 3, M)
             for k, m in zip(np.searchsorted(t, update.t), means):

@@ -30,7 +30,7 @@ paths, since the cylinder is what any path within the envelope can reach).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -44,6 +44,7 @@ GIVEN = 'given'
 
 _GRID_POINTS = 4097
 _ZOOM_ROUNDS = 5
+_ZOOM_POINTS = 65
 _MAX_ITERATIONS = 48   # regula falsi steps; it stops far earlier, at 1e-12 s or 1e-9 m
 _QUARTIC_BLOCK = 65536  # (segment, tolerance) quartics solved per batch: bounds memory
 
@@ -97,6 +98,14 @@ class Courses:
         return GIVEN
 
 
+class PassageGrid(NamedTuple):
+    """A passage function sampled in time: times, values, CA position relative to X_D."""
+
+    t: np.ndarray
+    values: np.ndarray
+    rel: np.ndarray
+
+
 class CoursePlanner:
     """Plans courses from one sighting; what does not depend on L is computed once."""
 
@@ -108,10 +117,24 @@ class CoursePlanner:
         self.x_d = np.asarray(x_d, dtype=float)
         self.drone = drone
         self.horizon = max(float(horizon), self.t0)
-        self._grid: tuple[np.ndarray, np.ndarray] | None = None
+        self._grids: tuple[PassageGrid, PassageGrid] | None = None
         self._closest: float | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
+
+    def passage_values(self, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """
+        Both passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
+
+        Row 0: the signed distance to the reachable cylinder (envelope); row 1:
+        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.
+        """
+        tau = np.asarray(tau, dtype=float)
+        return np.stack((signed_reach_distance(rel, tau, self.drone),
+                         _norm(rel) - self.drone.speed * tau))
+
+    def _at(self, t: np.ndarray) -> np.ndarray:
+        return self.passage_values(self.plan.position(t) - self.x_d, np.asarray(t) - self.t_s)
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
@@ -123,33 +146,63 @@ class CoursePlanner:
         rel = self.plan.position(t) - self.x_d
         return np.linalg.norm(rel, axis=-1) - self.drone.speed * (np.asarray(t) - self.t_s)
 
-    def reach_grid(self) -> tuple[np.ndarray, np.ndarray]:
-        """
-        Return the time grid of the envelope passage and the signed distance on it (cached).
+    def reach_grid(self) -> PassageGrid:
+        """Return the envelope's passage function on the passage grid (cached)."""
+        return self._passage_grids()[0]
 
-        An even grid over [t0, horizon] with the refined points of its local minima
-        inserted, so that a dip between two grid points is seen at its true depth.
+    def sphere_grid(self) -> PassageGrid:
+        """Return the collision course's passage function on the passage grid (cached)."""
+        return self._passage_grids()[1]
+
+    def _passage_grids(self) -> tuple[PassageGrid, PassageGrid]:
         """
-        if self._grid is None:
-            grid = np.linspace(self.t0, self.horizon, _GRID_POINTS)
-            dist = self.reach_distance(grid)
-            extra = [least_on_grid(self.reach_distance, grid, dist, i)
-                     for i in local_minima(dist)]
-            if extra:
-                t_extra, d_extra = np.array(extra).T
-                order = np.argsort(np.concatenate((grid, t_extra)), kind='stable')
-                grid = np.concatenate((grid, t_extra))[order]
-                dist = np.concatenate((dist, d_extra))[order]
-            self._grid = grid, dist
-        return self._grid
+        Sample both passage functions on an even grid over [t0, horizon], minima refined.
+
+        The refined points of each function's local minima are inserted into its grid, so
+        that a dip between two grid points is seen at its true depth.
+        """
+        if self._grids is None:
+            t = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+            rel = self.plan.position(t) - self.x_d
+            values = self.passage_values(rel, t - self.t_s)
+            which = [np.full(len(m), k) for k, m in enumerate(map(local_minima, values))]
+            which = np.concatenate(which)
+            index = np.concatenate([local_minima(v) for v in values])
+            zt, zv = zoom_minima(self._at, t, values, which, index)
+            self._grids = tuple(_inserted(t, values[k], rel, zt[which == k],
+                                          zv[which == k], self)
+                                for k in range(2))
+        return self._grids
+
+    def _may_collide(self, tol: np.ndarray) -> np.ndarray:
+        """
+        Whether a collision course may exist for each tolerance (False: certainly none).
+
+        Between grid points the passage function is at least the smaller neighbour less
+        ``lipschitz * step / 2`` (|d/dt| <= CA speed + V), so a tolerance below the grid's
+        least value less that margin has no root: the quartics are not solved for it.
+        """
+        grid = self.sphere_grid()
+        traj = self.plan.trajectory
+        ends = np.append(np.diff(traj.start_times), 0.0)
+        end_speeds = _norm(traj.velocities + traj.accelerations * ends[:, None])
+        lipschitz = max(float(np.max(_norm(traj.velocities))),
+                        float(np.max(end_speeds))) + self.drone.speed
+        step = float(np.max(np.diff(grid.t), initial=0.0))
+        return tol >= float(np.min(grid.values)) - 0.5 * lipschitz * step
 
     # --- courses ---------------------------------------------------------------------------
 
-    def plan_courses(self, tolerances: np.ndarray) -> Courses:
-        """One straight course per tolerance."""
+    def plan_courses(self, tolerances: np.ndarray, collision_course: bool = True) -> Courses:
+        """
+        One straight course per tolerance.
+
+        ``collision_course=False`` skips the collision course where the caller knows that
+        none is feasible for these tolerances (they get the envelope planning directly).
+        """
         plan, drone, x_d, t_s = self.plan, self.drone, self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
-        t_c = self.collision_times(tol)
+        t_c = self.collision_times(tol) if collision_course else np.full(tol.shape, np.nan)
         found = np.isfinite(t_c)
         offset = plan.position(np.where(found, t_c, self.t0)) - x_d
         vel = course_velocity(offset, np.where(found, t_c, self.t0) - t_s, drone.speed)
@@ -172,8 +225,11 @@ class CoursePlanner:
 
     def collision_times(self, tol: np.ndarray) -> np.ndarray:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
-        t_c = _first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed, tol,
-                           self.horizon)
+        t_c = np.full(np.shape(tol), np.nan)
+        may = self._may_collide(tol)
+        if np.any(may):
+            t_c[may] = _first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed,
+                                    tol[may], self.horizon)
         # Within reach at t0 already (a sighting before liftoff): intercept at t0.
         at_start = self.sphere_distance(np.array([self.t0]))[0] <= tol
         return np.where(at_start, self.t0, t_c)
@@ -181,7 +237,7 @@ class CoursePlanner:
     def _envelope_courses(self, tol: np.ndarray
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Earliest envelope intercepts (or closest approach): times, velocities, flags."""
-        grid, dist = self.reach_grid()
+        grid, dist, _ = self.reach_grid()
         first = first_passage(dist, tol)
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
@@ -204,7 +260,7 @@ class CoursePlanner:
     def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""
         if self._closest is None:
-            grid, dist = self.reach_grid()
+            grid, dist, _ = self.reach_grid()
             self._closest = float(grid[int(np.argmin(dist))])
         return self._closest
 
@@ -214,17 +270,24 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
     """
     Signed distance from ``rel`` to the cylinder reachable after ``tau`` (< 0: inside).
 
-    Outside it is the Euclidean distance to the nearest reachable point; inside, minus
-    the depth (the distance to the cylinder's nearest face).  It is continuous, so the
+    With the radial excess ``e_r = |rel_xy| - V tau`` and the vertical excess ``e_z``
+    (above the climb or below the descent limit): outside it is the Euclidean distance
+    ``hypot(max(e_r, 0), max(e_z, 0))`` to the nearest reachable point; inside, minus the
+    depth ``max(e_r, e_z)`` (the distance to the nearest face).  It is continuous, so the
     first passage below a level L >= 0 (L = 0 included) has a sign change to refine.
     """
-    tau = np.asarray(tau, dtype=float)
-    outside = np.linalg.norm(rel - _reach_offset(rel, tau, drone), axis=-1)
-    radial = drone.speed * tau - np.hypot(rel[..., 0], rel[..., 1])
-    top = drone.max_climb_rate * tau - rel[..., 2]
-    bottom = rel[..., 2] + drone.max_descent_rate * tau
-    depth = np.minimum(np.minimum(radial, top), bottom)
-    return np.where(outside > 0, outside, -np.maximum(depth, 0.0))
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    radial = np.hypot(rel[..., 0], rel[..., 1])
+    radial -= drone.speed * tau
+    z = rel[..., 2]
+    vertical = np.maximum(z - drone.max_climb_rate * tau, -z - drone.max_descent_rate * tau)
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    return np.where(outside > 0, outside, np.maximum(radial, vertical))
+
+
+def _norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
+    return np.sqrt(np.einsum('...i,...i->...', rows, rows))
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
@@ -307,6 +370,43 @@ def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
             best_t, best_v = float(t[k]), float(v[k])
         a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
     return best_t, best_v
+
+
+def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values: np.ndarray,
+                which: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Refine local minima of the rows of ``values`` (row ``which[j]`` at ``index[j]``) at once.
+
+    ``f(t)`` returns all rows at times ``t``.  Each round evaluates 65 points across every
+    bracket and keeps the two sub-steps beside its best point: the brackets shrink 32-fold
+    per round, from two grid steps to 1e-7 of one in five rounds.
+    """
+    last = len(grid) - 1
+    a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
+    best_t, best_v = grid[index].astype(float), values[which, index].astype(float)
+    rows = np.arange(len(index))
+    u = np.linspace(0.0, 1.0, 65)
+    for _ in range(_ZOOM_ROUNDS if len(index) else 0):
+        t = a[:, None] + (b - a)[:, None] * u
+        v = f(t)[which[:, None], rows[:, None], np.arange(65)]
+        k = np.argmin(v, axis=1)
+        better = v[rows, k] <= best_v
+        best_t = np.where(better, t[rows, k], best_t)
+        best_v = np.where(better, v[rows, k], best_v)
+        a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, 64)]
+    return best_t, best_v
+
+
+def _inserted(t: np.ndarray, values: np.ndarray, rel: np.ndarray, t_extra: np.ndarray,
+              v_extra: np.ndarray, planner: CoursePlanner) -> PassageGrid:
+    """Return the grid with extra points inserted in time order."""
+    if not len(t_extra):
+        return PassageGrid(t, values, rel)
+    order = np.argsort(np.concatenate((t, t_extra)), kind='stable')
+    rel_extra = planner.plan.position(t_extra) - planner.x_d
+    return PassageGrid(np.concatenate((t, t_extra))[order],
+                       np.concatenate((values, v_extra))[order],
+                       np.concatenate((rel, rel_extra))[order])
 
 
 def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -> Courses:

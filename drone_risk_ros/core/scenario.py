@@ -85,6 +85,7 @@ class Planning:
 
     epsilon: float
     max_trajectories: int
+    method: str = 'quadrature'
 
 
 @dataclass(frozen=True, eq=False)

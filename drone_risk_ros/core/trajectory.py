@@ -40,20 +40,22 @@ class PiecewiseTrajectory:
         k = self.segment_index(t)
         before = k < 0
         k = np.maximum(k, 0)
-        tau = np.where(before, 0.0, t - self.start_times[k])
+        tau = np.where(before, 0.0, t - np.take(self.start_times, k))
         return k, tau, before
 
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
         k, tau, _ = self._local(t)
         tau = tau[..., None]
-        return (self.positions[k] + self.velocities[k] * tau
-                + 0.5 * self.accelerations[k] * tau ** 2)
+        # np.take: several times quicker than fancy indexing for these row gathers.
+        return (np.take(self.positions, k, axis=0) + np.take(self.velocities, k, axis=0) * tau
+                + 0.5 * np.take(self.accelerations, k, axis=0) * tau ** 2)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
         k, tau, before = self._local(t)
-        v = self.velocities[k] + self.accelerations[k] * tau[..., None]
+        v = (np.take(self.velocities, k, axis=0)
+             + np.take(self.accelerations, k, axis=0) * tau[..., None])
         return np.where(before[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:

@@ -1,0 +1,195 @@
+"""
+Where the planned course changes regime as the collision tolerance L varies.
+
+For every L the planner intercepts at the first time a function of time alone falls to L
+or below: the collision course at the first passage of ``|X_CA(t) - X_D| - V (t - t_s)``,
+the envelope intercept at the first passage of the CA's signed distance to the drone's
+reachable cylinder (see :mod:`.planner`).  So the course for L is a function of its
+intercept time, and L changes the regime of the course (mode, CA segment of the
+intercept, binding limit) exactly at the *levels* these functions have at the times where
+the regime changes along their first passage:
+
+- the level at t0 (above it the CA is within reach at t0 already: one constant course),
+- the running minimum's records that are local minima followed by a later, lower record
+  (the first passage jumps there to a later descent),
+- the least value (below it there is no intercept of that kind),
+- the values at the times, on the first passage, where the CA segment changes, where the
+  collision course's climb or descent rate reaches the drone's limit, or where the
+  envelope's binding limit changes (horizontal reach, top or bottom of the cylinder).
+
+Between consecutive levels the course depends smoothly on L, or not at all.  Switch times
+are found on the planner's passage grid and refined by regula falsi to 1e-12 s, so the
+levels are exact to the precision of the functions themselves (the planner's grid caveat
+for dips shorter than a grid step applies here too).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .planner import (
+    CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
+    PassageGrid, regula_falsi,
+)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """An interval of tolerances [lo, hi] on which the course's regime does not change."""
+
+    lo: float
+    hi: float
+    constant: bool     # the course does not depend on L here (closest approach, t0)
+    middle: Courses    # the course planned at the middle of the piece
+
+
+def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
+    """Split [0, r_min] at every level where the course changes regime."""
+    levels, source = _candidate_levels(planner, r_min)
+    courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]))
+    # A level of one passage does not matter where the other passage plans on both sides:
+    # the envelope's where both sides are collision courses, and the reverse.
+    cc = np.array([m == COLLISION_COURSE for m in courses.modes])
+    both_cc, any_cc = cc[:-1] & cc[1:], cc[:-1] | cc[1:]
+    inner = ((source[1:-1] & _REACH).astype(bool) & ~both_cc
+             | (source[1:-1] & _SPHERE).astype(bool) & any_cc
+             | (source[1:-1] & _END).astype(bool))
+    if not inner.all():
+        levels = levels[np.concatenate(([True], inner, [True]))]
+        courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]))
+    pieces: list[Piece] = []
+    for i in range(len(levels) - 1):
+        constant = (courses.modes[i] == CLOSEST_APPROACH
+                    or bool(courses.target_times[i] == planner.t0))
+        last = pieces[-1] if pieces else None
+        if (constant and last is not None and last.constant
+                and np.array_equal(last.middle.velocities[0], courses.velocities[i])):
+            # The same course on both sides (closest approach below and at a jump level).
+            pieces[-1] = Piece(last.lo, float(levels[i + 1]), True, last.middle)
+            continue
+        pieces.append(Piece(float(levels[i]), float(levels[i + 1]), constant,
+                            courses.subset(np.array([i]))))
+    return pieces
+
+
+# Where a level comes from (bits): the envelope's passage, the collision course's, the ends.
+_REACH, _SPHERE, _END = 1, 2, 4
+
+
+def _candidate_levels(planner: CoursePlanner, r_min: float) -> tuple[np.ndarray, np.ndarray]:
+    """All levels in [0, r_min], increasing, with the bits of where each comes from."""
+    found, passage = passage_levels(planner)
+    levels = np.concatenate(([0.0, r_min], found))
+    source = np.concatenate(([_END, _END], np.where(passage == 0, _REACH, _SPHERE)))
+    inside = (levels >= 0.0) & (levels <= r_min)
+    levels, source = levels[inside], source[inside]
+    order = np.argsort(levels, kind='stable')
+    levels, source = levels[order], source[order]
+    # Levels that agree to rounding are one, with the sources of all.
+    new = np.concatenate(([True], np.diff(levels) > 1e-12 * max(r_min, 1.0)))
+    group = np.cumsum(new) - 1
+    bits = np.zeros(group[-1] + 1, dtype=int)
+    np.bitwise_or.at(bits, group, source)
+    levels = levels[new]
+    levels[-1] = r_min
+    bits[-1] |= _END
+    return levels, bits
+
+
+# --- regime labels as functions of the intercept time ---------------------------------
+
+#: Rows of :func:`switch_values` that belong to each passage (0: envelope, 1: collision).
+SWITCH_ROWS = (np.array([0, 1, 2]), np.array([3, 4]))
+
+
+def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """
+    Return the switching functions at CA offsets ``rel``, ``tau`` after the sighting: (5, ...).
+
+    > 0 means: beyond the horizontal reach, above the reachable top, below its bottom
+    (envelope); the collision course climbs, descends faster than the drone can.
+    """
+    tau = np.asarray(tau, dtype=float)
+    norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
+    rate = drone.speed * rel[..., 2] / np.where(norm > 0, norm, 1.0)
+    return np.stack((np.hypot(rel[..., 0], rel[..., 1]) - drone.speed * tau,
+                     rel[..., 2] - drone.max_climb_rate * tau,
+                     -rel[..., 2] - drone.max_descent_rate * tau,
+                     rate - drone.max_climb_rate,
+                     -rate - drone.max_descent_rate))
+
+
+def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
+    """Return each course's regime: mode, CA segment and limit state at its target time."""
+    t = courses.target_times
+    above = switch_values(planner.drone, planner.plan.position(t) - planner.x_d,
+                          t - planner.t_s) > 0
+    seg = planner.plan.trajectory.segment_index(t)
+    return [(mode, int(seg[i]), bool(t[i] == planner.t0))
+            + tuple(bool(x) for x in above[SWITCH_ROWS[mode == COLLISION_COURSE], i])
+            for i, mode in enumerate(courses.modes)]
+
+
+# --- levels ---------------------------------------------------------------------------------
+
+def passage_levels(planner: CoursePlanner) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the levels where either passage changes regime, and whose passage each is.
+
+    Passage 0 is the envelope's, 1 the collision course's.
+    """
+    levels, passages, brackets = [], [], []
+    for k, grid in enumerate((planner.reach_grid(), planner.sphere_grid())):
+        found, pending = _grid_levels(planner, grid, k)
+        levels.append(found)
+        passages.append(np.full(len(found), k))
+        brackets += pending
+    if brackets:
+        stacked = [np.concatenate(b) for b in zip(*brackets)]
+        levels.append(_switch_levels(planner, *stacked))
+        passages.append(stacked[0])
+    return np.concatenate(levels), np.concatenate(passages)
+
+
+def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
+                 ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
+    """Read the levels off passage ``k``'s grid; return them and the switch brackets left."""
+    t, values = grid.t, grid.values
+    record = values <= np.concatenate(([np.inf], np.minimum.accumulate(values)[:-1]))
+    # At t0, the least value, and records followed by a rise then a lower record (jumps).
+    idx = np.flatnonzero(record)
+    levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]
+    # Consecutive grid points on the passage whose regime differs: the switch between.
+    pair = record[:-1] & record[1:]
+    bounds = planner.plan.trajectory.start_times
+    seg = np.searchsorted(bounds, t, side='right')
+    changed = pair & (seg[1:] != seg[:-1])
+    if np.any(changed):
+        b = bounds[seg[1:][changed] - 1]
+        levels.append(planner.passage_values(planner.plan.position(b) - planner.x_d,
+                                             b - planner.t_s)[k])
+    above = switch_values(planner.drone, grid.rel, t - planner.t_s)[SWITCH_ROWS[k]] > 0
+    flips = pair & (above[:, :-1] != above[:, 1:])
+    pending = []
+    for j in np.flatnonzero(flips.any(axis=1)):
+        f = flips[j]
+        pending.append((np.full(np.count_nonzero(f), k), np.full(np.count_nonzero(f),
+                                                                 SWITCH_ROWS[k][j]),
+                        t[:-1][f], t[1:][f], np.where(above[j, :-1][f], 1.0, -1.0)))
+    return np.concatenate(levels), pending
+
+
+def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
+                   lo: np.ndarray, hi: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """Refine every switch bracket at once; return its passage's level at each switch."""
+    n = np.arange(len(lo))
+
+    def signed(times: np.ndarray) -> np.ndarray:
+        rel = planner.plan.position(times) - planner.x_d
+        return sign * switch_values(planner.drone, rel, times - planner.t_s)[row, n]
+
+    t = regula_falsi(signed, lo, hi)
+    values = planner.passage_values(planner.plan.position(t) - planner.x_d, t - planner.t_s)
+    return values[passage, n]

@@ -1,0 +1,171 @@
+"""
+The M -> infinity limit of paper Eq. 19: the mean of P(t; L) over L in [0, r_min].
+
+The plain mean of Eq. 19 over an even grid of tolerances converges to the integral
+``(1 / r_min) * integral of P(t; L) dL`` only as 1/M where the course changes regime
+inside [0, r_min].  Here the integral is computed directly: [0, r_min] is split where the
+course changes regime (:mod:`.tolerance_pieces`); a piece on which the course does not
+depend on L costs one course; every other piece is integrated with the nested pair (G1,
+G3), then (G3, K7) (:mod:`.gauss_kronrod`; the finer rule reuses the coarser one's
+courses), then halved, until the error bounds of all pieces together (the difference of
+each pair, the finer rule's value being kept) stay below ``planning.epsilon`` times the
+series' peak at every output time, or the number of courses would pass
+``planning.max_trajectories``.  Every course carries its weight; the series is the
+weighted sum and the weights sum to 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .encounter import Encounter
+from .families import course_planner, Family
+from .gauss_kronrod import LEVELS
+from .planner import COLLISION_COURSE, CoursePlanner, Courses
+from .scenario import Scenario, Sighting
+from .tolerance_pieces import tolerance_pieces
+
+
+@dataclass(eq=False)
+class _Piece:
+    """A piece of [0, r_min] under integration, with the courses of its current rule."""
+
+    lo: float
+    hi: float
+    constant: bool                  # one course: it does not depend on L here
+    mode: str                       # the mode of every course of the piece
+    level: int = 0                  # index into LEVELS
+    # Rule nodes x in [-1, 1] with a planned course, and those with their P(t) evaluated.
+    course_x: np.ndarray = field(default_factory=lambda: np.empty(0))
+    courses: Courses | None = None
+    series_x: np.ndarray = field(default_factory=lambda: np.empty(0))
+    series: np.ndarray | None = None
+
+    @property
+    def x(self) -> np.ndarray:
+        """Return the nodes of its current rule, in [-1, 1], increasing."""
+        return np.zeros(1) if self.constant else LEVELS[self.level][0].nodes
+
+    def tolerances(self, x: np.ndarray) -> np.ndarray:
+        """Map rule nodes to tolerances."""
+        return 0.5 * (self.lo + self.hi) + 0.5 * (self.hi - self.lo) * x
+
+    def estimate(self, r_min: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Its share of the mean (N,), the error bound of that share (N,), node weights."""
+        share = (self.hi - self.lo) / r_min
+        if self.constant:
+            return (share * self.series[0], np.zeros(self.series.shape[1]),
+                    np.array([share]))
+        fine, coarse = LEVELS[self.level]
+        weights = 0.5 * share * fine.weights
+        value = weights @ self.series
+        within = np.searchsorted(fine.nodes, coarse.nodes)   # the coarse nodes among them
+        rough = (0.5 * share * coarse.weights) @ self.series[within]
+        return value, np.abs(value - rough), weights
+
+    def refined(self) -> list['_Piece']:
+        """Return the piece one step finer: the next rule (what is known kept), or halves."""
+        if self.level + 1 < len(LEVELS):
+            return [_Piece(self.lo, self.hi, False, self.mode, self.level + 1, self.course_x,
+                           self.courses, self.series_x, self.series)]
+        mid = 0.5 * (self.lo + self.hi)
+        return [_Piece(self.lo, mid, False, self.mode), _Piece(mid, self.hi, False, self.mode)]
+
+    def missing(self) -> int:
+        """Return how many courses its current rule still has to evaluate."""
+        return int(np.count_nonzero(~np.isin(self.x, self.series_x)))
+
+
+def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encounter) -> Family:
+    """Integrate P(t; L) over the tolerance, piece by piece, to ``planning.epsilon``."""
+    planner = course_planner(scenario, sighting)
+    r_min = scenario.min_collision_radius
+    cap = scenario.planning.max_trajectories
+    if r_min == 0 or cap == 1:
+        courses = planner.plan_courses(np.zeros(1))
+        return Family(courses, np.ones(1),
+                      encounter.straight_probability(courses.velocities)[0], True)
+    # The middle course of each piece was planned to find it: node x = 0 of every rule.
+    pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=np.zeros(1),
+                     courses=p.middle) for p in tolerance_pieces(planner, r_min)]
+    todo, used = pieces, 0
+    while True:
+        used += _evaluate(todo, planner, encounter)
+        values, errors, _ = zip(*(p.estimate(r_min) for p in pieces))
+        total, error = np.sum(values, axis=0), np.sum(errors, axis=0)
+        allowed = scenario.planning.epsilon * float(np.max(total, initial=0.0))
+        if np.max(error, initial=0.0) <= allowed:
+            converged = True
+            break
+        chosen = _worst(pieces, errors, allowed)
+        todo = [q for p in chosen for q in p.refined()]
+        if used + sum(p.missing() for p in todo) > cap:
+            converged = False
+            break
+        pieces = [p for p in pieces if all(p is not c for c in chosen)] + todo
+    return _family(pieces, r_min, total, converged)
+
+
+def _evaluate(pieces: list[_Piece], planner: CoursePlanner, encounter: Encounter) -> int:
+    """Plan and evaluate what the pieces' rules still lack, in one batch; return the count."""
+    for cc in (True, False):
+        _plan([p for p in pieces if (p.mode == COLLISION_COURSE) == cc], planner, cc)
+    new = [~np.isin(p.x, p.series_x) for p in pieces]
+    velocities = [p.courses.velocities[n] for p, n in zip(pieces, new)]
+    series = encounter.straight_probability(np.concatenate(velocities))
+    start = 0
+    for p, n in zip(pieces, new):
+        out = np.empty((len(p.x), series.shape[1]))
+        out[n] = series[start:start + np.count_nonzero(n)]
+        start += np.count_nonzero(n)
+        if not n.all():
+            out[~n] = p.series
+        p.series_x, p.series = p.x, out
+    return len(series)
+
+
+def _plan(pieces: list[_Piece], planner: CoursePlanner, collision_course: bool) -> None:
+    """
+    Plan in one call the courses the pieces' rules lack; keep each piece's in node order.
+
+    The rules are nested, so only nodes not planned before are planned.  Only
+    collision-course pieces need the collision-course solver.
+    """
+    new = [p.x[~np.isin(p.x, p.course_x)] for p in pieces]
+    if not sum(map(len, new)):
+        return
+    planned = planner.plan_courses(
+        np.concatenate([p.tolerances(x) for p, x in zip(pieces, new)]), collision_course)
+    start = 0
+    for p, x in zip(pieces, new):
+        if not len(x):
+            continue
+        part = planned.subset(np.arange(start, start + len(x)))
+        start += len(x)
+        xs = np.concatenate((x, p.course_x))
+        joined = part if p.courses is None else Courses.concatenate([part, p.courses])
+        order = np.argsort(xs)
+        p.course_x, p.courses = xs[order], joined.subset(order)
+
+
+def _worst(pieces: list[_Piece], errors: tuple[np.ndarray, ...], allowed: float
+           ) -> list[_Piece]:
+    """Choose the pieces to refine: the largest error bounds until the rest fits."""
+    worst = np.array([float(np.max(e, initial=0.0)) for e in errors])
+    chosen, left = [], float(np.sum(worst))
+    for i in np.argsort(worst)[::-1]:
+        if left <= allowed or worst[i] == 0.0:
+            break
+        chosen.append(pieces[i])
+        left -= worst[i]
+    return chosen
+
+
+def _family(pieces: list[_Piece], r_min: float, total: np.ndarray, converged: bool) -> Family:
+    """Gather the pieces' courses and weights, in order of tolerance."""
+    pieces = sorted(pieces, key=lambda p: p.lo)
+    weights = np.concatenate([p.estimate(r_min)[2] for p in pieces])
+    courses = Courses.concatenate([p.courses for p in pieces])
+    return Family(courses, weights, total, converged)

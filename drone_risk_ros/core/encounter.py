@@ -3,8 +3,7 @@ What the probability of one drone's courses is built from, on the output time gr
 
 :class:`AircraftGrid` holds what depends only on the flight plan: the CA's nominal position
 and its covariance at every sample from liftoff to the horizon, computed once per plan.
-:class:`Encounter` adds one sighting: the samples from it to the horizon, the covariance
-every course from it shares (the CA's and the sighting's), and evaluates the collision
+:class:`Encounter` adds one sighting: the samples from it to the horizon, and evaluates the collision
 probability of straight courses or of a known path there, in blocks of bounded size.
 """
 
@@ -33,8 +32,12 @@ class AircraftGrid:
         self.times = scenario.time_step * np.arange(max(last + 1, 0), dtype=float)
         self.mean = plan.position(self.times)
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
-        self.covariance = aircraft.initial_covariance + noise_covariance(
-            plan.trajectory, aircraft.uncertainty, 0.0, self.times)
+        # In blocks: the temporaries of the covariance sums stay small.
+        self.covariance = np.empty((len(self.times), 3, 3))
+        for i in range(0, len(self.times), BLOCK_CASES):
+            rows = slice(i, i + BLOCK_CASES)
+            self.covariance[rows] = aircraft.initial_covariance + noise_covariance(
+                plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows])
 
 
 class Encounter:
@@ -50,15 +53,17 @@ class Encounter:
         self.ground = min(max(-first, 0), len(self.times))
         rows = slice(max(first, 0), last + 1)
         self.ca_mean = aircraft.mean[rows]
-        self.shared_cov = aircraft.covariance[rows] + sighting.covariance
+        self.ca_cov = aircraft.covariance[rows]        # views: nothing copied per sighting
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
         zone = self.scenario.collision_zone
-        return collision_probability(self.ca_mean[rows] - drone_mean,
-                                     self.shared_cov[rows] + drone_cov,
+        # The covariance every course shares: the CA's and the sighting's.
+        cov = drone_cov + self.ca_cov[rows]
+        cov += self.sighting.covariance
+        return collision_probability(self.ca_mean[rows] - drone_mean, cov,
                                      zone.radius, zone.height)
 
     def _blocks(self, courses: int) -> list[tuple[slice, slice]]:

@@ -1,19 +1,23 @@
 """
-Benchmark: one full ``assess`` of the default scenario and the Monte-Carlo check.
+Benchmark: ``assess`` against its 5 ms target, and the Monte-Carlo check of the same model.
 
-(a) ``assess`` of the default scenario (70 s horizon, 0.1 s step): median and p99 over
-    ``--runs`` runs, and where one run spends its time;
-(b) analytic against MC-50k time ratio (the paper: 53.54 s / 7.93 s = 6.75x);
-(c) paper Table 3: MC with 5k ... 200k samples against the analytic series: mean and max
-    absolute error, time, largest binomial sigma.
+(a) median ``assess`` of the three target encounters (the default scenario, the paper's
+    Fig. 14(c) with its three sightings, an all-collision-course family), and of the
+    paper's geometry with a Brownian CA; the paper's plain mean (Eq. 19-20) beside each;
+(b) a 50,000-path Monte-Carlo of the default scenario, timed in the same run: its ratio to
+    the analytic median (target >= 1000x; the paper: 53.54 s / 7.93 s = 6.75x);
+(c) paper Table 3: MC with 5k ... 200k samples against the analytic series.
 
     python bench/bench_assess.py [--runs 200] [--record docs/benchmarks.md]
 
-``--record`` replaces the section "## assess and Monte-Carlo" of that file (and only it).
+``--record`` replaces the section "## assess and Monte-Carlo" of that file (and only it);
+the figures also go to bench/results/assess.json for bench/bench_targets.py.
 """
 
 import argparse
 import cProfile
+import dataclasses
+import json
 from pathlib import Path
 import pstats
 import resource
@@ -24,27 +28,45 @@ from drone_risk_ros.core import assess, load_scenario
 from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
 
-from bench_report import machine, replace_section  # noqa: I100 - bench/ is on sys.path
+from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ on path
 
 SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)
+ROOT = Path(__file__).resolve().parents[1]
+#: The encounters timed; the first three carry the 5 ms target.
+CASES = {
+    'default scenario': {},
+    'Fig. 14(c), three sightings': ROOT / 'examples' / 'fig14c_two_updates.yaml',
+    'all collision courses': ROOT / 'examples' / 'collision_courses.yaml',
+    "paper's geometry, Brownian CA": {'aircraft': {'uncertainty': {
+        'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}}},
+}
+TARGETED = 3
+TARGET_MS = 5.0
 
 
-def time_assess(scenario, runs: int) -> tuple[np.ndarray, np.ndarray]:
-    """Wall and CPU times (s) of ``runs`` calls of assess, after 3 warm-up calls."""
+def with_method(scenario, method: str):
+    """Return the scenario with another ``planning.method``."""
+    return dataclasses.replace(scenario, planning=dataclasses.replace(scenario.planning,
+                                                                      method=method))
+
+
+def time_assess(scenario, runs: int) -> np.ndarray:
+    """CPU times (s) of ``runs`` calls of assess, after 3 warm-up calls."""
     for _ in range(3):
         assess(scenario)
-    wall, cpu = np.empty(runs), np.empty(runs)
+    cpu = np.empty(runs)
     for i in range(runs):
-        t0, c0 = time.perf_counter(), time.process_time()
+        c0 = time.process_time()
         assess(scenario)
-        wall[i], cpu[i] = time.perf_counter() - t0, time.process_time() - c0
-    return wall, cpu
+        cpu[i] = time.process_time() - c0
+    return cpu
 
 
 # (file, function) whose cumulative time is reported; the largest entry of each name.
 PARTS = {
-    'planning (planner.plan_courses)': ('planner.py', 'plan_courses'),
+    'planning: regime pieces (tolerance_pieces)': ('tolerance_pieces.py', 'tolerance_pieces'),
+    'planning: all courses (planner.plan_courses)': ('planner.py', 'plan_courses'),
     'CA + drone covariances (diffusion)': (
         'diffusion.py', ('noise_covariance', 'straight_leg_covariance')),
     'P_H (disc_probability)': ('disc_probability.py', 'disc_probability'),
@@ -53,10 +75,11 @@ PARTS = {
 }
 
 
-def breakdown(scenario) -> tuple[dict, float]:
-    """Share of one profiled assess spent in each part (cProfile, so only shares)."""
+def breakdown(scenario, runs: int = 20) -> tuple[dict, float]:
+    """Share of profiled assess runs spent in each part (cProfile, so only shares)."""
     profile = cProfile.Profile()
-    profile.runcall(assess, scenario)
+    for _ in range(runs):
+        profile.runcall(assess, scenario)
     stats = pstats.Stats(profile).stats
     total = max(v[3] for (f, _, name), v in stats.items()
                 if f.endswith('assessment.py') and name == 'assess')
@@ -66,29 +89,34 @@ def breakdown(scenario) -> tuple[dict, float]:
         shares[label] = sum(max([v[3] for (f, _, fn), v in stats.items()
                                  if f.endswith(filename) and fn == name] or [0.0])
                             for name in names) / total
-    return shares, total
+    return shares, total / runs
 
 
-def main(argv=None) -> int:
-    """Run the benchmark, print the table, optionally record it."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--runs', type=int, default=200, help='assess runs for (a)')
-    parser.add_argument('--samples', default=','.join(map(str, MC_SAMPLES)),
-                        help='MC sample counts for (c), comma separated (50000 needed for b)')
-    parser.add_argument('--record', type=Path, help='markdown file to update')
-    args = parser.parse_args(argv)
+def time_cases(runs: int) -> list[dict]:
+    """Median CPU time of each case, with the quadrature and with the paper's mean."""
+    out = []
+    for label, source in CASES.items():
+        scenario = load_scenario(source)
+        result = assess(scenario)
+        paper = with_method(scenario, 'paper')
+        out.append({
+            'case': label,
+            'sightings': len(result.updates),
+            'samples': len(result.t),
+            'courses': [u.trajectories for u in result.updates],
+            'modes': sorted({m for u in result.updates for m in u.courses.modes}),
+            'median_ms': float(np.median(time_assess(scenario, runs))) * 1e3,
+            'paper_courses': [u.trajectories for u in assess(paper).updates],
+            'paper_median_ms': float(np.median(time_assess(paper, max(runs // 10, 5)))) * 1e3,
+        })
+    return out
 
-    info = machine()
-    scenario = load_scenario({})
-    analytic = assess(scenario)
-    n_times = len(analytic.t)
-    times, cpu = time_assess(scenario, args.runs)
-    median, p99 = np.median(times), np.percentile(times, 99)
-    shares, profiled = breakdown(scenario)
-    courses = sum(u.trajectories for u in analytic.updates)
 
+def table3(scenario, analytic, samples: tuple[int, ...]) -> list[tuple]:
+    """MC runs against the analytic series: n, mean |e|, max |e|, CPU s, sigma, z."""
     rows = []
-    for n in (int(x) for x in args.samples.split(',')):
+    n_times = len(analytic.t)
+    for n in samples:
         c0 = time.process_time()
         mc = monte_carlo(scenario, n, seed=0, assessment=analytic)
         mc_cpu = time.process_time() - c0
@@ -96,59 +124,81 @@ def main(argv=None) -> int:
         p = analytic.probability
         sigma = np.sqrt(p * (1.0 - p) / n)
         z = e / (sigma + 1.0 / n)
-        rows.append((n, float(e.mean()), float(e.max()), mc.seconds, mc_cpu,
-                     float(sigma.max()), float(z.max())))
-    mc50 = next((r for r in rows if r[0] == 50_000), rows[-1])
-    ratio = mc50[3] / median
+        rows.append((n, float(e.mean()), float(e.max()), mc_cpu, float(sigma.max()),
+                     float(z.max()), mc_cpu / (n * n_times) * 1e9))
+    return rows
 
+
+def report(info: dict, runs: int, cases: list[dict], shares: dict, profiled: float,
+           rows: list[tuple], ratio: float, mc50: tuple) -> str:
+    """Return the markdown section."""
     lines = [
-        SECTION,
-        '',
+        SECTION, '',
         f'`bench/bench_assess.py` ({info["date"]}). Machine: {info["cpu"]}, '
         f'{info["cores"]} cores (shared; load average at start {info["load"]}), '
         f'Python {info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}. '
-        f'Default scenario: 70 s horizon, 0.1 s step ({n_times} output times), '
-        f'M = {courses} courses.',
-        '',
-        f'(a) `assess(default)` over {args.runs} runs: median {median * 1e3:.1f} ms, '
-        f'p99 {p99 * 1e3:.1f} ms (min {times.min() * 1e3:.1f} ms); CPU time median '
-        f'{np.median(cpu) * 1e3:.1f} ms.',
-        '',
-        'Where one run spends its time (cProfile of one run; shares of its '
-        f'{profiled * 1e3:.0f} ms; the parts nest: P_H is inside P):',
-        '',
-        '| part | share |',
-        '|---|---:|',
-    ]
+        f'CPU time of one process, median of {runs} runs after 3 warm-up runs; '
+        '0.1 s output step, horizon the end of the take-off (69.9 s).', '',
+        f'(a) `assess` (target: median <= {TARGET_MS:g} ms for the first three):', '',
+        '| encounter | sightings | samples | courses (M) | modes | median | '
+        'paper Eq. 19-20: M | its median |',
+        '|---|---:|---:|---|---|---:|---|---:|']
+    for c in cases:
+        lines.append(f'| {c["case"]} | {c["sightings"]} | {c["samples"]} | '
+                     f'{", ".join(map(str, c["courses"]))} | {", ".join(c["modes"])} | '
+                     f'{c["median_ms"]:.2f} ms | {", ".join(map(str, c["paper_courses"]))}'
+                     f' | {c["paper_median_ms"]:.1f} ms |')
+    lines += ['', 'Where the default scenario spends its time (cProfile; shares of its '
+              f'{profiled * 1e3:.1f} ms under the profiler; the parts nest: P_H is inside P, '
+              'the pieces include planning their middle courses):', '',
+              '| part | share |', '|---|---:|']
     lines += [f'| {k} | {v:.0%} |' for k, v in shares.items()]
-    lines += ['',
-              f'(b) MC-{mc50[0] // 1000}k / analytic (median) time ratio: {ratio:.0f}x '
-              f'({mc50[3]:.2f} s / {median * 1e3:.1f} ms wall; CPU: '
-              f'{mc50[4] / np.median(cpu):.0f}x; the paper: 6.75x). '
-              'MC times exclude the planning, which both share.', '',
-              '(c) Paper Table 3 style, MC (seed 0) against the analytic series:', '',
-              '| samples | mean abs e | max abs e | wall s | CPU s | max binomial sigma '
+    lines += ['', f'(b) MC-{mc50[0] // 1000}k / analytic time ratio on the default scenario: '
+              f'{ratio:.0f}x ({mc50[3]:.2f} s / {cases[0]["median_ms"]:.2f} ms CPU; target '
+              '>= 1000x; the paper: 6.75x). MC times exclude the planning, which both share.',
+              '', '(c) Paper Table 3 style, MC (seed 0) against the analytic series of the '
+              'default scenario:', '',
+              '| samples | mean abs e | max abs e | CPU s | max binomial sigma '
               '| max e/(sigma + 1/n) |',
-              '|---:|---:|---:|---:|---:|---:|---:|']
-    lines += [f'| {n} | {me:.3e} | {mx:.3e} | {t:.2f} | {c:.2f} | {s:.3e} | {z:.2f} |'
-              for n, me, mx, t, c, s, z in rows]
-    big = rows[-1]
-    per_row = big[4] / (big[0] * n_times) * 1e9
+              '|---:|---:|---:|---:|---:|---:|']
+    lines += [f'| {n} | {me:.3e} | {mx:.3e} | {c:.2f} | {s:.3e} | {z:.2f} |'
+              for n, me, mx, c, s, z, _ in rows]
     lines += ['', 'Notes:', '',
-              f'- MC cost: six standard normals per sample and grid time (the grid is the '
-              f'output times plus the segment boundaries), about {per_row:.0f} ns CPU per '
-              f'sample and output time here; the normals are most of it. Memory is a few '
+              f'- MC cost: six standard normals per sample and grid time, about '
+              f'{rows[-1][6]:.0f} ns CPU per sample and output time here; memory is a few '
               f'dozen vectors of one chunk ({DEFAULT_CHUNK} samples), for any number of times.',
               '- The errors fall as 1/sqrt(n) and stay within a few binomial sigma, as an '
-              'independent MC must. The paper Table 3 (max |e| 7.8e-6 at 200k) is far '
-              'below the binomial error of 200k samples (about 1e-3 where P is near 0.5).',
-              f'- Peak resident memory of this whole benchmark process (MC-200k x '
-              f'{n_times} times included): '
+              'independent MC must.',
+              f'- Peak resident memory of this benchmark process (MC-200k included): '
               f'{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB.',
-              '- Wall times on this shared 2-core machine vary with the other jobs (see the '
-              'load average); the CPU times are the steadier figure.']
-    text = '\n'.join(lines) + '\n'
+              '- Wall times on this shared 2-core machine vary with the other jobs; CPU '
+              'times are the steadier figure.']
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv=None) -> int:
+    """Run the benchmark, print the table, optionally record it."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--runs', type=int, default=200, help='assess runs per case')
+    parser.add_argument('--samples', default=','.join(map(str, MC_SAMPLES)),
+                        help='MC sample counts for (c), comma separated (50000 needed for b)')
+    parser.add_argument('--record', type=Path, help='markdown file to update')
+    args = parser.parse_args(argv)
+
+    info = machine()
+    cases = time_cases(args.runs)
+    scenario = load_scenario({})
+    analytic = assess(scenario)
+    shares, profiled = breakdown(scenario)
+    rows = table3(scenario, analytic, tuple(int(x) for x in args.samples.split(',')))
+    mc50 = next((r for r in rows if r[0] == 50_000), rows[-1])
+    ratio = mc50[3] / (cases[0]['median_ms'] * 1e-3)
+    text = report(info, args.runs, cases, shares, profiled, rows, ratio, mc50)
     print(text)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / 'assess.json').write_text(json.dumps({
+        'machine': info, 'cases': cases[:TARGETED], 'target_ms': TARGET_MS,
+        'mc_samples': mc50[0], 'mc_seconds': mc50[3], 'ratio': ratio}, indent=1))
     if args.record:
         replace_section(args.record, SECTION, text)
         print(f'recorded in {args.record}', file=sys.stderr)

@@ -14,6 +14,9 @@ import subprocess
 import numpy as np
 import scipy
 
+#: Where the benchmarks leave their figures for bench/bench_targets.py (not committed).
+RESULTS = Path(__file__).resolve().parent / 'results'
+
 _LSCPU_KEYS = ('Architecture', 'CPU(s)', 'Model name', 'CPU family', 'Model:', 'Thread(s)',
                'Hypervisor', 'L1d', 'L2', 'L3')
 

@@ -3,8 +3,9 @@ What the probability of one drone's courses is built from, on the output time gr
 
 :class:`AircraftGrid` holds what depends only on the flight plan: the CA's nominal position
 and its covariance at every sample from liftoff to the horizon, computed once per plan.
-:class:`Encounter` adds one sighting: the samples from it to the horizon, and evaluates the collision
-probability of straight courses or of a known path there, in blocks of bounded size.
+:class:`Encounter` adds one sighting: the samples from it to the horizon; it evaluates the
+collision probability of straight courses or of a known path there, in blocks of bounded
+size.
 """
 
 from __future__ import annotations

@@ -43,8 +43,8 @@ CLOSEST_APPROACH = 'closest_approach'
 GIVEN = 'given'
 
 _GRID_POINTS = 4097
-_ZOOM_ROUNDS = 5
-_ZOOM_POINTS = 65
+_ZOOM_ROUNDS = 4
+_ZOOM_POINTS = 129
 _MAX_ITERATIONS = 48   # regula falsi steps; it stops far earlier, at 1e-12 s or 1e-9 m
 _QUARTIC_BLOCK = 65536  # (segment, tolerance) quartics solved per batch: bounds memory
 
@@ -117,7 +117,8 @@ class CoursePlanner:
         self.x_d = np.asarray(x_d, dtype=float)
         self.drone = drone
         self.horizon = max(float(horizon), self.t0)
-        self._grids: tuple[PassageGrid, PassageGrid] | None = None
+        self._even: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
@@ -133,9 +134,6 @@ class CoursePlanner:
         return np.stack((signed_reach_distance(rel, tau, self.drone),
                          _norm(rel) - self.drone.speed * tau))
 
-    def _at(self, t: np.ndarray) -> np.ndarray:
-        return self.passage_values(self.plan.position(t) - self.x_d, np.asarray(t) - self.t_s)
-
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
         rel = self.plan.position(t) - self.x_d
@@ -144,52 +142,64 @@ class CoursePlanner:
     def sphere_distance(self, t: np.ndarray) -> np.ndarray:
         """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
         rel = self.plan.position(t) - self.x_d
-        return np.linalg.norm(rel, axis=-1) - self.drone.speed * (np.asarray(t) - self.t_s)
+        return _norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
+
+    def even_grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the even grid over [t0, horizon]: times, CA offsets, both passages (cached)."""
+        if self._even is None:
+            t = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+            rel = self.plan.position(t) - self.x_d
+            self._even = t, rel, self.passage_values(rel, t - self.t_s)
+        return self._even
 
     def reach_grid(self) -> PassageGrid:
         """Return the envelope's passage function on the passage grid (cached)."""
-        return self._passage_grids()[0]
+        if self._grids[0] is None:
+            self._grids[0] = self._refined(0, self.reach_distance)
+        return self._grids[0]
 
     def sphere_grid(self) -> PassageGrid:
         """Return the collision course's passage function on the passage grid (cached)."""
-        return self._passage_grids()[1]
+        if self._grids[1] is None:
+            self._grids[1] = self._refined(1, self.sphere_distance)
+        return self._grids[1]
 
-    def _passage_grids(self) -> tuple[PassageGrid, PassageGrid]:
+    def _refined(self, k: int, f: Callable[[np.ndarray], np.ndarray]) -> PassageGrid:
         """
-        Sample both passage functions on an even grid over [t0, horizon], minima refined.
+        Passage ``k`` on the even grid with the refined points of its local minima inserted.
 
-        The refined points of each function's local minima are inserted into its grid, so
-        that a dip between two grid points is seen at its true depth.
+        So a dip between two grid points is seen at its true depth.
         """
-        if self._grids is None:
-            t = np.linspace(self.t0, self.horizon, _GRID_POINTS)
-            rel = self.plan.position(t) - self.x_d
-            values = self.passage_values(rel, t - self.t_s)
-            which = [np.full(len(m), k) for k, m in enumerate(map(local_minima, values))]
-            which = np.concatenate(which)
-            index = np.concatenate([local_minima(v) for v in values])
-            zt, zv = zoom_minima(self._at, t, values, which, index)
-            self._grids = tuple(_inserted(t, values[k], rel, zt[which == k],
-                                          zv[which == k], self)
-                                for k in range(2))
-        return self._grids
+        t, rel, values = self.even_grid()
+        index = local_minima(values[k])
+        zt, zv = zoom_minima(f, t, values[k], index)
+        if not len(zt):
+            return PassageGrid(t, values[k], rel)
+        order = np.argsort(np.concatenate((t, zt)), kind='stable')
+        rel_extra = self.plan.position(zt) - self.x_d
+        return PassageGrid(np.concatenate((t, zt))[order],
+                           np.concatenate((values[k], zv))[order],
+                           np.concatenate((rel, rel_extra))[order])
 
-    def _may_collide(self, tol: np.ndarray) -> np.ndarray:
+    def collision_margin(self) -> float:
         """
-        Whether a collision course may exist for each tolerance (False: certainly none).
+        How far below the even grid's values the collision-course passage can dip between.
 
-        Between grid points the passage function is at least the smaller neighbour less
-        ``lipschitz * step / 2`` (|d/dt| <= CA speed + V), so a tolerance below the grid's
-        least value less that margin has no root: the quartics are not solved for it.
+        ``lipschitz * step / 2`` with |d/dt| <= the CA's largest speed + V.
         """
-        grid = self.sphere_grid()
         traj = self.plan.trajectory
         ends = np.append(np.diff(traj.start_times), 0.0)
         end_speeds = _norm(traj.velocities + traj.accelerations * ends[:, None])
         lipschitz = max(float(np.max(_norm(traj.velocities))),
                         float(np.max(end_speeds))) + self.drone.speed
-        step = float(np.max(np.diff(grid.t), initial=0.0))
-        return tol >= float(np.min(grid.values)) - 0.5 * lipschitz * step
+        t = self.even_grid()[0]
+        step = float(t[1] - t[0]) if len(t) > 1 else 0.0
+        return 0.5 * lipschitz * step
+
+    def _may_collide(self, tol: np.ndarray) -> np.ndarray:
+        """Whether a collision course may exist for each tolerance (False: certainly none)."""
+        least = float(np.min(self.even_grid()[2][1]))
+        return tol >= least - self.collision_margin()
 
     # --- courses ---------------------------------------------------------------------------
 
@@ -373,40 +383,28 @@ def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
 
 
 def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values: np.ndarray,
-                which: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    Refine local minima of the rows of ``values`` (row ``which[j]`` at ``index[j]``) at once.
+    Refine the local minima of ``values`` at grid points ``index``, all at once.
 
-    ``f(t)`` returns all rows at times ``t``.  Each round evaluates 65 points across every
-    bracket and keeps the two sub-steps beside its best point: the brackets shrink 32-fold
-    per round, from two grid steps to 1e-7 of one in five rounds.
+    Each round evaluates 129 points across every bracket and keeps the two sub-steps beside
+    its best point: the brackets shrink 64-fold per round, from two grid steps to 1e-7 of
+    one in four rounds.
     """
     last = len(grid) - 1
     a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
-    best_t, best_v = grid[index].astype(float), values[which, index].astype(float)
+    best_t, best_v = grid[index].astype(float), values[index].astype(float)
     rows = np.arange(len(index))
-    u = np.linspace(0.0, 1.0, 65)
+    u = np.linspace(0.0, 1.0, _ZOOM_POINTS)
     for _ in range(_ZOOM_ROUNDS if len(index) else 0):
         t = a[:, None] + (b - a)[:, None] * u
-        v = f(t)[which[:, None], rows[:, None], np.arange(65)]
+        v = f(t)
         k = np.argmin(v, axis=1)
         better = v[rows, k] <= best_v
         best_t = np.where(better, t[rows, k], best_t)
         best_v = np.where(better, v[rows, k], best_v)
-        a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, 64)]
+        a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, _ZOOM_POINTS - 1)]
     return best_t, best_v
-
-
-def _inserted(t: np.ndarray, values: np.ndarray, rel: np.ndarray, t_extra: np.ndarray,
-              v_extra: np.ndarray, planner: CoursePlanner) -> PassageGrid:
-    """Return the grid with extra points inserted in time order."""
-    if not len(t_extra):
-        return PassageGrid(t, values, rel)
-    order = np.argsort(np.concatenate((t, t_extra)), kind='stable')
-    rel_extra = planner.plan.position(t_extra) - planner.x_d
-    return PassageGrid(np.concatenate((t, t_extra))[order],
-                       np.concatenate((values, v_extra))[order],
-                       np.concatenate((rel, rel_extra))[order])
 
 
 def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -> Courses:

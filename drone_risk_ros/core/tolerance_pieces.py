@@ -47,8 +47,9 @@ class Piece:
 
 def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
     """Split [0, r_min] at every level where the course changes regime."""
-    levels, source = _candidate_levels(planner, r_min)
-    courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]))
+    use_cc = collision_courses_matter(planner, r_min)
+    levels, source = _candidate_levels(planner, r_min, use_cc)
+    courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]), use_cc)
     # A level of one passage does not matter where the other passage plans on both sides:
     # the envelope's where both sides are collision courses, and the reverse.
     cc = np.array([m == COLLISION_COURSE for m in courses.modes])
@@ -58,7 +59,7 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
              | (source[1:-1] & _END).astype(bool))
     if not inner.all():
         levels = levels[np.concatenate(([True], inner, [True]))]
-        courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]))
+        courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]), use_cc)
     pieces: list[Piece] = []
     for i in range(len(levels) - 1):
         constant = (courses.modes[i] == CLOSEST_APPROACH
@@ -78,9 +79,32 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
 _REACH, _SPHERE, _END = 1, 2, 4
 
 
-def _candidate_levels(planner: CoursePlanner, r_min: float) -> tuple[np.ndarray, np.ndarray]:
+def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
+    """
+    Whether some tolerance in [0, r_min] may get a straight collision course.
+
+    No, when the collision-course passage stays above r_min (with the planner's margin for
+    what lies between grid points), or when its climb or descent exceeds the drone's limits
+    at every time it could intercept (its records at or below r_min; within the grid's
+    resolution, as the levels themselves).  Then the collision-course solver is skipped.
+    """
+    t, rel, values = planner.even_grid()
+    g = values[1]
+    margin = planner.collision_margin()
+    if np.min(g) - margin > r_min:
+        return False
+    if g[0] <= r_min + margin:      # within reach at t0: slower than V, checked per course
+        return True
+    record = g <= np.concatenate(([np.inf], np.minimum.accumulate(g)[:-1]))
+    window = record & (g <= r_min + margin)
+    beyond = switch_values(planner.drone, rel[window], t[window] - planner.t_s)[3:] > 0
+    return bool(np.any(~beyond.any(axis=0)))
+
+
+def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """All levels in [0, r_min], increasing, with the bits of where each comes from."""
-    found, passage = passage_levels(planner)
+    found, passage = passage_levels(planner, use_cc)
     levels = np.concatenate(([0.0, r_min], found))
     source = np.concatenate(([_END, _END], np.where(passage == 0, _REACH, _SPHERE)))
     inside = (levels >= 0.0) & (levels <= r_min)
@@ -134,14 +158,17 @@ def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
 
 # --- levels ---------------------------------------------------------------------------------
 
-def passage_levels(planner: CoursePlanner) -> tuple[np.ndarray, np.ndarray]:
+def passage_levels(planner: CoursePlanner, collision_course: bool = True
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the levels where either passage changes regime, and whose passage each is.
 
-    Passage 0 is the envelope's, 1 the collision course's.
+    Passage 0 is the envelope's, 1 the collision course's (left out when
+    ``collision_course`` is False).
     """
     levels, passages, brackets = [], [], []
-    for k, grid in enumerate((planner.reach_grid(), planner.sphere_grid())):
+    grids = [planner.reach_grid()] + ([planner.sphere_grid()] if collision_course else [])
+    for k, grid in enumerate(grids):
         found, pending = _grid_levels(planner, grid, k)
         levels.append(found)
         passages.append(np.full(len(found), k))
@@ -170,14 +197,16 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
         b = bounds[seg[1:][changed] - 1]
         levels.append(planner.passage_values(planner.plan.position(b) - planner.x_d,
                                              b - planner.t_s)[k])
-    above = switch_values(planner.drone, grid.rel, t - planner.t_s)[SWITCH_ROWS[k]] > 0
-    flips = pair & (above[:, :-1] != above[:, 1:])
+    # The limit states at both ends of each such pair (only there: the passage is short).
+    i = np.flatnonzero(pair)
+    ends = np.concatenate((i, i + 1))
+    state = switch_values(planner.drone, grid.rel[ends], t[ends] - planner.t_s) > 0
+    before, after = state[SWITCH_ROWS[k]][:, :len(i)], state[SWITCH_ROWS[k]][:, len(i):]
     pending = []
-    for j in np.flatnonzero(flips.any(axis=1)):
-        f = flips[j]
-        pending.append((np.full(np.count_nonzero(f), k), np.full(np.count_nonzero(f),
-                                                                 SWITCH_ROWS[k][j]),
-                        t[:-1][f], t[1:][f], np.where(above[j, :-1][f], 1.0, -1.0)))
+    for j in np.flatnonzero((before != after).any(axis=1)):
+        f = i[before[j] != after[j]]
+        pending.append((np.full(len(f), k), np.full(len(f), SWITCH_ROWS[k][j]), t[f],
+                        t[f + 1], np.where(before[j][before[j] != after[j]], 1.0, -1.0)))
     return np.concatenate(levels), pending
 
 

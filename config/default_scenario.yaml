@@ -5,7 +5,7 @@
 # Assumptions of ours, where the paper gives no number:
 # - Geometry of the take-off (heading, climb angles): the paper gives none. We fly along
 #   heading 45 deg (the diagonal its figures show) with flight-path angles 10, 10, 0, 7 deg
-#   (phase 3 of Table 2 is "horizontally accelerating": level).  DESIGN 2.1 suggestion.
+#   (phase 3 of Table 2 is "horizontally accelerating": level).
 # - Table 2's start speeds are used as given; they do not quite follow from its
 #   accelerations (61.03 + 0.15 g * 3.3 = 65.88, table 65.98; 65.98 + 0.3 g * 10 = 95.40,
 #   table 95.98), so the speed steps by 0.10 and 0.58 m/s at those phase boundaries.
@@ -43,4 +43,7 @@ drone:                         # DJI Mavic 2, Table 1
   sighting_covariance: [[25, 0, 0], [0, 25, 0], [0, 0, 9]]   # for sightings that give none
   sightings:
     - {t: 0.0, position: [1800.0, 1500.0, 500.0]}
-planning: {epsilon: 0.001, max_trajectories: 256}
+planning:
+  method: quadrature           # integrate over the tolerance L; paper: the plain mean (Eq. 19)
+  epsilon: 0.001               # convergence of the course family (paper Eq. 20)
+  max_trajectories: 256        # the cap on the number of courses, for either method

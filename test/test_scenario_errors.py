@@ -1,21 +1,20 @@
 """
-Malformed scenario files: one clear message naming the key, exit status 2 (DESIGN 3.1).
+Malformed scenario files: one clear message naming the key, exit status 2.
 
 Every case is written as a YAML file and run through ``drone-risk assess`` in-process
 (``cli.main``) and through ``load_scenario``, which must raise ``ScenarioError`` (a
 ValueError) whose message names the dotted key.  A few cases also go through the installed
-console script, to show that no traceback reaches the terminal.
+console script, to show that no traceback reaches the terminal.  Files built to exhaust
+time or memory are in test_hostile_files.py.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
-import subprocess
 import sys
 from typing import NamedTuple
 
-from cli_harness import drone_risk_command
+from cli_harness import check_one_line_error, run_drone_risk
 from drone_risk_ros import cli
 from drone_risk_ros.core import load_scenario, ScenarioError
 import pytest
@@ -157,6 +156,42 @@ CASES = {
                               'drone.dimensions.diameter'),
 }
 
+# Ambiguous input that YAML or the loader once read silently; now refused by name.
+CASES.update({
+    'duplicate-top-key': Case('time_step: 0.1\nhorizon: 50.0\ntime_step: 0.5\n', 'time_step'),
+    'duplicate-nested-key': Case('collision_zone:\n  radius: 500.0\n  radius: 250.0\n',
+                                 'collision_zone.radius'),
+    'duplicate-flow-key': Case(f'aircraft: {{phases: [{PHASE[:-1]}, speed: 70.0}}]}}\n',
+                               'aircraft.phases[0].speed'),
+    'sightings-zero': Case('drone: {sightings: 0}\n', 'drone.sightings'),
+    'sightings-false': Case('drone: {sightings: false}\n', 'drone.sightings'),
+    'sightings-empty-string': Case("drone: {sightings: ''}\n", 'drone.sightings'),
+    'sightings-mapping': Case('drone: {sightings: {}}\n', 'drone.sightings'),
+    'unknown-planning-method': Case('planning: {method: simpson}\n', 'planning.method'),
+    'planning-method-not-string': Case('planning: {method: 1}\n', 'planning.method'),
+    'waypoint-faster-than-max-speed': Case(
+        'aircraft: {waypoints: [{t: 0.0, position: [0, 0, 0]}, '
+        '{t: 1.0, position: [1500.0, 0, 0]}]}\n', 'aircraft.waypoints[1].t'),
+    'waypoints-5e-324-s-apart': Case(
+        'aircraft: {waypoints: [{t: 0.0, position: [0, 0, 0]}, '
+        '{t: 5.0e-324, position: [1.0, 0, 0]}, {t: 10.0, position: [600, 600, 100]}]}\n',
+        'aircraft.waypoints[1].t'),
+    'phase-accelerating-beyond-max-speed': Case(
+        f'aircraft: {{phases: [{PHASE.replace("3.3", "1000.0")}]}}\n',
+        'aircraft.phases[0].acceleration'),
+    'trajectory-faster-than-max-speed': Case(
+        'drone: {trajectory: [{t: 0.0, velocity: [1000.0, 1000.0, 0.0]}]}\n',
+        'drone.trajectory[0].velocity'),
+    'phases-beyond-max-time-without-horizon': Case(
+        'aircraft: {phases: [' + ', '.join([PHASE.replace('3.3', '60000.0')
+                                            .replace('1.471', '0.0')] * 2) + ']}\n',
+        'horizon'),
+    'int-tag-on-text': Case('time_step: !!int abc\n', 'time_step'),
+    'bool-tag-on-text': Case('drone: {speed: !!bool maybe}\n', 'drone.speed'),
+    'recursive-alias': Case('collision_zone: &zone {radius: 500.0, height: *zone}\n',
+                            'collision_zone.height'),
+})
+
 # Inputs that once escaped the loader as another exception; now refused by name.
 CASES.update({
     'int-too-large-for-float': Case('time_step: 1' + '0' * 400 + '\n', 'time_step'),
@@ -192,16 +227,6 @@ def _write(tmp_path: Path, name: str, case: Case) -> tuple[Path, str]:
     return path, (path.name if case.key == PATH else case.key)
 
 
-def _check_one_line_error(status: int, out: str, err: str, key: str) -> None:
-    assert 'Traceback' not in err
-    assert status == 2, f'exit status {status}, stderr: {err!r}'
-    lines = err.splitlines()
-    assert len(lines) == 1, f'expected one line on stderr, got {err!r}'
-    assert lines[0].startswith('drone-risk: error: '), lines[0]
-    assert key in lines[0], f'{key!r} not named in {lines[0]!r}'
-    assert out == ''
-
-
 CLEAN = [pytest.param(name, case, id=name) for name, case in CASES.items()]
 
 
@@ -211,7 +236,7 @@ def test_cli_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture
     path, key = _write(tmp_path, name, case)
     status = cli.main(['assess', str(path)])
     out, err = capsys.readouterr()
-    _check_one_line_error(status, out, err, key)
+    check_one_line_error(status, out, err, key)
 
 
 @pytest.mark.parametrize(('name', 'case'), CLEAN)
@@ -231,49 +256,71 @@ def test_validate_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFi
     path, key = _write(tmp_path, name, CASES[name])
     status = cli.main(['validate', str(path), '--samples', '10'])
     out, err = capsys.readouterr()
-    _check_one_line_error(status, out, err, key)
-
-
-def _cap_memory() -> None:  # pragma: no cover - runs in the child process
-    import resource
-    limit = 1536 * 2 ** 20
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
-
-def _run(args: list[str], cwd: Path, cap_memory: bool = False
-         ) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, MPLBACKEND='Agg')
-    return subprocess.run(drone_risk_command() + args, cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=300,
-                          preexec_fn=_cap_memory if cap_memory else None)
+    check_one_line_error(status, out, err, key)
 
 
 @pytest.mark.parametrize('name', ['missing-file', 'yaml-syntax-error', 'mistyped-value',
                                   'covariance-xz-terms'])
 def test_console_script_rejects_with_one_line(tmp_path: Path, name: str) -> None:
     path, key = _write(tmp_path, name, CASES[name])
-    proc = _run(['assess', str(path), '--json'], tmp_path)
-    _check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
+    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path)
+    check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
 
 
 @pytest.mark.skipif(sys.platform != 'linux', reason='address-space cap needs Linux')
 @pytest.mark.parametrize(('name', 'case'), [pytest.param(n, c, id=n) for n, c in HUGE.items()])
 def test_unbounded_sizes_are_refused(tmp_path: Path, name: str, case: Case) -> None:
     path, key = _write(tmp_path, name, case)
-    proc = _run(['assess', str(path), '--json'], tmp_path, cap_memory=True)
-    _check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
+    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path, cap_memory=True)
+    check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
 
 
-@pytest.mark.parametrize('text', ['', '# nothing but a comment\n', '{}\n', '---\n'],
-                         ids=['empty', 'comment-only', 'empty-mapping', 'document-marker'])
-def test_empty_file_means_all_defaults(tmp_path: Path, text: str) -> None:
-    # Decision: an empty scenario file is valid and is the default scenario.
+@pytest.mark.parametrize('text', ['', '# nothing but a comment\n', '---\n', '\n\n', 'null\n'],
+                         ids=['empty', 'comment-only', 'document-marker', 'blank-lines',
+                              'null'])
+def test_empty_file_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                               text: str) -> None:
+    # A truncated file must not quietly become the default scenario.
     path = tmp_path / 'empty.yaml'
     path.write_text(text, encoding='utf-8')
+    status = cli.main(['assess', str(path)])
+    out, err = capsys.readouterr()
+    line = check_one_line_error(status, out, err, path.name)
+    assert 'write {} to ask for all the defaults' in line
+
+
+def test_empty_mapping_means_all_defaults(tmp_path: Path) -> None:
+    path = tmp_path / 'defaults.yaml'
+    path.write_text('{}  # all the defaults\n', encoding='utf-8')
     scenario = load_scenario(path)
     default = load_scenario({})
     assert scenario.time_step == default.time_step
     assert scenario.horizon == default.horizon
     assert scenario.collision_zone == default.collision_zone
+    assert scenario.planning == default.planning
     assert len(scenario.drone.sightings) == len(default.drone.sightings) == 1
     assert scenario.drone.sightings[0].position.tolist() == [1800.0, 1500.0, 500.0]
+
+
+@pytest.mark.parametrize('text', ['drone: {sightings: []}\n', 'drone: {sightings: null}\n'],
+                         ids=['empty-list', 'null'])
+def test_no_sightings_is_said_explicitly(tmp_path: Path, text: str) -> None:
+    path = tmp_path / 'none.yaml'
+    path.write_text(text, encoding='utf-8')
+    assert load_scenario(path).drone.sightings == ()
+
+
+def test_merge_keys_may_override_but_not_repeat(tmp_path: Path) -> None:
+    """A key merged in (<<) and then given is an override; the same key twice is not."""
+    path = tmp_path / 'merge.yaml'
+    path.write_text('drone:\n  sightings:\n'
+                    '    - &first {t: 0.0, position: [1800.0, 1500.0, 500.0]}\n'
+                    '    - {<<: *first, t: 20.0}\n', encoding='utf-8')
+    sightings = load_scenario(path).drone.sightings
+    assert [s.t for s in sightings] == [0.0, 20.0]
+    assert sightings[1].position.tolist() == [1800.0, 1500.0, 500.0]
+    path.write_text('drone:\n  sightings:\n'
+                    '    - &first {t: 0.0, position: [1800.0, 1500.0, 500.0]}\n'
+                    '    - {<<: *first, t: 20.0, t: 30.0}\n', encoding='utf-8')
+    with pytest.raises(ScenarioError, match=r'drone\.sightings\[1\]\.t: duplicate key'):
+        load_scenario(path)

@@ -2,16 +2,20 @@
 The node's parameters: declarations, descriptors, and the mapping to scenario keys.
 
 Model parameters carry the dotted name of the scenario key they override
-(``collision_zone.radius`` is ``collision_zone: {radius: ...}`` of DESIGN 3.1), so a
-parameters file reads like a scenario file. Their defaults are the values of the scenario
-file named by the ``scenario`` parameter (itself laid over config/default_scenario.yaml),
-so ``ros2 param get`` shows what the node really uses; values given with ``-p`` or
-``--params-file`` override them. Only scalar and fixed-size keys are parameters (3x3
-matrices as 9 numbers, row-major); lists of phases, waypoints and sightings are not.
+(``collision_zone.radius`` is ``collision_zone: {radius: ...}`` of a scenario file, README
+"Offline assessment"), so a parameters file reads like a scenario file. Their defaults are
+the values of the scenario file named by the ``scenario`` parameter (itself laid over
+config/default_scenario.yaml), so ``ros2 param get`` shows what the node really uses;
+values given with ``-p`` or ``--params-file`` override them. Only scalar and fixed-size keys
+are parameters (3x3 matrices as 9 numbers, row-major); lists of phases, waypoints and
+sightings are not. Their ranges and names come from the core's own validation
+(``core.NUMBER_BOUNDS``, ``core.CHOICES``), which also checks every change.
 
-Uncertainty parameters belong to one diffusion model: ``diffusion`` to ``brownian``,
-``along_rate``/``cross_rate``/``cross_max``/``vertical_rate`` to ``paielli_erzberger``.
-Only the ones of the model selected by ``<vehicle>.uncertainty.model`` reach the scenario.
+Uncertainty parameters belong to one diffusion model (``core.MODEL_KEYS``): ``diffusion``
+to ``brownian``, ``along_rate``/``cross_rate``/``cross_max``/``vertical_rate`` to
+``paielli_erzberger``. Only the ones of the model selected by ``<vehicle>.uncertainty.model``
+reach the scenario; the others default to the packaged default scenario's values for that
+model.
 
 The functions that build scenario dicts are pure (no rclpy) and unit-tested; only
 :func:`declare` and :func:`descriptor` touch rclpy types.
@@ -28,6 +32,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 
 from .alerting import check_thresholds
+from .core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS, read_scenario_dict
 from .input_guard import GuardLimits
 from .ros_convert import seconds_to_ns
 
@@ -41,8 +46,6 @@ _ROS_TYPES = {DOUBLE: ParameterType.PARAMETER_DOUBLE,
               VECTOR3: ParameterType.PARAMETER_DOUBLE_ARRAY,
               MATRIX3: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
-BROWNIAN, PAIELLI_ERZBERGER = 'brownian', 'paielli_erzberger'
-
 
 @dataclass(frozen=True)
 class Spec:
@@ -53,59 +56,80 @@ class Spec:
     description: str
     low: Optional[float] = None
     high: Optional[float] = None
-    default: Any = None            # node parameters; model parameters: only if unset
+    default: Any = None            # node parameters only
     model: Optional[str] = None    # uncertainty parameters: the model they belong to
     read_only: bool = False
     constraints: str = ''
 
 
-def _uncertainty_specs(vehicle: str, what: str, diffusion: List[float]) -> List[Spec]:
+def _model_spec(name: str, kind: str, description: str, model: Optional[str] = None,
+                constraints: str = '') -> Spec:
+    """Return a model parameter's Spec with its range and names from the core's tables."""
+    rules = [constraints] if constraints else []
+    low = high = None
+    bounds = NUMBER_BOUNDS.get(name)
+    if name in CHOICES:
+        rules.insert(0, ' or '.join(repr(c) for c in CHOICES[name]))
+    elif bounds is not None and kind in (DOUBLE, INTEGER):
+        low, high = bounds.low, bounds.high     # ROS ranges are inclusive: strict low below
+        if bounds.low_open and not constraints:
+            rules.insert(0, f'> {bounds.low:g}')
+    elif bounds is not None and kind == VECTOR3:
+        rules.insert(0, f'3 numbers {bounds.describe()}')
+    return Spec(name, kind, description, low, high, model=model, constraints='; '.join(rules))
+
+
+_UNCERTAINTY_TEXT = {
+    'diffusion': (VECTOR3, 'diffusion q_a, q_c, q_v (m^2/s) along track, cross track, '
+                           'vertical'),
+    'along_rate': (DOUBLE, 'g_a, along-track sigma growth (m/s)'),
+    'cross_rate': (DOUBLE, 'g_c, cross-track sigma growth (m per m flown)'),
+    'cross_max': (DOUBLE, 'cap of the cross-track sigma (m)'),
+    'vertical_rate': (DOUBLE, 'g_v, vertical sigma growth (m/s)'),
+}
+
+
+def _uncertainty_specs(vehicle: str, what: str) -> List[Spec]:
     p = f'{vehicle}.uncertainty'
-    return [
-        Spec(f'{p}.model', STRING, f'diffusion model of the {what} position error',
-             constraints=f'{BROWNIAN!r} or {PAIELLI_ERZBERGER!r}'),
-        Spec(f'{p}.diffusion', VECTOR3, f'{BROWNIAN}: diffusion q_a, q_c, q_v (m^2/s) along '
-             'track, cross track, vertical', default=diffusion, model=BROWNIAN,
-             constraints='3 numbers >= 0'),
-        Spec(f'{p}.along_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_a, along-track sigma growth '
-             '(m/s)', 0.0, 1e3, default=2.78, model=PAIELLI_ERZBERGER),
-        Spec(f'{p}.cross_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_c, cross-track sigma growth '
-             '(m per m flown)', 0.0, 10.0, default=0.003685, model=PAIELLI_ERZBERGER),
-        Spec(f'{p}.cross_max', DOUBLE, f'{PAIELLI_ERZBERGER}: cap of the cross-track sigma (m)',
-             0.0, 1e5, default=100.0, model=PAIELLI_ERZBERGER),
-        Spec(f'{p}.vertical_rate', DOUBLE, f'{PAIELLI_ERZBERGER}: g_v, vertical sigma growth '
-             '(m/s)', 0.0, 1e3, default=2.99, model=PAIELLI_ERZBERGER),
-    ]
+    specs = [_model_spec(f'{p}.model', STRING, f'diffusion model of the {what} position error')]
+    for model, keys in MODEL_KEYS.items():
+        for key in keys:
+            kind, text = _UNCERTAINTY_TEXT[key]
+            specs.append(_model_spec(f'{p}.{key}', kind, f'{model}: {text}', model=model))
+    return specs
 
 
 #: Model parameters, overriding the scenario file's keys of the same dotted name.
 SCENARIO_SPECS: Tuple[Spec, ...] = (
-    Spec('time_step', DOUBLE, 'time between output samples (s)', 1e-3, 60.0),
-    Spec('horizon', DOUBLE, 'end of the assessment (s after liftoff); 0: end of the flight '
-         'plan', 0.0, 86400.0, constraints='0 or >= time_step'),
-    Spec('collision_zone.radius', DOUBLE, 'radius r of the collision cylinder (m)', 1e-3, 1e5),
-    Spec('collision_zone.height', DOUBLE, 'height h of the collision cylinder (m)', 1e-3, 1e5),
-    Spec('aircraft.start', VECTOR3, 'CA position at liftoff (m) for the phases of the default '
-         'flight plan', constraints='3 finite numbers'),
-    Spec('aircraft.initial_covariance', MATRIX3, 'CA position covariance at liftoff (m^2), '
-         '9 numbers row-major', constraints='symmetric, positive semi-definite'),
-    *_uncertainty_specs('aircraft', 'CA', [40.0, 40.0, 10.0]),
-    Spec('aircraft.dimensions.length', DOUBLE, 'CA length (m)', 0.0, 1e3),
-    Spec('aircraft.dimensions.wingspan', DOUBLE, 'CA wingspan (m)', 0.0, 1e3),
-    Spec('aircraft.dimensions.height', DOUBLE, 'CA height (m)', 0.0, 1e3),
-    Spec('drone.speed', DOUBLE, 'assumed intruder speed V, its maximum (m/s)', 1e-3, 1e3),
-    Spec('drone.max_climb_rate', DOUBLE, 'drone climb limit (m/s)', 0.0, 1e3),
-    Spec('drone.max_descent_rate', DOUBLE, 'drone descent limit (m/s)', 0.0, 1e3),
-    Spec('drone.dimensions.length', DOUBLE, 'drone length (m)', 0.0, 1e3),
-    Spec('drone.dimensions.width', DOUBLE, 'drone width (m)', 0.0, 1e3),
-    Spec('drone.dimensions.height', DOUBLE, 'drone height (m)', 0.0, 1e3),
-    *_uncertainty_specs('drone', 'drone', [4.0, 4.0, 1.0]),
-    Spec('drone.sighting_covariance', MATRIX3, 'covariance (m^2) of sightings that carry none '
-         '(PointStamped), 9 numbers row-major', constraints='symmetric, positive semi-definite'),
-    Spec('planning.epsilon', DOUBLE, 'convergence of the trajectory family: relative change '
-         'of the mean P(t) to its peak (paper Eq. 20)', 1e-12, 1.0),
-    Spec('planning.max_trajectories', INTEGER, 'largest number M of planned trajectories',
-         1, 100000),
+    _model_spec('time_step', DOUBLE, 'time between output samples (s)'),
+    _model_spec('horizon', DOUBLE, 'end of the assessment (s after liftoff); 0: end of the '
+                'flight plan', constraints='0, or >= time_step'),
+    _model_spec('collision_zone.radius', DOUBLE, 'radius r of the collision cylinder (m)'),
+    _model_spec('collision_zone.height', DOUBLE, 'height h of the collision cylinder (m)'),
+    _model_spec('aircraft.start', VECTOR3, 'CA position at liftoff (m) for the phases of the '
+                'default flight plan'),
+    _model_spec('aircraft.initial_covariance', MATRIX3, 'CA position covariance at liftoff '
+                '(m^2), 9 numbers row-major', constraints='symmetric, positive semi-definite'),
+    *_uncertainty_specs('aircraft', 'CA'),
+    _model_spec('aircraft.dimensions.length', DOUBLE, 'CA length (m)'),
+    _model_spec('aircraft.dimensions.wingspan', DOUBLE, 'CA wingspan (m)'),
+    _model_spec('aircraft.dimensions.height', DOUBLE, 'CA height (m)'),
+    _model_spec('drone.speed', DOUBLE, 'assumed intruder speed V, its maximum (m/s)'),
+    _model_spec('drone.max_climb_rate', DOUBLE, 'drone climb limit (m/s)'),
+    _model_spec('drone.max_descent_rate', DOUBLE, 'drone descent limit (m/s)'),
+    _model_spec('drone.dimensions.length', DOUBLE, 'drone length (m)'),
+    _model_spec('drone.dimensions.width', DOUBLE, 'drone width (m)'),
+    _model_spec('drone.dimensions.height', DOUBLE, 'drone height (m)'),
+    *_uncertainty_specs('drone', 'drone'),
+    _model_spec('drone.sighting_covariance', MATRIX3, 'covariance (m^2) of sightings that '
+                'carry none (PointStamped), 9 numbers row-major',
+                constraints='symmetric, positive semi-definite'),
+    _model_spec('planning.method', STRING, 'how P(t) is computed from the course family: '
+                'quadrature over the collision tolerance, or paper: the plain mean (Eq. 19)'),
+    _model_spec('planning.epsilon', DOUBLE, 'convergence of the trajectory family: relative '
+                'change of P(t) to its peak (paper Eq. 20)'),
+    _model_spec('planning.max_trajectories', INTEGER, 'largest number M of planned '
+                'trajectories'),
 )
 
 #: Node parameters (not in the scenario file).
@@ -190,9 +214,31 @@ def _to_scenario(spec: Spec, value: Any) -> Any:
 
 def parameter_defaults(scenario: Mapping[str, Any]) -> Dict[str, Any]:
     """Return every parameter's default; the model ones from a merged scenario dict."""
-    values = {s.name: _to_param(s, _get(scenario, s.name)) for s in SCENARIO_SPECS}
+    values, packaged = {}, None
+    for spec in SCENARIO_SPECS:
+        value = _get(scenario, spec.name)
+        if value is None and spec.model is not None:
+            packaged = packaged or read_scenario_dict({})
+            value = _model_fallback(spec, packaged)
+        values[spec.name] = _to_param(spec, value)
     values.update({s.name: copy.deepcopy(s.default) for s in NODE_SPECS})
     return values
+
+
+def _model_fallback(spec: Spec, packaged: Mapping[str, Any]) -> Any:
+    """
+    Return the packaged default scenario's value of a parameter of an unselected model.
+
+    Taken from the same vehicle where the default scenario gives it that model, else from
+    the other vehicle: a value to start from when the model is switched at run time.
+    """
+    vehicle, _, key = spec.name.split('.')
+    for source in sorted(('aircraft', 'drone'), key=lambda v: v != vehicle):
+        block = _get(packaged, f'{source}.uncertainty')
+        if isinstance(block, Mapping) and block.get('model') == spec.model and key in block:
+            return block[key]
+    raise ValueError(f'{spec.name}: the default scenario gives no {spec.model!r} model to '
+                     'take a default from')
 
 
 def scenario_dict(base: Mapping[str, Any], values: Mapping[str, Any],

@@ -1,7 +1,13 @@
 """Parameter declarations and the mapping ROS parameters <-> scenario keys (no node)."""
 
+import math
+
 from drone_risk_ros import node_params
+from drone_risk_ros.core import CHOICES
 from drone_risk_ros.core import load_scenario
+from drone_risk_ros.core import MAX_TIME
+from drone_risk_ros.core import MAX_TRAJECTORIES
+from drone_risk_ros.core import NUMBER_BOUNDS
 from drone_risk_ros.core import read_scenario_dict
 from drone_risk_ros.core import ScenarioError
 import numpy as np
@@ -25,10 +31,88 @@ def test_every_spec_has_a_description_and_a_type():
 
 def test_ranges_in_descriptors():
     d = node_params.descriptor(node_params.SPECS_BY_NAME['collision_zone.radius'])
-    assert d.floating_point_range[0].from_value > 0.0
+    assert d.floating_point_range[0].from_value == 0.0
+    assert '> 0' in d.additional_constraints          # strict: the core's check refuses 0
     d = node_params.descriptor(node_params.SPECS_BY_NAME['planning.max_trajectories'])
-    assert d.integer_range[0].from_value == 1
+    assert (d.integer_range[0].from_value, d.integer_range[0].to_value) == (1, MAX_TRAJECTORIES)
+    d = node_params.descriptor(node_params.SPECS_BY_NAME['horizon'])
+    assert d.floating_point_range[0].to_value == MAX_TIME
     assert node_params.descriptor(node_params.SPECS_BY_NAME['scenario']).read_only
+
+
+def _range(spec):
+    d = node_params.descriptor(spec)
+    r = (d.floating_point_range or d.integer_range or [None])[0]
+    return d, r
+
+
+RANGED = [s for s in node_params.SCENARIO_SPECS
+          if s.kind in (node_params.DOUBLE, node_params.INTEGER, node_params.VECTOR3)]
+# What else a value at the top of a range needs to make a valid scenario.
+HIGH_CONTEXT = {'time_step': {'horizon': MAX_TIME}, 'horizon': {'time_step': 100.0}}
+
+
+def _core_refusal(merged, spec, value, context=None):
+    """Build the node's scenario with ``spec`` at ``value``: None, or the core's reason."""
+    values = node_params.parameter_defaults(merged)
+    values.update(context or {})
+    if spec.model is not None:                      # make its model the one in use
+        values[spec.name.rsplit('.', 1)[0] + '.model'] = spec.model
+    values[spec.name] = value
+    try:
+        load_scenario(node_params.scenario_dict(node_params.without_sightings(merged), values))
+    except ScenarioError as exc:
+        return str(exc)
+    return None
+
+
+@pytest.mark.parametrize('spec', RANGED, ids=lambda s: s.name)
+def test_descriptor_ranges_are_what_the_core_accepts(merged, spec):
+    """At each end of a parameter's range the core accepts; just beyond, it refuses."""
+    d, r = _range(spec)
+    if spec.kind == node_params.VECTOR3:
+        bounds = NUMBER_BOUNDS[spec.name]
+        assert bounds.describe() in d.additional_constraints
+        low, high = bounds.low, bounds.high
+    else:
+        low, high = r.from_value, r.to_value
+    strict = f'> {low:g}' in d.additional_constraints
+
+    def value(x):
+        if spec.kind == node_params.VECTOR3:
+            return [x, 0.0, 0.0] if x < 0 else [x] * 3
+        return x if spec.kind == node_params.DOUBLE else int(x)
+
+    beyond_high = high + 1 if spec.kind == node_params.INTEGER else math.nextafter(high, math.inf)
+    below_low = low - 1 if spec.kind == node_params.INTEGER else math.nextafter(low, -math.inf)
+    context = HIGH_CONTEXT.get(spec.name)
+    assert _core_refusal(merged, spec, value(high), context) is None
+    assert spec.name in _core_refusal(merged, spec, value(beyond_high), context)
+    assert spec.name in _core_refusal(merged, spec, value(below_low))
+    refusal = _core_refusal(merged, spec, value(low))
+    if strict:
+        assert spec.name in refusal
+    else:
+        assert refusal is None
+
+
+@pytest.mark.parametrize('name', sorted(CHOICES))
+def test_names_are_the_cores_choices(merged, name):
+    spec = node_params.SPECS_BY_NAME[name]
+    d = node_params.descriptor(spec)
+    assert spec.kind == node_params.STRING
+    assert d.additional_constraints.startswith(' or '.join(repr(c) for c in CHOICES[name]))
+    for choice in CHOICES[name]:
+        assert _core_refusal(merged, spec, choice) is None
+    assert name in _core_refusal(merged, spec, 'none of them')
+
+
+def test_planning_method_reaches_the_scenario(merged):
+    values = node_params.parameter_defaults(merged)
+    assert values['planning.method'] == 'quadrature'     # config/default_scenario.yaml
+    values['planning.method'] = 'paper'
+    data = node_params.scenario_dict(node_params.without_sightings(merged), values)
+    assert load_scenario(data).planning.method == 'paper'
 
 
 def test_model_parameters_mirror_scenario_keys(merged):
@@ -85,10 +169,11 @@ def test_overrides_reach_the_scenario(merged):
     assert data['aircraft']['initial_covariance'] == [[4.0, 0, 0], [0, 4.0, 0], [0, 0, 1.0]]
     s = load_scenario(data)
     assert (s.collision_zone.radius, s.horizon, s.planning.max_trajectories) == (250.0, 40.0, 9)
-    # The inactive model's parameters do not reach the scenario.
+    # The inactive model's parameters do not reach the scenario; those of a model the
+    # scenario does not select start from the packaged default scenario's (here the drone's).
     values['aircraft.uncertainty.model'] = 'brownian'
     assert node_params.scenario_dict(base, values)['aircraft']['uncertainty'] == {
-        'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}
+        'model': 'brownian', 'diffusion': merged['drone']['uncertainty']['diffusion']}
 
 
 def test_waypoints_replace_phases(merged):

@@ -1,5 +1,5 @@
 """
-The ``drone-risk`` command line: evaluate a scenario file offline (DESIGN 3.1).
+The ``drone-risk`` command line: evaluate a scenario file offline.
 
 ``drone-risk assess SCENARIO.yaml [--json] [--plot FILE.png]`` prints the collision
 probability (a short summary, or the whole result as JSON) and ``drone-risk validate
@@ -27,6 +27,7 @@ from .core import assess, Assessment, load_scenario, Scenario, ScenarioError
 
 PROG = 'drone-risk'
 DEFAULT_SAMPLES = (5000, 10000, 50000, 100000, 200000)
+SCENARIO_HELP = 'scenario file: YAML, laid over config/default_scenario.yaml'
 
 EXIT_OK = 0
 EXIT_FAILED = 1      # an internal error, or validate --max-z exceeded
@@ -98,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('assess', help='collision probability of a scenario',
                        description='Plan the collision courses after every sighting and '
                                    'print the collision probability over time.')
-    p.add_argument('scenario', metavar='SCENARIO.yaml', help='scenario file (DESIGN 3.1)')
+    p.add_argument('scenario', metavar='SCENARIO.yaml', help=SCENARIO_HELP)
     p.add_argument('--json', action='store_true',
                    help='print the whole result as JSON on stdout')
     p.add_argument('--plot', metavar='FILE.png', type=Path,
@@ -110,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    '(Table 3 of the paper): mean and max |e| over the output '
                                    'times, computing time, and the errors in units of the '
                                    'binomial standard error of MC.')
-    v.add_argument('scenario', metavar='SCENARIO.yaml', help='scenario file (DESIGN 3.1)')
+    v.add_argument('scenario', metavar='SCENARIO.yaml', help=SCENARIO_HELP)
     v.add_argument('--samples', type=_sample_counts, default=DEFAULT_SAMPLES,
                    metavar='N,N,...',
                    help='Monte-Carlo sample counts, comma-separated (default: '
@@ -362,6 +363,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILED
     except KeyboardInterrupt:
         return 130
+    except MemoryError:                # not a bug in the input: the limits refuse those
+        if args.traceback:
+            raise
+        _error('out of memory (rerun with --traceback for details)')
+        return EXIT_FAILED
     except Exception as exc:           # a bug: one line unless --traceback
         if args.traceback:
             raise

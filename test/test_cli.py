@@ -1,5 +1,5 @@
 """
-The ``drone-risk`` command line (DESIGN 3.1): assess, --json, --plot, validate, exit status.
+The ``drone-risk`` command line: assess, --json, --plot, validate, exit status.
 
 Run in-process through ``cli.main`` and, at least once, as a subprocess through the installed
 console script (``python -m drone_risk_ros.cli`` where there is none).
@@ -64,7 +64,7 @@ def _strict_json(text: str) -> Any:
 
 
 def check_result(data: dict[str, Any], scenario_path: Path) -> None:
-    """Check the DESIGN 3.1 fields of an ``assess --json`` result and their consistency."""
+    """Check the fields of an ``assess --json`` result (Assessment.to_dict) and their sense."""
     scenario = load_scenario(scenario_path)
     assert {'t', 'probability', 'peak', 'updates'} <= set(data)
     t, p = np.array(data['t']), np.array(data['probability'])
@@ -321,6 +321,21 @@ def test_bad_command_line(args: list[str], needle: str, default_path: Path,
     assert out == ''
     assert 'error' in err and needle in err
     assert 'Traceback' not in err
+
+
+def test_out_of_memory_is_one_line(coarse_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    def exhausted(scenario: Any) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(cli, 'assess', exhausted)
+    assert cli.main(['assess', str(coarse_path)]) == 1
+    out, err = capsys.readouterr()
+    assert out == ''
+    assert err.splitlines() == ['drone-risk: error: out of memory (rerun with --traceback for '
+                                'details)']
+    with pytest.raises(MemoryError):
+        cli.main(['--traceback', 'assess', str(coarse_path)])
 
 
 def test_help(capsys: pytest.CaptureFixture[str]) -> None:

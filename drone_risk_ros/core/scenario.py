@@ -12,6 +12,7 @@ bounds come from limits.py, the checks of a file's text from scenario_file.py.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from os import PathLike
 from pathlib import Path
 from typing import Any, Callable, Mapping, Union
@@ -304,8 +305,9 @@ def _check_leg(key: str, times: list[float], positions: list[np.ndarray]) -> Non
     duration = times[1] - times[0]
     if duration <= 0.0:
         raise ScenarioError(f'{key}: waypoint times must increase strictly')
-    distance = float(np.linalg.norm(positions[1] - positions[0]))
-    # Compared as a product: the quotient of a tiny duration could overflow.
+    # hypot, not the norm: the square of a tiny distance would underflow to 0. Compared as
+    # a product: the quotient by a tiny duration could overflow.
+    distance = math.hypot(*(positions[1] - positions[0]))
     if distance > MAX_SPEED * duration:
         raise ScenarioError(f'{key}: {distance:.4g} m from the previous waypoint in '
                             f'{duration:.4g} s is faster than the limit of {MAX_SPEED:g} m/s')
@@ -335,7 +337,7 @@ def _trajectory(d: Section) -> KnownTrajectory:
         velocities.append(ln.vector('velocity'))
         if len(times) > 1 and times[-1] <= times[-2]:
             raise ScenarioError(f'{ln.key("t")}: times must increase strictly')
-        speed = float(np.linalg.norm(velocities[-1]))
+        speed = math.hypot(*velocities[-1])
         if speed > MAX_SPEED:
             raise ScenarioError(f'{ln.key("velocity")}: a speed of {speed:.3g} m/s, above '
                                 f'the limit of {MAX_SPEED:g} m/s')

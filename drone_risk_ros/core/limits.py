@@ -28,6 +28,7 @@ MAX_COURSE_SAMPLES = 4_000_000    # airborne samples x planning.max_trajectories
 # ... and of all the updates of a scenario file together (each from its sighting on):
 MAX_TOTAL_SAMPLES = 10 * MAX_SAMPLES
 MAX_TOTAL_COURSE_SAMPLES = 10 * MAX_COURSE_SAMPLES
+MAX_TOTAL_COURSES = 100_000   # each one is a record of the result (~20 MB of JSON in all)
 
 # Reading a scenario file (core/scenario_file.py):
 MAX_FILE_BYTES = 4 * 2 ** 20  # ~10x a file of 10000 phases written out in full

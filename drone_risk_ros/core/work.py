@@ -14,7 +14,7 @@ import math
 from typing import TYPE_CHECKING
 
 from .limits import (MAX_COURSE_SAMPLES, MAX_SAMPLES, MAX_TOTAL_COURSE_SAMPLES,
-                     MAX_TOTAL_SAMPLES)
+                     MAX_TOTAL_COURSES, MAX_TOTAL_SAMPLES)
 from .scenario_checks import ScenarioError
 
 if TYPE_CHECKING:
@@ -37,6 +37,11 @@ def sample_count(start: float, time_step: float, horizon: float) -> float:
     return float(max(math.floor(last) - math.ceil(first) + 1, 0))
 
 
+def _count(x: float) -> str:
+    """Write a count exactly while that is short, else to two digits (1e+06 + 1 is not 1e+06)."""
+    return f'{x:.0f}' if x < 1e7 else f'{x:.2g}'
+
+
 def courses_at_most(scenario: Scenario) -> tuple[int, str]:
     """Return the most courses one update plans, and what sets that number."""
     if scenario.drone.trajectory is not None:
@@ -57,14 +62,14 @@ def check_work(scenario: Scenario, start: float) -> None:
     to_horizon = f'to the horizon ({scenario.horizon:g} s)'
     if samples > MAX_SAMPLES:
         raise ScenarioError(
-            f'time_step: {samples:.2g} output samples from t = {start:g} s {to_horizon}, '
-            f'above the limit of {MAX_SAMPLES:.2g}: raise time_step or shorten the horizon')
+            f'time_step: {_count(samples)} output samples from t = {start:g} s {to_horizon}, '
+            f'above the limit of {MAX_SAMPLES:g}: raise time_step or shorten the horizon')
     if work > MAX_COURSE_SAMPLES:
         courses, why = courses_at_most(scenario)
         raise ScenarioError(
-            f'time_step: {airborne:.2g} output samples from t = {max(start, 0.0):g} s '
-            f'{to_horizon} x up to {courses} courses ({why}) = {work:.2g} course-samples, '
-            f'above the limit of {MAX_COURSE_SAMPLES:.2g}: raise time_step, shorten the '
+            f'time_step: {_count(airborne)} output samples from t = {max(start, 0.0):g} s '
+            f'{to_horizon} x up to {courses} courses ({why}) = {_count(work)} course-samples, '
+            f'above the limit of {MAX_COURSE_SAMPLES:g}: raise time_step, shorten the '
             'horizon or lower planning.max_trajectories')
 
 
@@ -72,20 +77,23 @@ def check_total_work(scenario: Scenario) -> None:
     """
     Refuse (ScenarioError) a scenario whose updates together exceed the total limits.
 
-    Each sighting is an update evaluated from itself to the horizon, so many sightings
-    multiply the work even when each update is within the limits of :func:`check_work`.
+    Each sighting is an update evaluated from itself to the horizon, with its own courses,
+    so many sightings multiply the work even when each update is within the limits of
+    :func:`check_work`.
     """
     sightings = scenario.drone.sightings
     if len(sightings) < 2:
         return
     works = [update_work(scenario, s.t) for s in sightings]
-    samples = sum(w[0] for w in works)
-    course_samples = sum(w[2] for w in works)
-    for total, limit, what in ((samples, MAX_TOTAL_SAMPLES, 'output samples'),
-                               (course_samples, MAX_TOTAL_COURSE_SAMPLES, 'course-samples')):
+    courses, why = courses_at_most(scenario)
+    totals = ((sum(w[0] for w in works), MAX_TOTAL_SAMPLES, 'output samples'),
+              (sum(w[2] for w in works), MAX_TOTAL_COURSE_SAMPLES, 'course-samples'),
+              (len(sightings) * courses, MAX_TOTAL_COURSES, f'courses (up to {courses} each, '
+                                                            f'{why})'))
+    for total, limit, what in totals:
         if total > limit:
             raise ScenarioError(
                 f'drone.sightings: {len(sightings)} sightings, each evaluated to the horizon, '
-                f'make {total:.2g} {what} in all, above the limit of {limit:.2g}: give fewer '
+                f'make {_count(total)} {what} in all, above the limit of {limit:g}: give fewer '
                 'sightings, raise time_step, shorten the horizon or lower '
                 'planning.max_trajectories')

@@ -278,10 +278,13 @@ def _flight_plan(a: Section) -> FlightPlan:
     for pn in a.items('phases', set(keys), 'phases'):
         phase = Phase(*(pn.number(k) for k in keys))
         end_speed = phase.speed + phase.acceleration * phase.duration
-        if not 0.0 <= end_speed <= MAX_SPEED:
+        if end_speed < 0.0:
+            raise ScenarioError(f'{pn.key("acceleration")}: the speed would fall below 0 '
+                                'within the phase')
+        if end_speed > MAX_SPEED:
             raise ScenarioError(f'{pn.key("acceleration")}: the speed would reach '
-                                f'{end_speed:g} m/s within the phase (allowed: 0 to '
-                                f'{MAX_SPEED:g} m/s)')
+                                f'{end_speed:g} m/s within the phase, above the limit of '
+                                f'{MAX_SPEED:g} m/s')
         phases.append(phase)
     return FlightPlan.from_phases(start, phases)
 
@@ -332,7 +335,7 @@ def _sightings(d: Section, default_cov: np.ndarray, horizon: float) -> tuple[Sig
 def _trajectory(d: Section) -> KnownTrajectory:
     times: list[float] = []
     velocities: list[np.ndarray] = []
-    for ln in d.items('trajectory', {'t', 'velocity'}, 'legs {t, velocity}'):
+    for ln in d.items('trajectory', {'t', 'velocity'}, '{t, velocity}'):
         times.append(ln.number('t'))
         velocities.append(ln.vector('velocity'))
         if len(times) > 1 and times[-1] <= times[-2]:

@@ -83,8 +83,11 @@ def number(value: Any, key: str, bounds: Bounds) -> float:
         raise ScenarioError(f'{key}: must be finite (got {shown(value)})')
     if abs(x) > MAGNITUDE_LIMIT:
         raise ScenarioError(f'{key}: absurdly large (got {x:g}; limit {MAGNITUDE_LIMIT:g})')
+    if x > bounds.high:
+        raise ScenarioError(f'{key}: must be <= {bounds.high:g} (got {x:g})')
     if not bounds.admits(x):
-        raise ScenarioError(f'{key}: must be {bounds.describe()} (got {x:g})')
+        raise ScenarioError(f'{key}: must be {">" if bounds.low_open else ">="} '
+                            f'{bounds.low:g} (got {x:g})')
     return x
 
 
@@ -100,8 +103,9 @@ def choice(value: Any, key: str, rule: str) -> str:
     """Check and return one of the names allowed for the key ``rule``."""
     names = CHOICES[rule]
     if not isinstance(value, str) or value not in names:
-        raise ScenarioError(f'{key}: must be {" or ".join(map(repr, names))} '
-                            f'(got {shown(value)})')
+        what = rule.rsplit('.', 1)[-1]      # model, method
+        raise ScenarioError(f'{key}: unknown {what} {shown(value)} (expected '
+                            f'{" or ".join(map(repr, names))})')
     return value
 
 

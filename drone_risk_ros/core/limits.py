@@ -30,11 +30,12 @@ MAX_TOTAL_SAMPLES = 10 * MAX_SAMPLES
 MAX_TOTAL_COURSE_SAMPLES = 10 * MAX_COURSE_SAMPLES
 MAX_TOTAL_COURSES = 100_000   # each one is a record of the result (~20 MB of JSON in all)
 
-# Reading a scenario file (core/scenario_file.py):
-MAX_FILE_BYTES = 4 * 2 ** 20  # ~10x a file of 10000 phases written out in full
+# Reading a scenario file (core/scenario_file.py), each limit several times what the
+# longest lists above need (10000 phases in block style: 1 MB, 110000 values):
+MAX_FILE_BYTES = 4 * 2 ** 20  # read from any file, device or pipe: at most this + 1 byte
 MAX_DEPTH = 32                # nesting of YAML values; a scenario needs 7
 MAX_YAML_VALUES = 500_000     # values, counting a value as often as aliases repeat it
-MAX_NUMBER_CHARS = 64         # characters of one number literal
+MAX_NUMBER_CHARS = 64         # characters of one number literal (17 digits suffice)
 
 #: The diffusion models by name (the ``model`` of a block ``<vehicle>.uncertainty``) ...
 DIFFUSION_MODELS = {m.name: m for m in (BrownianDiffusion, PaielliErzbergerDiffusion)}

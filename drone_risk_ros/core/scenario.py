@@ -183,7 +183,7 @@ def merge_scenario(base: Mapping[str, Any], top: Mapping[str, Any],
         for k in exclusive:
             out.pop(k, None)
     for key, value in top.items():
-        sub = path + (str(key),) if isinstance(key, str) else None
+        sub = path + (key,) if isinstance(key, str) else None
         if (sub is not None and isinstance(value, Mapping)
                 and isinstance(out.get(key), Mapping) and sub not in _REPLACED):
             out[key] = merge_scenario(out[key], value, sub)

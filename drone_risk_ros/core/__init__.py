@@ -10,7 +10,7 @@ from .flight_plan import FlightPlan, Phase
 from .limits import (
     Bounds, CHOICES, MAGNITUDE_LIMIT, MAX_COURSE_SAMPLES, MAX_SAMPLES, MAX_SPEED, MAX_TIME,
     MAX_TOTAL_COURSE_SAMPLES, MAX_TOTAL_COURSES, MAX_TOTAL_SAMPLES, MAX_TRAJECTORIES,
-    MODEL_KEYS, NUMBER_BOUNDS, PLANNING_METHODS,
+    MODEL_KEYS, NUMBER_BOUNDS, PAPER, PLANNING_METHODS, QUADRATURE,
 )
 from .monte_carlo import monte_carlo, MonteCarloResult
 from .scenario import (
@@ -24,7 +24,7 @@ __all__ = [
     'CHOICES', 'CollisionZone', 'FlightPlan', 'KnownTrajectory', 'load_scenario',
     'MAGNITUDE_LIMIT', 'MAX_COURSE_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED', 'MAX_TIME',
     'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES', 'MAX_TRAJECTORIES',
-    'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'NUMBER_BOUNDS', 'output_times', 'Phase',
-    'Planning', 'PLANNING_METHODS', 'read_scenario_dict', 'register_default_scenario',
-    'sample_count', 'Scenario', 'ScenarioError', 'Sighting', 'Update',
+    'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'NUMBER_BOUNDS', 'output_times', 'PAPER',
+    'Phase', 'Planning', 'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict',
+    'register_default_scenario', 'sample_count', 'Scenario', 'ScenarioError', 'Sighting', 'Update',
 ]

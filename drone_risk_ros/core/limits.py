@@ -44,7 +44,8 @@ MODEL_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(f.name for f in fields(model)) for name, model in DIFFUSION_MODELS.items()}
 #: ``quadrature``: integrate over the collision tolerance; ``paper``: the plain mean of
 #: the paper's Eq. 19-20.
-PLANNING_METHODS = ('quadrature', 'paper')
+QUADRATURE, PAPER = 'quadrature', 'paper'
+PLANNING_METHODS = (QUADRATURE, PAPER)
 
 #: The allowed values of every key that is a name.
 CHOICES: dict[str, tuple[str, ...]] = {

@@ -37,7 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = {
     'default scenario': {},
     'Fig. 14(c), three sightings': ROOT / 'examples' / 'fig14c_two_updates.yaml',
-    'all collision courses': ROOT / 'examples' / 'collision_courses.yaml',
+    'all collision courses': Path(__file__).resolve().parent / 'scenarios'
+                             / 'collision_courses.yaml',
     "paper's geometry, Brownian CA": {'aircraft': {'uncertainty': {
         'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}}},
 }

@@ -18,13 +18,11 @@ import numpy as np
 
 from .encounter import AircraftGrid, Encounter
 from .families import paper_family
+from .limits import PAPER
 from .planner import Courses, given_courses
 from .scenario import Scenario, Sighting
 from .time_grid import output_times, SNAP
 from .tolerance_quadrature import quadrature_family
-
-#: The ways of choosing the course family (``planning.method``), see :mod:`.families`.
-QUADRATURE, PAPER = 'quadrature', 'paper'
 
 __all__ = ['Assessment', 'Assessor', 'assess', 'assess_sighting', 'output_times', 'Update']
 

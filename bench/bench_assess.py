@@ -33,12 +33,12 @@ from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench
 SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)
 ROOT = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent
 #: The encounters timed; the first three carry the 5 ms target.
 CASES = {
     'default scenario': {},
     'Fig. 14(c), three sightings': ROOT / 'examples' / 'fig14c_two_updates.yaml',
-    'all collision courses': Path(__file__).resolve().parent / 'scenarios'
-                             / 'collision_courses.yaml',
+    'all collision courses': HERE / 'scenarios' / 'collision_courses.yaml',
     "paper's geometry, Brownian CA": {'aircraft': {'uncertainty': {
         'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}}},
 }

@@ -20,8 +20,8 @@ from .scenario import (
 from .work import check_work, sample_count
 
 __all__ = [
-    'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario', 'check_work',
-    'CHOICES', 'CollisionZone', 'FlightPlan', 'KnownTrajectory', 'load_scenario',
+    'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario',
+    'check_work', 'CHOICES', 'CollisionZone', 'FlightPlan', 'KnownTrajectory', 'load_scenario',
     'MAGNITUDE_LIMIT', 'MAX_COURSE_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED', 'MAX_TIME',
     'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES', 'MAX_TRAJECTORIES',
     'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'NUMBER_BOUNDS', 'output_times', 'PAPER',

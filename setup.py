@@ -41,6 +41,9 @@ setup(
     extras_require={
         'plot': ['matplotlib'],
         'bag': ['rosbags'],
+        # colcon test runs pytest only for a package that names pytest here (the ament_python
+        # convention); without it colcon falls back to unittest, which finds no test.
+        'test': ['pytest', 'hypothesis', 'catkin_pkg'],
     },
     zip_safe=True,
     maintainer='drone_risk_ros maintainers',

@@ -43,6 +43,17 @@ SOURCE_ITEMS = ['setup.py', 'setup.cfg', 'package.xml', 'README.md', 'resource',
                 'launch', 'examples', PKG]
 
 
+# Variables through which the environment running the tests would reach into the subprocesses'
+# interpreters: under `colcon test` PYTHONPATH holds the workspace's install of this package,
+# and a pip run that sees it there takes the package as installed already and installs nothing.
+_LEAKING_VARIABLES = ('PYTHONPATH', 'PYTHONHOME', 'PYTHONUSERBASE', 'AMENT_PREFIX_PATH')
+
+
+def _clean_env():
+    """Return this process's environment without the variables that would leak into pip."""
+    return {k: v for k, v in os.environ.items() if k not in _LEAKING_VARIABLES}
+
+
 def _source_files(pattern):
     return sorted(p for p in glob.glob(str(ROOT / pattern)) if os.path.isfile(p))
 
@@ -64,7 +75,8 @@ def wheel(tmp_path_factory):
     proc = subprocess.run(
         [sys.executable, '-m', 'pip', 'wheel', '--no-deps', '--disable-pip-version-check',
          '-q', '-w', str(out), str(src)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        env=_clean_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        timeout=300)
     assert proc.returncode == 0, proc.stdout
     wheels = list(out.glob(PKG + '-*.whl'))
     assert len(wheels) == 1, (wheels, proc.stdout)
@@ -146,7 +158,11 @@ def test_wheel_metadata(wheel, wheel_names):
     base = {r.split(';')[0].strip().lower() for r in requires if 'extra ==' not in r}
     assert base == {'numpy', 'scipy', 'pyyaml'}
     assert not [r for r in requires if 'rclpy' in r], 'rclpy comes from ROS, not from pip'
-    assert set(meta.get_all('Provides-Extra') or []) >= {'plot', 'bag'}
+    assert set(meta.get_all('Provides-Extra') or []) >= {'plot', 'bag', 'test'}
+    # colcon test runs pytest only for a package whose 'test' extra names it (else unittest).
+    test_extra = {r.split(';')[0].strip().lower() for r in requires
+                  if 'extra == "test"' in r.replace("'", '"')}
+    assert 'pytest' in test_extra, requires
 
 
 def test_package_xml_valid():
@@ -219,12 +235,14 @@ def test_config_found_under_sys_prefix(tmp_path, monkeypatch):
 def test_pip_install_puts_scripts_on_path_and_finds_config(wheel, tmp_path):
     """Install the wheel into a throwaway venv, the way `pip install .` does."""
     venv = tmp_path / 'venv'
-    subprocess.run([sys.executable, '-m', 'venv', '--without-pip', str(venv)], check=True)
+    env = _clean_env()
+    subprocess.run([sys.executable, '-m', 'venv', '--without-pip', str(venv)], env=env,
+                   check=True)
     python = venv / 'bin' / 'python'
     proc = subprocess.run(
         [sys.executable, '-m', 'pip', '--python', str(python), 'install', '--no-deps',
          '--no-index', '--disable-pip-version-check', '-q', str(wheel)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout
     for script in CONSOLE_SCRIPTS:
         assert (venv / 'bin' / script).is_file(), f'{script} is not in the venv bin/'
@@ -233,10 +251,8 @@ def test_pip_install_puts_scripts_on_path_and_finds_config(wheel, tmp_path):
     # the throwaway venv's own site-packages so that the installed copy is the one imported.
     site = subprocess.run(
         [str(python), '-c', 'import sysconfig; print(sysconfig.get_paths()["purelib"])'],
-        stdout=subprocess.PIPE, text=True, check=True).stdout.strip()
+        env=env, stdout=subprocess.PIPE, text=True, check=True).stdout.strip()
     Path(site, '_outer_env.pth').write_text(sysconfig.get_paths()['purelib'] + '\n')
-    env = {k: v for k, v in os.environ.items()
-           if k not in ('AMENT_PREFIX_PATH', 'PYTHONPATH', 'PYTHONHOME')}
     proc = subprocess.run(
         [str(python), '-c',
          'from drone_risk_ros import paths; '

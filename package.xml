@@ -12,7 +12,8 @@
   <maintainer email="drone-risk@example.com">drone_risk_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <buildtool_depend>ament_python</buildtool_depend>
+  <!-- No buildtool_depend: ament_python is the build type (export below), not a package, and
+       rosdep has no key for it. -->
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
@@ -35,7 +36,11 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>python3-mpmath</test_depend>
+  <test_depend>python3-catkin-pkg-modules</test_depend>
+  <!-- Not declared, since rosdep has no key for them: rosbags (pip only; the bag reader and
+       writer of drone-risk-replay, make demo and the bag tests) and mpmath (the 30-digit
+       references of two test modules). Tests that need one of them skip where it is missing;
+       `pip install rosbags mpmath` adds them. -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -7,8 +7,8 @@ from drone_risk_ros.core.diffusion import (
 )
 from drone_risk_ros.core.probability import collision_probability, vertical_probability
 from drone_risk_ros.core.trajectory import constant_velocity
-import mpmath
 import numpy as np
+from optional_deps import OPTIONAL_MODULES
 import pytest
 from scipy.integrate import quad
 
@@ -69,19 +69,26 @@ def test_noise_before_start_is_zero():
     assert np.all(c == 0.0)
 
 
-@pytest.mark.parametrize('mu, var, h', [(0.0, 100.0, 300.0), (140.0, 2500.0, 300.0),
-                                        (-400.0, 900.0, 300.0), (10.0, 1e-8, 30.0),
-                                        (2000.0, 4e4, 150.0)])
-def test_vertical_probability_against_quadrature(mu, var, h):
-    sd = np.sqrt(var)
+VERTICAL_CASES = [(0.0, 100.0, 300.0), (140.0, 2500.0, 300.0), (-400.0, 900.0, 300.0),
+                  (10.0, 1e-8, 30.0), (2000.0, 4e4, 150.0)]
+
+
+@pytest.mark.parametrize('mu, var, h', VERTICAL_CASES)
+def test_vertical_probability_against_40_digits(mu, var, h):
+    mpmath = pytest.importorskip('mpmath', reason=OPTIONAL_MODULES['mpmath'])
     with mpmath.workdps(40):
         ref = float(mpmath.ncdf((h / 2 - mu) / mpmath.sqrt(var))
                     - mpmath.ncdf((-h / 2 - mu) / mpmath.sqrt(var)))
     assert vertical_probability(mu, var, h) == pytest.approx(ref, abs=1e-13)
-    if sd > 1e-3:   # and by plain quadrature of the density where it is not a spike
-        num, _ = quad(lambda z: np.exp(-0.5 * ((z - mu) / sd) ** 2) / (np.sqrt(2 * np.pi) * sd),
-                      -h / 2, h / 2, epsabs=1e-14, limit=200)
-        assert vertical_probability(mu, var, h) == pytest.approx(num, abs=1e-10)
+
+
+@pytest.mark.parametrize('mu, var, h', [c for c in VERTICAL_CASES if c[1] > 1e-6])
+def test_vertical_probability_against_quadrature(mu, var, h):
+    # Plain quadrature of the density, where it is not a spike.
+    sd = np.sqrt(var)
+    num, _ = quad(lambda z: np.exp(-0.5 * ((z - mu) / sd) ** 2) / (np.sqrt(2 * np.pi) * sd),
+                  -h / 2, h / 2, epsabs=1e-14, limit=200)
+    assert vertical_probability(mu, var, h) == pytest.approx(num, abs=1e-10)
 
 
 def test_vertical_probability_with_zero_variance_is_an_indicator():

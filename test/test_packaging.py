@@ -180,8 +180,10 @@ def test_package_xml_valid():
         'visualization_msgs', 'builtin_interfaces', 'rosgraph_msgs',
         'python3-numpy', 'python3-scipy', 'python3-yaml'}
     assert {d.name for d in package.test_depends} >= {
-        'ament_flake8', 'ament_pep257', 'python3-pytest'}
-    assert {d.name for d in package.buildtool_depends} == {'ament_python'}
+        'ament_flake8', 'ament_pep257', 'python3-pytest', 'python3-hypothesis',
+        'python3-catkin-pkg-modules'}
+    # ament_python is the build type, not a package: rosdep stops on a dependency on it.
+    assert not package.buildtool_depends, [d.name for d in package.buildtool_depends]
 
 
 def test_config_found_from_source_tree():

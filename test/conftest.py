@@ -1,0 +1,40 @@
+"""
+Suite-wide pytest set-up: optional dependencies (see optional_deps.py).
+
+A test module that cannot be imported because an optional dependency is missing is reported
+as skipped, with the reason, instead of as a collection error; any other import error still
+fails. With DRONE_RISK_ROS_REQUIRE_ALL=1 every optional dependency must be installed.
+"""
+
+import os
+
+import optional_deps
+import pytest
+
+
+def pytest_configure(config):
+    if os.environ.get(optional_deps.REQUIRE_ALL_VARIABLE) == '1':
+        absent = optional_deps.missing()
+        if absent:
+            raise pytest.UsageError(
+                f'{optional_deps.REQUIRE_ALL_VARIABLE}=1, but not installed: '
+                + '; '.join(optional_deps.OPTIONAL_MODULES[name] for name in absent))
+
+
+class _SkippingModule(pytest.Module):
+    """A test module that skips when its import stops on a missing optional dependency."""
+
+    def collect(self):
+        try:
+            return super().collect()
+        except self.CollectError as error:
+            name = optional_deps.missing_optional_module(error.__cause__)
+            if name is None:
+                raise
+            pytest.skip(f'{self.path.name}: {optional_deps.OPTIONAL_MODULES[name]}')
+
+
+def pytest_pycollect_makemodule(module_path, parent):
+    if module_path.name == '__init__.py':
+        return None
+    return _SkippingModule.from_parent(parent, path=module_path)

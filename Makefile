@@ -1,8 +1,9 @@
 # drone_risk_ros: development entry points.
 #
-#   make test    lint, then the whole pytest suite (what CI runs, through .ci/run)
+#   make test    lint, then the whole suite through colcon build + colcon test (what CI runs)
 #   make demo    start the node and replay recorded sightings through it
 #   make lint    ament_flake8 + ament_pep257 + package.xml validation
+#   make pytest  the whole suite with plain pytest, no colcon (quicker to start)
 #   make bench   run the benchmarks bench/bench_*.py
 #   make venv    only set up the virtual environment
 #
@@ -12,8 +13,9 @@
 # rebuilt when setup.py, setup.cfg, package.xml or a requirements file changes.
 #
 # Variables: PYTHON (interpreter that creates the venv; ROS Jazzy wheels exist for CPython
-# 3.10-3.13), VENV (venv directory), PYTEST_ARGS (extra pytest arguments), DEMO_ARGS,
-# TEST_ROS_DOMAIN_ID (fixed ROS domain for the tests instead of one derived from the PID).
+# 3.10-3.13), VENV (venv directory), PYTEST_ARGS (extra pytest arguments; for `make test` each
+# word is handed to pytest on its own), DEMO_ARGS, TEST_ROS_DOMAIN_ID (fixed ROS domain for the
+# tests instead of one derived from the PID), COLCON_WS (the scratch colcon workspace).
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -23,6 +25,10 @@ PYTHON ?= python3
 VENV ?= .venv
 PYTEST_ARGS ?=
 DEMO_ARGS ?=
+PACKAGE := drone_risk_ros
+# colcon's build/, install/ and log/ for `make test`. Hidden, so that ament_flake8, ament_pep257,
+# pytest and colcon's own package search pass it by; a .gitignore inside keeps it out of git.
+COLCON_WS ?= .colcon
 
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.drone_risk_ros.stamp
@@ -33,11 +39,12 @@ SETUP_INPUTS := setup.py setup.cfg package.xml requirements-ros.txt requirements
 
 # Tests talk over DDS: a domain of their own (derived from the recipe shell's PID, 1..100, so
 # that parallel runs on one machine do not see each other) and no discovery beyond localhost.
-# Headless plotting for tests and benchmarks.
+# Headless plotting for tests and benchmarks. The venv has every optional test dependency
+# (test/optional_deps.py): a missing one is an error here, not a skip.
 TEST_ENV = ROS_DOMAIN_ID=$${TEST_ROS_DOMAIN_ID:-$$(( $$$$ % 100 + 1 ))} \
-	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST MPLBACKEND=Agg
+	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST MPLBACKEND=Agg DRONE_RISK_ROS_REQUIRE_ALL=1
 
-.PHONY: help venv test lint pytest demo bench clean
+.PHONY: help venv test lint pytest colcon-test demo bench clean
 
 help:
 	@sed -n 's/^#   make /make /p' $(firstword $(MAKEFILE_LIST))
@@ -64,15 +71,17 @@ _venv-setup:
 	"$(VPY)" -m pip install --quiet -r requirements-ros.txt -r requirements-dev.txt
 	"$(VPY)" -m pip install --quiet -e .
 
-# lint has run the checks of test/test_flake8.py and test/test_pep257.py already: the pytest
-# run of `make test` leaves those two out (`make pytest` and colcon test keep them).
-LINT_TESTS := --deselect test/test_flake8.py::test_flake8 --deselect test/test_pep257.py::test_pep257
+# lint has run the checks of test/test_flake8.py and test/test_pep257.py already: the test run
+# of `make test` leaves those two out (`make pytest`, `make colcon-test` and a plain
+# `colcon test` keep them).
+LINT_TESTS := --deselect=test/test_flake8.py::test_flake8 \
+	--deselect=test/test_pep257.py::test_pep257
 PYTEST_SKIP ?=
 
 test: $(STAMP)
 	@status=0; \
 	$(MAKE) --no-print-directory lint || status=1; \
-	$(MAKE) --no-print-directory pytest PYTEST_SKIP='$(LINT_TESTS)' || status=1; \
+	$(MAKE) --no-print-directory colcon-test PYTEST_SKIP='$(LINT_TESTS)' || status=1; \
 	if [ $$status -ne 0 ]; then echo "make test: FAILED (see above)" >&2; fi; \
 	exit $$status
 
@@ -81,6 +90,47 @@ pytest: $(STAMP)
 	@rc=0; $(TEST_ENV) "$(VPY)" -m pytest test -q $(PYTEST_SKIP) $(PYTEST_ARGS) || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest: no tests were collected" >&2; fi; \
 	exit $$rc
+
+# The whole suite the way a ROS 2 workspace runs it: colcon build, colcon test (pytest, chosen
+# through setup.py's 'test' extra) and colcon test-result, in a fresh scratch workspace of this
+# source tree. It fails on a build error, on a failed test, and where colcon did not run pytest
+# or pytest ran no test (colcon would count either as a success). colcon hands each
+# --pytest-args word to pytest with its leading space stripped: the space keeps one starting
+# with '-' from being taken for an option of colcon's.
+COLCON = "$(VENV)/bin/colcon" --log-base "$(COLCON_WS)/log"
+COLCON_BASES = --base-paths . --build-base "$(COLCON_WS)/build" \
+	--install-base "$(COLCON_WS)/install"
+COLCON_RESULT = $(COLCON_WS)/build/$(PACKAGE)/pytest.xml
+
+colcon-test: $(STAMP)
+	@rm -rf "$(COLCON_WS)" && mkdir -p "$(COLCON_WS)" && echo '*' > "$(COLCON_WS)/.gitignore"
+	@$(COLCON) build $(COLCON_BASES) --event-handlers console_stderr- || { \
+		cat "$(COLCON_WS)/log/latest_build/$(PACKAGE)/stdout_stderr.log" >&2; exit 1; }
+	@rc=0; $(TEST_ENV) $(COLCON) test $(COLCON_BASES) --packages-select $(PACKAGE) \
+		--return-code-on-test-failure --event-handlers console_direct+ console_stderr- \
+		--pytest-args ' -q' $(foreach arg,$(PYTEST_SKIP) $(PYTEST_ARGS),' $(arg)') || rc=1; \
+	$(COLCON) test-result --test-result-base "$(COLCON_WS)/build/$(PACKAGE)" --verbose || rc=1; \
+	"$(VPY)" -c "$$COLCON_RESULT_CHECK" "$(COLCON_RESULT)" || rc=1; \
+	exit $$rc
+
+# Reads colcon's test result (pytest's JUnit XML; colcon writes a one-error placeholder before
+# it starts pytest) and ends with one line counting the tests.
+define COLCON_RESULT_CHECK
+import sys
+import xml.etree.ElementTree as ET
+try:
+    root = ET.parse(sys.argv[1]).getroot()
+except (OSError, ET.ParseError) as error:
+    sys.exit(f'colcon test: pytest did not run, no test result ({error})')
+suite = root if root.tag == 'testsuite' else root.find('testsuite')
+tests, failures, errors, skipped = (
+    int(suite.get(key, 0)) for key in ('tests', 'failures', 'errors', 'skipped'))
+if suite.get('name') != 'pytest' or tests == 0:
+    sys.exit(f'colcon test: pytest did not run, or ran no test ({sys.argv[1]})')
+print(f'colcon: {tests - failures - errors - skipped} passed, {failures + errors} failed, '
+      f'{skipped} skipped')
+endef
+export COLCON_RESULT_CHECK
 
 # The same checks as test/test_flake8.py and test/test_pep257.py (ament_lint's settings), with
 # only the summary printed when they pass.
@@ -109,5 +159,5 @@ bench: $(STAMP)
 
 # Build artefacts only; the venv is left alone (others may be using it).
 clean:
-	rm -rf build install log .pytest_cache .hypothesis *.egg-info
+	rm -rf build install log "$(COLCON_WS)" .pytest_cache .hypothesis *.egg-info
 	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -2,7 +2,8 @@
 Packaging checks: the wheel, package.xml and where the installed package finds its data.
 
 A wheel is what both `pip install .` and `pip install -e .` go through, so its contents are
-what a pip user gets. colcon is checked by hand (see README, "The ROS 2 node").
+what a pip user gets. The colcon side is test_colcon.py (and `make test`, which runs this suite
+through `colcon test`); the rosdep keys are test_rosdep.py.
 """
 
 import ast

@@ -4,7 +4,7 @@
 #   make demo    start the node and replay recorded sightings through it
 #   make lint    ament_flake8 + ament_pep257 + package.xml validation
 #   make pytest  the whole suite with plain pytest, no colcon (quicker to start)
-#   make bench   run the benchmarks bench/bench_*.py
+#   make bench   run the benchmarks bench/bench_*.py, record them in docs/benchmarks.md
 #   make venv    only set up the virtual environment
 #
 # Every target sets up what it needs itself on a fresh machine: a venv in $(VENV) with the
@@ -150,11 +150,17 @@ demo: $(STAMP)
 	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
 		"$(VPY)" -m drone_risk_ros.demo $(DEMO_ARGS)
 
+# Each benchmark records its section of docs/benchmarks.md (BENCH_ARGS=  to only print);
+# bench_targets.py runs last (alphabetical) and puts every target beside its measurement.
+BENCH_ARGS ?= --record docs/benchmarks.md
+
 bench: $(STAMP)
 	@shopt -s nullglob; files=(bench/bench_*.py); \
 	if [ $${#files[@]} -eq 0 ]; then echo "no benchmarks in bench/" >&2; exit 1; fi; \
+	rm -rf bench/results; \
 	for f in "$${files[@]}"; do \
-		echo "== $$f"; MPLBACKEND=Agg "$(VPY)" "$$f"; \
+		[ "$$f" = bench/bench_report.py ] && continue; \
+		echo "== $$f"; $(TEST_ENV) "$(VPY)" "$$f" $(BENCH_ARGS); \
 	done
 
 # Build artefacts only; the venv is left alone (others may be using it).

@@ -1,0 +1,111 @@
+"""
+The speed targets beside what the other benchmarks of this run measured.
+
+``make bench`` runs this last: it reads the figures that bench_assess.py,
+bench_disc_probability.py and bench_node_latency.py left in bench/results/ and prints one
+table, every target with its measurement and verdict, the machine and the date.
+
+    python bench/bench_targets.py [--record docs/benchmarks.md]
+
+``--record`` replaces the section "## Targets" of that file (and only it).
+"""
+
+import argparse
+import json
+from pathlib import Path
+import sys
+from typing import Any, Callable, Optional
+
+from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ on path
+
+SECTION = '## Targets'
+Row = tuple[str, str, Optional[bool]]
+
+
+def _load(name: str) -> Optional[dict]:
+    path = RESULTS / f'{name}.json'
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _verdict(ok: Optional[bool]) -> str:
+    return 'not run' if ok is None else ('met' if ok else 'not met')
+
+
+def assess_rows(data: Optional[dict]) -> list[Row]:
+    """Return the rows of the assess and Monte-Carlo targets."""
+    if data is None:
+        return [('assess and Monte-Carlo', 'bench/bench_assess.py not run', None)]
+    limit = data['target_ms']
+    rows: list[Row] = [
+        (f'median assess <= {limit:g} ms: {c["case"]}',
+         f'{c["median_ms"]:.2f} ms (M = {", ".join(map(str, c["courses"]))})',
+         c['median_ms'] <= limit) for c in data['cases']]
+    rows.append((f'MC-{data["mc_samples"] // 1000}k at least 1000x slower than assess',
+                 f'{data["ratio"]:.0f}x ({data["mc_seconds"]:.2f} s)', data['ratio'] >= 1000))
+    return rows
+
+
+def disc_rows(data: Optional[dict]) -> list[Row]:
+    """Return the row of the P_H accuracy target."""
+    if data is None:
+        return [('P_H within 1e-10 of a high-precision reference',
+                 'bench/bench_disc_probability.py not run', None)]
+    error = data['max_error']
+    return [('P_H within 1e-10 of a high-precision reference',
+             f'max error {error:.1e} ({data["reference"]})', error <= 1e-10)]
+
+
+def node_rows(data: Optional[dict]) -> list[Row]:
+    """Return the rows of the node's latency, answering and memory targets."""
+    if data is None:
+        return [('node latency, answering, memory', 'bench/bench_node_latency.py not run',
+                 None)]
+    rows: list[Row] = []
+    for r in data.get('rows', []):
+        label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
+        measured = (f'p50 {r["p50_ms"]:.1f} ms, p99 {r["p99_ms"]:.1f} ms, answered '
+                    f'{r["answered"]:.0%}')
+        if r['rate_hz'] <= 10:
+            rows.append((f'node p99 < 20 ms: {label}', measured, r['p99_ms'] < 20.0))
+        else:
+            rows.append((f'node answers every sighting: {label}', measured,
+                         r['answered'] >= 1.0))
+    memory = data.get('memory')
+    if memory:
+        rows.append(('node memory flat over a long multi-track replay',
+                     memory['text'], memory['flat']))
+    return rows
+
+
+SOURCES: dict[str, Callable[[Optional[dict]], list[Row]]] = {
+    'assess': assess_rows, 'disc_probability': disc_rows, 'node_latency': node_rows}
+
+
+def table(info: dict[str, Any]) -> str:
+    """Return the markdown section with every target."""
+    lines = [SECTION, '',
+             f'`make bench` ({info["date"]}): {info["cpu"]}, {info["cores"]} cores (shared; '
+             f'load average {info["load"]}), Python {info["python"]}, numpy {info["numpy"]}. '
+             'Each figure comes from the benchmark named in its section below.', '',
+             '| target | measured | verdict |', '|---|---|---|']
+    for name, rows in SOURCES.items():
+        for target, measured, ok in rows(_load(name)):
+            lines.append(f'| {target} | {measured} | {_verdict(ok)} |')
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv=None) -> int:
+    """Print the target table, optionally record it."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--record', type=Path, help='markdown file to update')
+    args = parser.parse_args(argv)
+    text = table(machine())
+    print(text)
+    if args.record:
+        replace_section(args.record, SECTION, text)
+        print(f'recorded in {args.record}', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,5 +1,5 @@
 """
-Position-error growth of one vehicle (DESIGN 2.3, paper Eq. 3-8 and Appendix A).
+Position-error growth of one vehicle (paper Eq. 3-8 and Appendix A).
 
 A vehicle's error is ``e0 + integral of R(theta) dW`` where ``dW`` has covariance
 ``Q(tau) dtau`` in the vehicle's along-track / cross-track / vertical axes.  Both models

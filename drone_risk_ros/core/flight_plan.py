@@ -1,4 +1,4 @@
-"""The commercial aircraft's nominal flight plan (DESIGN 2.1)."""
+"""The commercial aircraft's nominal flight plan: phases or timed waypoints, closed form."""
 
 from __future__ import annotations
 

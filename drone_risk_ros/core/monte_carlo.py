@@ -1,10 +1,11 @@
 """
-Monte-Carlo estimate of the collision probability (DESIGN 2.5, paper Section 4.1).
+Monte-Carlo estimate of the collision probability (paper Section 4.1, Table 3).
 
 An independent check of :func:`.assessment.assess`: instead of the closed-form Gaussian
 relative position, whole noisy paths of both vehicles are sampled from the stochastic
-model of DESIGN 2.3, and the hits in the collision cylinder (``|dxy| <= r`` and
-``|dz| <= h/2``, ``d = CA - drone``) are counted at each output time of ``assess``.
+model of the paper's Sec. 3.1-3.2 (each vehicle's error: an initial covariance plus
+Brownian motion in its own axes), and the hits in the collision cylinder (``|dxy| <= r``
+and ``|dz| <= h/2``, ``d = CA - drone``) are counted at each output time of ``assess``.
 
 Model as sampled.  Each vehicle's error is ``e0 + sum of increments``.  ``e0 ~ N(0, C0)``
 is drawn when its noise starts: the CA's at liftoff (``aircraft.initial_covariance``),
@@ -25,7 +26,7 @@ the planning (the courses in ``assess(scenario).updates``), the nominal trajecto
 ``body_variance`` and ``rotations`` (:mod:`.diffusion`).  Not shared: the covariance sums
 and their rotations (``noise_covariance``, ``straight_leg_covariance``), the sum of the two
 vehicles' covariances, ``P_V`` and ``P_H``.  The increments are summed path by path and the
-two vehicles are sampled separately, so "both terms add" (DESIGN 2.3) is checked, not
+two vehicles are sampled separately, so "both terms add" (paper Eq. 16; Eq. 18 has a typo) is checked, not
 assumed.
 
 Cost: six standard normals per sample and grid time (the bulk of the time); memory is a

@@ -1,10 +1,10 @@
 """
-Collision probability of one Gaussian relative position (DESIGN 2.4, paper Eq. 21-28).
+Collision probability of one Gaussian relative position (paper Eq. 21-28).
 
 The collision zone is a vertical cylinder of radius ``r`` and height ``h`` centred on the
-CA.  With no correlation between the horizontal and the vertical errors (the model of
-DESIGN 2.3 has none), ``P = P_H * P_V``: ``P_V`` in closed form here, ``P_H`` the 2-D
-Gaussian mass of a disc (:mod:`.disc_probability`).
+CA.  With no correlation between the horizontal and the vertical errors (the model of the
+paper's Sec. 3 has none), ``P = P_H * P_V``: ``P_V`` in closed form here, ``P_H`` the
+2-D Gaussian mass of a disc (:mod:`.disc_probability`).
 """
 
 from __future__ import annotations

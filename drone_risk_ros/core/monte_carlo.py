@@ -26,8 +26,8 @@ the planning (the courses in ``assess(scenario).updates``), the nominal trajecto
 ``body_variance`` and ``rotations`` (:mod:`.diffusion`).  Not shared: the covariance sums
 and their rotations (``noise_covariance``, ``straight_leg_covariance``), the sum of the two
 vehicles' covariances, ``P_V`` and ``P_H``.  The increments are summed path by path and the
-two vehicles are sampled separately, so "both terms add" (paper Eq. 16; Eq. 18 has a typo) is checked, not
-assumed.
+two vehicles are sampled separately, so "both terms add" (paper Eq. 16; the minus of Eq. 18
+is a typo) is checked, not assumed.
 
 Cost: six standard normals per sample and grid time (the bulk of the time); memory is a
 few dozen vectors of ``chunk`` samples, whatever the number of output times.

@@ -4,14 +4,19 @@ The scenarios of examples/ (paper Sec. 4) load, assess, and show what the paper 
 Every file in examples/ must load with ``load_scenario`` and assess without error.  The
 qualitative statements of the paper's Sec. 4 that must hold on our numbers (our CA
 geometry, our error model) are checked case by case below; docs/paper-reproduction.md
-puts the numbers side by side with the paper's.
+puts the numbers side by side with the paper's.  The default planning (the quadrature over
+the collision tolerance) is checked against the paper's plain mean (Eq. 19) at large M.
 """
 
+import copy
 from functools import lru_cache
 import json
 from pathlib import Path
 
-from drone_risk_ros.core import assess, assess_sighting, Assessment, load_scenario, Scenario
+from drone_risk_ros.core import (
+    assess, assess_sighting, Assessment, build_scenario, load_scenario, read_scenario_dict,
+    Scenario,
+)
 from drone_risk_ros.core.trajectory import piecewise_velocity
 import numpy as np
 import pytest
@@ -186,3 +191,49 @@ def test_fig07_probability_falls_as_the_drone_error_grows():
     assert all(x > y for x, y in zip(at_meet, at_meet[1:])), at_meet
     peaks = [a.peak['probability'] for a in runs]
     assert all(x > y for x, y in zip(peaks, peaks[1:])), peaks
+
+
+# --- the default planning against the paper's plain mean ------------------------------
+
+COARSE_STEP = 0.5       # s: the output grid of this check (the plain means cost M courses)
+# With the limits lifted (the paper's planning): one case per kind of family, since the
+# Fig. 7 and Fig. 15 files share theirs (only the drone's error or the zone differ): a
+# collision-course family planned from one sighting, the same from three, and the case
+# whose plain mean stopped farthest from its limit (docs/paper-reproduction.md).
+LIFTED = ['fig07_drone_sigma_1', 'fig14c_two_updates', 'fig15_radius_600']
+
+
+@lru_cache(maxsize=None)
+def coarse(name: str, lifted: bool, **planning) -> Assessment:
+    """Assess an example on the coarse grid, optionally with the climb/descent limits lifted."""
+    data = copy.deepcopy(read_scenario_dict(EXAMPLES / f'{name}.yaml'))
+    data['time_step'] = COARSE_STEP
+    data['planning'].update(planning)
+    if lifted:          # the paper's planning: any straight course at full speed
+        drone = data['drone']
+        drone['max_climb_rate'] = drone['max_descent_rate'] = drone['speed']
+    return assess(build_scenario(data))
+
+
+@pytest.mark.parametrize('name, lifted', [(p.stem, False) for p in FILES]
+                         + [(name, True) for name in LIFTED],
+                         ids=[p.stem for p in FILES] + [f'{n}-lifted' for n in LIFTED])
+def test_default_series_is_the_limit_of_the_plain_mean(name, lifted):
+    # The default planning integrates P(t; L) over the tolerance L (the M -> infinity limit
+    # of Eq. 19) to within epsilon of each update's peak.  The plain mean of Eq. 19 tends
+    # to the same limit as 1/M: at M = 4097 it is off by about |P(4097) - P(2049)| (its
+    # error halves from one level to the next).  Each update's whole series, from its
+    # sighting to the horizon, must agree with it within that plus epsilon times its peak.
+    quadrature = coarse(name, lifted)
+    fine = coarse(name, lifted, method='paper', epsilon=1e-300, max_trajectories=4097)
+    half = coarse(name, lifted, method='paper', epsilon=1e-300, max_trajectories=2049)
+    epsilon = load_scenario(EXAMPLES / f'{name}.yaml').planning.epsilon
+    for q, f, h in zip(quadrature.updates, fine.updates, half.updates, strict=True):
+        assert q.converged
+        np.testing.assert_allclose(q.weights.sum(), 1.0, rtol=0, atol=1e-12)
+        assert f.trajectories == (1 if q.mode == 'given' else 4097)
+        np.testing.assert_array_equal(q.t, f.t)
+        own = float(np.max(np.abs(f.probability - h.probability)))
+        allowed = own + epsilon * float(np.max(q.probability))
+        change = float(np.max(np.abs(q.probability - f.probability)))
+        assert change <= allowed, (q.sighting.t, change, own, allowed)

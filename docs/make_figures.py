@@ -12,6 +12,19 @@ explains each one and quotes the numbers that ``--summary`` prints.
     python docs/make_figures.py --summary    # also print the numbers (markdown)
     python docs/make_figures.py --only fig14 # just the pictures whose name starts so
 
+The pictures use the default planning (``method: quadrature``).  ``--summary`` prints two
+tables: every update of every case drawn (modes over the tolerance L, the quadrature's
+courses beside the M of the paper's plain mean, the angles, target times and misses at
+L = r_min and L = 0, the peaks of both methods), and the change of P(t) from the paper's
+plain mean (Eq. 19-20 as printed, the default until the quadrature) to the quadrature,
+with the plain mean's own error measured against itself at M = 4097 and 2049 and the
+quadrature's against itself at epsilon = 1e-12.  The plain means at M = 4097 make
+``--summary`` take a few minutes.
+
+``--save-series FILE.npz`` keeps every drawn series; ``--baseline FILE.npz`` adds to the
+change table the change from such a file, e.g. one written by this script run from an
+older checkout of the package (it imports the package of the checkout it sits in).
+
 The PNGs are written at 100 dpi and reduced to a 128-colour palette (line art loses
 nothing visible), which keeps each well under 200 KB.
 """
@@ -32,6 +45,7 @@ from drone_risk_ros.core import (  # noqa: E402  (after the path set-up above)
     assess, Assessment, build_scenario, read_scenario_dict, Scenario,
 )
 from drone_risk_ros.plotting import plot_assessment, plot_series  # noqa: E402
+import numpy as np  # noqa: E402
 
 EXAMPLES = ROOT / 'examples'
 FIGURES = ROOT / 'docs' / 'figures'
@@ -69,6 +83,24 @@ def first_sighting_only(data: dict[str, Any]) -> None:
 def paper_x_d1(data: dict[str, Any]) -> None:
     """Fig. 14(c) with X_D1 = (800, 1500, 500) m as printed in the paper."""
     data['drone']['sightings'][0]['position'] = [800.0, 1500.0, 500.0]
+
+
+def planning(method: str, **settings: float) -> Variant:
+    """Return a variant that plans with ``method`` and the other planning ``settings``."""
+    def variant(data: dict[str, Any]) -> None:
+        data['planning'].update(method=method, **settings)
+    variant.__name__ = '_'.join([method] + [f'{k}={v:g}' for k, v in settings.items()])
+    return variant
+
+
+#: Eq. 19-20 as printed (the old default: epsilon 1e-3, M up to 256); the same mean at
+#: exactly M = 4097 and 2049 courses (epsilon 1e-300 never lets it stop earlier); and the
+#: quadrature run far past its default tolerance, as the reference for its own error.
+PAPER_MEAN = planning('paper')
+PAPER_4097 = planning('paper', epsilon=1e-300, max_trajectories=4097)
+PAPER_2049 = planning('paper', epsilon=1e-300, max_trajectories=2049)
+QUADRATURE_FINE = planning('quadrature', epsilon=1e-12, max_trajectories=4097)
+METHODS = (PAPER_MEAN, PAPER_4097, PAPER_2049, QUADRATURE_FINE)
 
 
 def scenario(name: str, *variants: Variant) -> Scenario:
@@ -194,31 +226,136 @@ def _variant_names(variants: tuple[Variant, ...]) -> str:
     return ' + '.join(v.__name__ for v in variants) or 'as given'
 
 
+def _series_key(name: str, variants: tuple[Variant, ...]) -> str:
+    return f'{name}|{_variant_names(variants)}'
+
+
+def _pair(values: Any, digits: int) -> str:
+    """Format the values at L = r_min and L = 0 (one value when they agree to the digits)."""
+    lo, hi = (f'{float(v):.{digits}f}' for v in values)
+    return lo if lo == hi else f'{lo}, {hi}'
+
+
+def modes_over_tolerance(update: Any, r_min: float) -> str:
+    """
+    Return the modes of the quadrature's courses in order of L, with where they change.
+
+    The courses are in order of tolerance and each piece's weights add up to its share of
+    [0, r_min], so the weights before a change of mode give the tolerance of the change.
+    """
+    parts: list[list[Any]] = []
+    for mode, weight in zip(update.courses.modes, update.weights):
+        if parts and parts[-1][0] == mode:
+            parts[-1][1] += weight
+        else:
+            parts.append([mode, float(weight)])
+    if len(parts) == 1:
+        return parts[0][0]
+    text, edge = [], 0.0
+    for k, (mode, share) in enumerate(parts):
+        lo, edge = edge, edge + share * r_min
+        bound = (f'L < {edge:.2f}' if k == 0 else f'L > {lo:.2f}' if k == len(parts) - 1
+                 else f'{lo:.2f} < L < {edge:.2f}')
+        text.append(f'{mode} ({bound})')
+    return ', '.join(text)
+
+
+def family_ends(s: Scenario, sighting: Any) -> Any:
+    """
+    Return the courses at L = r_min and at L = 0 (paper: gamma_rmin and gamma_0).
+
+    They bound the family over L whatever the method: the quadrature's courses lie
+    strictly inside [0, r_min].
+    """
+    from drone_risk_ros.core.families import course_planner
+    return course_planner(s, sighting).plan_courses(np.array([s.min_collision_radius, 0.0]))
+
+
+def _drawn(cases: Cases) -> list[tuple[str, tuple[Variant, ...], Scenario, Assessment]]:
+    """Return the cases drawn (default planning), in the order of the tables."""
+    drawn = [i for i in cases.items() if not any(m in i[1] for m in METHODS)]
+    return sorted(drawn, key=lambda i: (i[0], len(i[1]), _variant_names(i[1])))
+
+
 def summary(cases: Cases) -> str:
-    """Markdown table of every assessment drawn: modes, M, angles, peaks."""
-    rows = ['| example | variant | update t (s) | mode | M | angle range (deg) | '
-            'target t (s) | miss (m) | peak P | t of peak (s) |',
-            '|---|---|---|---|---|---|---|---|---|---|']
-    for name, variants, _, a in sorted(cases.items(), key=lambda i: (i[0], len(i[1]))):
-        for j, u in enumerate(a.updates):
-            c = u.courses
-            angle = ('-' if u.collision_angle_deg is None
-                     else '[{:.4f}, {:.4f}]'.format(*u.collision_angle_deg))
-            target = '-' if u.mode == 'given' else '{:.2f} .. {:.2f}'.format(
-                min(c.target_times), max(c.target_times))
-            miss = '-' if u.mode == 'given' else '{:.1f} .. {:.1f}'.format(
-                min(c.miss_distances), max(c.miss_distances))
+    """Markdown table of every update of every case drawn: modes, courses, angles, peaks."""
+    rows = ['| example | variant | update t (s) | mode over the tolerance L (m) | courses '
+            '(quadrature) | M (paper) | angle at L = r_min, 0 (deg) | target t at r_min, 0 '
+            '(s) | miss at r_min, 0 (m) | P at target t of L = 0 | peak P | t of peak (s) | '
+            'peak P (paper) |',
+            '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
+    for name, variants, s, a in _drawn(cases):
+        paper = cases.get(name, *variants, PAPER_MEAN)[1]
+        for j, (u, v) in enumerate(zip(a.updates, paper.updates)):
             first = j == 0
+            if u.mode == 'given':
+                mode, angle, target, miss, at = 'given', '-', '-', '-', '-'
+            else:
+                ends = family_ends(s, u.sighting)
+                mode = modes_over_tolerance(u, s.min_collision_radius)
+                angle = _pair(ends.angles_deg, 4)
+                target, miss = _pair(ends.target_times, 2), _pair(ends.miss_distances, 1)
+                k = int(np.argmin(np.abs(u.t - ends.target_times[1])))   # its own series
+                at = f'{u.probability[k]:.4f} at {u.t[k]:.1f} s'
             cells = [name if first else '', _variant_names(variants) if first else '',
-                     f'{u.sighting.t:g}', u.mode, str(u.trajectories), angle, target, miss,
+                     f'{u.sighting.t:g}', mode, str(u.trajectories), str(v.trajectories),
+                     angle, target, miss, at,
                      f'{a.peak["probability"]:.4g}' if first else '',
-                     f'{a.peak["t"]:.1f}' if first else '']
+                     f'{a.peak["t"]:.1f}' if first else '',
+                     f'{paper.peak["probability"]:.4g}' if first else '']
             rows.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(rows)
 
 
+def _relative(x: np.ndarray, y: np.ndarray, peak: float) -> str:
+    change = float(np.max(np.abs(x - y), initial=0.0)) / peak
+    return '0' if change == 0.0 else f'{change:.1e}'
+
+
+def changes(cases: Cases, baseline: dict[str, np.ndarray] | None = None) -> str:
+    """
+    Markdown table: how far P(t) moved from the paper's plain mean to the quadrature.
+
+    Every change is the largest one over the case's whole (piecewise) series, relative to
+    the peak of the quadrature's series.  The plain mean converges to the quadrature's
+    integral as 1/M, so |P(4097) - P(2049)| is the plain mean's own error at M = 4097,
+    and P(M) against P(4097) its error at the M where Eq. 20 stopped it.  The quadrature
+    at epsilon = 1e-12 is the reference for the quadrature's own error.
+    """
+    head = ['example', 'variant', 'peak P', 'M (paper)', 'courses (quadrature)',
+            'paper -> quadrature', 'paper at its M vs M = 4097', 'M = 4097 vs 2049',
+            'quadrature vs M = 4097', 'quadrature vs itself at 1e-12']
+    if baseline is not None:
+        head.append('baseline -> quadrature')
+    rows = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for name, variants, _, a in _drawn(cases):
+        paper, fine, half, exact = (cases.get(name, *variants, m)[1] for m in METHODS)
+        for other in (paper, fine, half, exact):
+            np.testing.assert_allclose(other.t, a.t, rtol=0, atol=1e-9)
+        peak = float(a.peak['probability'])
+        p, q = paper.probability, a.probability
+        cells = [name, _variant_names(variants), f'{peak:.4g}',
+                 ', '.join(str(u.trajectories) for u in paper.updates),
+                 ', '.join(str(u.trajectories) for u in a.updates),
+                 _relative(q, p, peak), _relative(p, fine.probability, peak),
+                 _relative(fine.probability, half.probability, peak),
+                 _relative(q, fine.probability, peak), _relative(q, exact.probability, peak)]
+        if baseline is not None:
+            old = baseline.get(_series_key(name, variants))
+            cells.append('-' if old is None or not np.allclose(old[0], a.t, atol=1e-9)
+                         else _relative(q, old[1], peak))
+        rows.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(rows)
+
+
+def save_series(cases: Cases, path: Path) -> None:
+    """Write t and P(t) of every case drawn to ``path`` (npz, one 2 x N array each)."""
+    np.savez_compressed(path, **{_series_key(n, v): np.vstack((a.t, a.probability))
+                                 for n, v, _, a in _drawn(cases)})
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Write the figures; print the summary table when asked."""
+    """Write the figures; print the summary tables when asked."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--out', type=Path, default=FIGURES, help='output directory')
     parser.add_argument('--only', default='', help='only PNGs whose name starts with this')
@@ -226,6 +363,10 @@ def main(argv: list[str] | None = None) -> int:
                         help='print the numbers of every case drawn (markdown)')
     parser.add_argument('--no-compact', action='store_true',
                         help="keep matplotlib's full-colour PNGs")
+    parser.add_argument('--save-series', type=Path, metavar='FILE.npz',
+                        help='write t and P(t) of every case drawn')
+    parser.add_argument('--baseline', type=Path, metavar='FILE.npz',
+                        help='with --summary: also the change from these series')
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     cases = Cases()
@@ -238,8 +379,16 @@ def main(argv: list[str] | None = None) -> int:
             compact_png(path)
         print(f'wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path} '
               f'({path.stat().st_size // 1024} KB)', file=sys.stderr)
+    if args.save_series:
+        save_series(cases, args.save_series)
     if args.summary:
         print(summary(cases))
+        print()
+        baseline = None
+        if args.baseline:
+            with np.load(args.baseline) as saved:
+                baseline = {key: saved[key] for key in saved.files}
+        print(changes(cases, baseline))
     return 0
 
 

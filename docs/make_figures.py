@@ -260,17 +260,6 @@ def modes_over_tolerance(update: Any, r_min: float) -> str:
     return ', '.join(text)
 
 
-def family_ends(s: Scenario, sighting: Any) -> Any:
-    """
-    Return the courses at L = r_min and at L = 0 (paper: gamma_rmin and gamma_0).
-
-    They bound the family over L whatever the method: the quadrature's courses lie
-    strictly inside [0, r_min].
-    """
-    from drone_risk_ros.core.families import course_planner
-    return course_planner(s, sighting).plan_courses(np.array([s.min_collision_radius, 0.0]))
-
-
 def _drawn(cases: Cases) -> list[tuple[str, tuple[Variant, ...], Scenario, Assessment]]:
     """Return the cases drawn (default planning), in the order of the tables."""
     drawn = [i for i in cases.items() if not any(m in i[1] for m in METHODS)]
@@ -291,7 +280,7 @@ def summary(cases: Cases) -> str:
             if u.mode == 'given':
                 mode, angle, target, miss, at = 'given', '-', '-', '-', '-'
             else:
-                ends = family_ends(s, u.sighting)
+                ends = u.ends.subset(np.array([1, 0]))      # L = r_min, then L = 0
                 mode = modes_over_tolerance(u, s.min_collision_radius)
                 angle = _pair(ends.angles_deg, 4)
                 target, miss = _pair(ends.target_times, 2), _pair(ends.miss_distances, 1)

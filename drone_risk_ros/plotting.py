@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .core.planner import CLOSEST_APPROACH, GIVEN
+from .core.planner import CLOSEST_APPROACH, Courses, GIVEN
 from .core.trajectory import constant_velocity
 
 # Output size: about 1200 x 900 px at the default dpi, well under 200 KB as PNG.
@@ -190,6 +190,9 @@ def _drone_courses(scenario: Any, update: Any, end: float) -> list[dict[str, Any
         return [{'main': path.position(corners), 'rest': None, 'target_t': tt,
                  'end_t': max(end, s.t), 'drone_at': drone_at, 'ca_at': plan.position(tt),
                  'miss': miss, 'mode': GIVEN, 'hit': miss <= r_min, 'at': path.position}]
+    # The courses at L = 0 and L = r_min first and last, the family's between them.
+    c = Courses.concatenate([update.ends.subset(np.array([0])), c,
+                             update.ends.subset(np.array([1]))])
     out = []
     for m in range(len(c.tolerances)):
         tt = float(c.target_times[m]) if np.isfinite(c.target_times[m]) else end
@@ -209,7 +212,7 @@ def _update_label(k: int, update: Any) -> str:
     text = f'S{k + 1}: t = {s.t:g} s at ({x:.0f}, {y:.0f}, {z:.0f}) m, {update.mode}'
     if update.mode != GIVEN:
         lo, hi = update.collision_angle_deg
-        text += f', M = {update.trajectories}, angle [{lo:.2f}, {hi:.2f}] deg'
+        text += f', {update.trajectories} courses, angle [{lo:.2f}, {hi:.2f}] deg'
     return text
 
 
@@ -253,7 +256,7 @@ def plot_assessment(scenario: Any, assessment: Any, path: str | Path,
     marked.  Bottom left: plan view (x, y) around the encounter: the CA's nominal path
     over the horizon with time marks every 10 s, the sightings (stars), the planned drone
     courses of every update up to their collision or closest-approach time (tolerance
-    ``L = 0`` solid, ``L = r_min`` dash-dot, other tolerances thin; dotted: the course
+    ``L = 0`` solid, ``L = r_min`` dash-dot, the family's courses thin; dotted: the course
     kept afterwards, up to the next update), a known drone path over its stretch, the
     collision (X) or closest-approach (diamond, with the miss segment) points, and the
     collision zone (radius r) around the CA at the time of the peak.  Bottom right: side
@@ -281,7 +284,7 @@ def plot_assessment(scenario: Any, assessment: Any, path: str | Path,
     # (a) probability over time
     peaks = [float(np.max(p_all))] if len(p_all) else []
     if len(t_all):
-        _draw_probability(ax_p, ax_log, t_all, p_all, 'P(t), mean over the M courses',
+        _draw_probability(ax_p, ax_log, t_all, p_all, 'P(t), weighted mean over the courses',
                           colour='k')
         right = peak['t'] > t_all[0] + 0.75 * (t_all[-1] - t_all[0])
         ax_p.annotate(f'peak P = {peak["probability"]:.3g}\nat t = {peak["t"]:.1f} s',
@@ -381,7 +384,8 @@ def plot_assessment(scenario: Any, assessment: Any, path: str | Path,
         handles += [Line2D([], [], color='0.3', lw=1.8, label='course L = 0'),
                     Line2D([], [], color='0.3', lw=1.8, ls='-.', label='course L = r_min = '
                            f'{scenario.min_collision_radius:.1f} m'),
-                    Line2D([], [], color='0.3', lw=0.6, alpha=0.5, label='other L'),
+                    Line2D([], [], color='0.3', lw=0.6, alpha=0.5,
+                           label='courses of the family (weighted)'),
                     Line2D([], [], color='0.3', lw=1.0, ls=':', label='course kept after')]
 
     # The collision zone around the CA at the time of the peak.

@@ -77,7 +77,8 @@ def test_every_course_inside_a_piece_shares_its_regime(name):
     sc = scenario(name)
     sighting = sc.drone.sightings[0]
     planner = course_planner(sc, sighting)
-    pieces = tolerance_pieces(planner, sc.min_collision_radius)
+    pieces, ends = tolerance_pieces(planner, sc.min_collision_radius)
+    np.testing.assert_array_equal(ends.tolerances, [0.0, sc.min_collision_radius])
     assert pieces[0].lo == 0.0 and pieces[-1].hi == sc.min_collision_radius
     assert all(a.hi == b.lo for a, b in zip(pieces, pieces[1:]))
     regimes = []
@@ -129,3 +130,17 @@ def test_the_cap_stops_the_refinement_and_says_so():
     assert not u.converged
     assert u.trajectories <= 12
     assert u.weights.sum() == pytest.approx(1.0, abs=1e-14)
+
+
+@pytest.mark.parametrize('name', sorted(SIGHTINGS))
+def test_the_angle_range_spans_the_whole_tolerance_range(name):
+    # The paper's [gamma_rmin, gamma_0]: the courses at L = r_min and L = 0 bound it, as
+    # planned on their own.
+    sc = scenario(name)
+    u = update(sc)
+    planner = course_planner(sc, u.sighting)
+    ends = planner.plan_courses(np.array([0.0, sc.min_collision_radius])).angles_deg
+    lo, hi = u.collision_angle_deg
+    assert lo <= np.min(ends) + 1e-12 and hi >= np.max(ends) - 1e-12
+    inner = u.courses.angles_deg
+    assert lo == min(np.min(ends), np.min(inner)) and hi == max(np.max(ends), np.max(inner))

@@ -38,6 +38,7 @@ class Update:
     probability: np.ndarray     # sum over the courses of weight * P_m(t)
     first_sample: int           # t[0] = first_sample * time_step
     converged: bool = True      # False: max_trajectories reached before the tolerance held
+    ends: Courses | None = None  # the courses at L = 0 and r_min (None for a given path)
 
     @property
     def mode(self) -> str:
@@ -51,8 +52,16 @@ class Update:
 
     @property
     def collision_angle_deg(self) -> tuple[float, float] | None:
-        """Range [lo, hi] of the collision angle over the courses (None for a given path)."""
-        a = self.courses.angles_deg[np.isfinite(self.courses.angles_deg)]
+        """
+        Range [lo, hi] of the collision angle over L in [0, r_min] (None for a given path).
+
+        The paper's [gamma_rmin, gamma_0]: over the family's courses and the courses at
+        both ends of the tolerance range.
+        """
+        angles = self.courses.angles_deg
+        if self.ends is not None:
+            angles = np.concatenate((angles, self.ends.angles_deg))
+        a = angles[np.isfinite(angles)]
         if not a.size:      # a given path has no angle (nan), nor has a zero-speed course
             return None
         return float(np.min(a)), float(np.max(a))
@@ -149,7 +158,8 @@ class Assessor:
         family = (paper_family if scenario.planning.method == PAPER else quadrature_family)(
             scenario, sighting, encounter)
         return Update(sighting, family.courses, family.weights, encounter.times,
-                      family.probability, encounter.first_sample, family.converged)
+                      family.probability, encounter.first_sample, family.converged,
+                      family.ends)
 
     def assess(self, sightings: Sequence[Sighting] | None = None) -> Assessment:
         """

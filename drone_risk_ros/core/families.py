@@ -22,12 +22,13 @@ from .scenario import Scenario, Sighting
 
 @dataclass(frozen=True, eq=False)
 class Family:
-    """Courses, their weights (summing to 1) and the weighted series."""
+    """Courses, their weights (summing to 1), the weighted series, the courses at the ends."""
 
     courses: Courses
     weights: np.ndarray
     probability: np.ndarray
     converged: bool
+    ends: Courses          # the courses at L = 0 and L = r_min (paper: gamma_0, gamma_rmin)
 
 
 def course_planner(scenario: Scenario, sighting: Sighting) -> CoursePlanner:
@@ -88,4 +89,4 @@ def paper_family(scenario: Scenario, sighting: Sighting, encounter: Encounter) -
                 converged = True
                 break
     return Family(every.subset(members), np.full(len(members), 1.0 / len(members)), mean,
-                  converged)
+                  converged, every.subset(np.array([0, len(finest) - 1])))

@@ -26,6 +26,7 @@ for dips shorter than a grid step applies here too).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -45,11 +46,21 @@ class Piece:
     middle: Courses    # the course planned at the middle of the piece
 
 
-def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
+class Split(NamedTuple):
+    """The pieces of [0, r_min], and the courses at its ends (L = 0 and r_min)."""
+
+    pieces: list[Piece]
+    ends: Courses
+
+
+def tolerance_pieces(planner: CoursePlanner, r_min: float) -> Split:
     """Split [0, r_min] at every level where the course changes regime."""
     use_cc = collision_courses_matter(planner, r_min)
     levels, source = _candidate_levels(planner, r_min, use_cc)
-    courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]), use_cc)
+    mid = 0.5 * (levels[:-1] + levels[1:])
+    planned = planner.plan_courses(np.concatenate((mid, [0.0, r_min])), use_cc)
+    courses = planned.subset(np.arange(len(mid)))
+    ends = planned.subset(np.arange(len(mid), len(mid) + 2))
     # A level of one passage does not matter where the other passage plans on both sides:
     # the envelope's where both sides are collision courses, and the reverse.
     cc = np.array([m == COLLISION_COURSE for m in courses.modes])
@@ -72,7 +83,7 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float) -> list[Piece]:
             continue
         pieces.append(Piece(float(levels[i]), float(levels[i + 1]), constant,
                             courses.subset(np.array([i]))))
-    return pieces
+    return Split(pieces, ends)
 
 
 # Where a level comes from (bits): the envelope's passage, the collision course's, the ends.

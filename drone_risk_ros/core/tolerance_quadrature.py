@@ -2,8 +2,10 @@
 The M -> infinity limit of paper Eq. 19: the mean of P(t; L) over L in [0, r_min].
 
 The plain mean of Eq. 19 over an even grid of tolerances converges to the integral
-``(1 / r_min) * integral of P(t; L) dL`` only as 1/M where the course changes regime
-inside [0, r_min].  Here the integral is computed directly: [0, r_min] is split where the
+``(1 / r_min) * integral of P(t; L) dL`` only as 1/M: it weighs its two end courses as
+much as the inner ones (the trapezoidal rule plus an O(1/M) term), and where the course
+changes regime inside [0, r_min] even the trapezoidal part is first order.  Here the
+integral is computed directly: [0, r_min] is split where the
 course changes regime (:mod:`.tolerance_pieces`); a piece on which the course does not
 depend on L costs one course; every other piece is integrated with the nested pair (G1,
 G3), then (G3, K7) (:mod:`.gauss_kronrod`; the finer rule reuses the coarser one's
@@ -86,10 +88,12 @@ def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encount
     if r_min == 0 or cap == 1:
         courses = planner.plan_courses(np.zeros(1))
         return Family(courses, np.ones(1),
-                      encounter.straight_probability(courses.velocities)[0], True)
+                      encounter.straight_probability(courses.velocities)[0], True,
+                      courses.subset(np.array([0, 0])))
+    split = tolerance_pieces(planner, r_min)
     # The middle course of each piece was planned to find it: node x = 0 of every rule.
     pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=np.zeros(1),
-                     courses=p.middle) for p in tolerance_pieces(planner, r_min)]
+                     courses=p.middle) for p in split.pieces]
     todo, used = pieces, 0
     while True:
         used += _evaluate(todo, planner, encounter)
@@ -105,7 +109,7 @@ def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encount
             converged = False
             break
         pieces = [p for p in pieces if all(p is not c for c in chosen)] + todo
-    return _family(pieces, r_min, total, converged)
+    return _family(pieces, r_min, total, converged, split.ends)
 
 
 def _evaluate(pieces: list[_Piece], planner: CoursePlanner, encounter: Encounter) -> int:
@@ -163,9 +167,10 @@ def _worst(pieces: list[_Piece], errors: tuple[np.ndarray, ...], allowed: float
     return chosen
 
 
-def _family(pieces: list[_Piece], r_min: float, total: np.ndarray, converged: bool) -> Family:
+def _family(pieces: list[_Piece], r_min: float, total: np.ndarray, converged: bool,
+            ends: Courses) -> Family:
     """Gather the pieces' courses and weights, in order of tolerance."""
     pieces = sorted(pieces, key=lambda p: p.lo)
     weights = np.concatenate([p.estimate(r_min)[2] for p in pieces])
     courses = Courses.concatenate([p.courses for p in pieces])
-    return Family(courses, weights, total, converged)
+    return Family(courses, weights, total, converged, ends)

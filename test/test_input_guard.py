@@ -1,14 +1,25 @@
-"""Acceptance rules for sightings and flight plans (pure Python)."""
+"""Acceptance rules for fixes and flight plans (pure Python)."""
 
 import math
 
+from drone_risk_ros.core import load_scenario
 from drone_risk_ros.input_guard import check_covariance
 from drone_risk_ros.input_guard import check_flight_plan
 from drone_risk_ros.input_guard import check_horizon
+from drone_risk_ros.input_guard import check_phases
+from drone_risk_ros.input_guard import check_plan_size
 from drone_risk_ros.input_guard import check_sighting
+from drone_risk_ros.input_guard import check_work
 from drone_risk_ros.input_guard import GuardLimits
 from drone_risk_ros.input_guard import InputGuard
+from drone_risk_ros.input_guard import max_plan_segments
+from drone_risk_ros.input_guard import PHASE_POSITION_TOLERANCE
+from drone_risk_ros.input_guard import PLAN_REASONS
 from drone_risk_ros.input_guard import REASONS
+from drone_risk_ros.input_guard import Refusal
+from drone_risk_ros.input_guard import SIGHTING_REASONS
+from drone_risk_ros.input_guard import stamp_from_text
+from drone_risk_ros.input_guard import stamp_text
 import numpy as np
 import pytest
 
@@ -48,7 +59,8 @@ def test_good_sighting_is_accepted():
     ({'last': NOW + 1}, 'out_of_order'),
     ({'stamp': NOW + NS + 1}, 'future'),
     ({'stamp': NOW - 5 * NS - 1}, 'stale'),
-    ({'liftoff': None}, 'no_flight_plan'),
+    ({'covariance': np.diag([1e300, 1.0, 1.0])}, 'bad_covariance'),   # as a scenario file
+    ({'covariance': np.diag([9e307, 9e307, 1.0])}, 'bad_covariance'),  # eigvalsh would raise
     ({'horizon': 10.0}, 'beyond_horizon'),
     ({'stamp': LIFTOFF + 69_900_000_000, 'now': LIFTOFF + 69_900_000_000}, 'beyond_horizon'),
 ])
@@ -56,6 +68,12 @@ def test_refusals(kwargs, reason):
     refusal = check(**kwargs)
     assert refusal is not None and refusal.reason == reason
     assert refusal.detail
+
+
+def test_no_departure_keeps_the_fix():
+    # Without a departure there is no horizon to check: the fix is accepted and kept.
+    assert check(liftoff=None) is None
+    assert check(liftoff=None, horizon=None) is None
 
 
 def test_limits_are_inclusive():
@@ -113,20 +131,93 @@ def test_flight_plan_checks():
     assert _plan([LIFTOFF, LIFTOFF]).reason == 'plan_non_monotonic'
 
 
-def test_guard_counts_and_remembers_last_accepted():
+def test_guard_counts_add_up():
     guard = InputGuard(LIMITS)
-    assert set(guard.counts) == set(REASONS) and guard.refused == 0
-    assert guard.staleness(NOW) != guard.staleness(NOW)   # NaN before any sighting
-    assert guard.sighting('map', NOW, NOW, GOOD, None, LIFTOFF, 69.9) is None
-    assert guard.last_accepted_ns == NOW and guard.accepted == 1
-    assert guard.sighting('map', NOW, NOW, GOOD, None, LIFTOFF, 69.9).reason == 'out_of_order'
-    assert guard.sighting('odom', NOW + 1, NOW, GOOD, None, LIFTOFF, 69.9).reason == \
-        'wrong_frame'
-    # A refusal keeps the state: the last accepted stamp is unchanged.
-    assert guard.last_accepted_ns == NOW
-    assert guard.counts['out_of_order'] == 1 and guard.counts['wrong_frame'] == 1
-    assert guard.refused == 2
-    assert guard.flight_plan('map', [], [], np.empty((0, 3))).reason == 'plan_empty'
-    guard.count('plan_rejected')
-    assert guard.refused == 4
-    assert guard.staleness(NOW + 3 * NS) == 3.0
+    assert set(guard.counts) == set(REASONS) and guard.refused == guard.plans_refused == 0
+    guard.fix(None)
+    guard.fix(Refusal('out_of_order', ''))
+    guard.fix(Refusal('too_many_tracks', ''))
+    guard.plan(Refusal('plan_empty', ''))
+    guard.plan(None)
+    assert (guard.received, guard.accepted, guard.refused) == (3, 1, 2)
+    assert (guard.plans_received, guard.plans_accepted, guard.plans_refused) == (2, 1, 1)
+    assert guard.counts['out_of_order'] == guard.counts['too_many_tracks'] == 1
+    assert set(SIGHTING_REASONS).isdisjoint(PLAN_REASONS)
+
+
+@pytest.mark.parametrize('ns', [0, 1, 1_767_225_622_500_000_000, -1_500_000_000, -7])
+def test_stamp_text_is_exact(ns):
+    assert stamp_from_text(stamp_text(ns)) == ns
+    assert stamp_text(-1_500_000_000) == '-1.500000000'
+
+
+def _phases(plan=None):
+    """Points of the default take-off: times (ns), positions, velocities, accelerations."""
+    traj = (plan or load_scenario({}).aircraft.flight_plan).trajectory
+    times = [int(round(t * NS)) for t in traj.start_times]
+    return (times, traj.positions.copy(), traj.velocities.copy(),
+            traj.accelerations.copy())
+
+
+def check_plan(times, p, v, a, frame='map', missing=()):
+    return check_phases(LIMITS, frame, times, p, v, a, missing)
+
+
+def test_phases_of_the_default_take_off_are_accepted():
+    # Its speed steps at two phase boundaries (Table 2): allowed, positions are continuous.
+    times, p, v, a = _phases()
+    speeds = np.linalg.norm(v, axis=1)
+    ends = speeds[:-1] + np.linalg.norm(a[:-1], axis=1) * np.diff(times) / NS
+    assert np.max(np.abs(ends[:-1] - speeds[1:-1])) > 0.5
+    assert check_plan(times, p, v, a) is None
+
+
+def test_phases_refusals():
+    times, p, v, a = _phases()
+    assert check_plan(times, p, v, a, frame='odom').reason == 'plan_wrong_frame'
+    assert check_plan(times, p, v, a, missing=['point 2 needs ...']).reason == \
+        'plan_inconsistent'
+    assert check_plan(times[:1], p[:1], v[:1], a[:1]).reason == 'plan_empty'
+    bad = v.copy()
+    bad[1, 0] = math.nan
+    assert check_plan(times, p, bad, a).reason == 'plan_non_finite'
+    far = p.copy()
+    far[2, 0] = 1e6
+    assert check_plan(times, far, v, a).reason == 'plan_absurd_coordinate'
+    assert check_plan([times[0], times[2], times[1]] + times[3:], p, v, a).reason == \
+        'plan_non_monotonic'
+    late = [t + NS for t in times]
+    assert 'time_from_start must be 0' in check_plan(late, p, v, a).detail
+    sideways = a.copy()
+    sideways[0] = [0.0, 0.0, 1.0]
+    refusal = check_plan(times, p, v, sideways)
+    assert refusal.reason == 'plan_inconsistent' and 'phase 0' in refusal.detail
+
+
+def test_phases_must_be_continuous():
+    times, p, v, a = _phases()
+    jump = p.copy()
+    jump[2] += [0.0, 0.0, 2 * PHASE_POSITION_TOLERANCE]
+    refusal = check_plan(times, jump, v, a)
+    assert refusal.reason == 'plan_discontinuous' and 'phase 1' in refusal.detail
+    within = p.copy()
+    within[2] += [0.0, 0.0, 0.5 * PHASE_POSITION_TOLERANCE]
+    assert check_plan(times, within, v, a) is None
+
+
+def test_plan_size_is_the_core_limit():
+    limit = max_plan_segments()
+    assert check_plan_size(limit) is None
+    refusal = check_plan_size(limit + 1)
+    assert refusal.reason == 'plan_too_large' and str(limit) in refusal.detail
+
+
+def test_work_limits():
+    scenario = load_scenario({})
+    assert check_work(scenario, 0.0) is None
+    assert check_work(scenario, -5000.0) is None
+    # The scenario file's limit: a series of more than a million samples.
+    # (A scenario without sightings: the file's own check only counts from its first one.)
+    fine = load_scenario({'time_step': 0.001, 'horizon': 86400.0, 'drone': {'sightings': []}})
+    assert 'samples' in check_work(fine, 0.0)
+    assert 'samples' in check_work(scenario, -1e6)

@@ -12,6 +12,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import Marker
 
 NS = 1_000_000_000
@@ -140,33 +142,117 @@ def test_series_mismatch_and_bad_layout():
 
 
 def test_diagnostic_array():
-    msg = ros_convert.diagnostic_array(3 * NS, 'drone_risk: collision risk', '/drone_risk',
-                                       ros_convert.LEVEL_WARN, 'hello',
-                                       {'peak': 0.25, 'mode': 'envelope', 'n': 3,
-                                        'angles': [1.5, -2.0], 'none': math.nan,
-                                        'flag': True})
+    status = ros_convert.diagnostic_status(
+        'drone_risk: collision risk', '/drone_risk', 1, 'hello',
+        {'peak': 0.25, 'mode': 'envelope', 'n': 3, 'angles': [1.5, -2.0], 'none': math.nan,
+         'flag': True})
+    msg = ros_convert.diagnostic_array(3 * NS, [status, ros_convert.diagnostic_status(
+        'drone_risk: track a', 'a', 2, 'failed', {'state': 'failed'})])
     assert ros_convert.diagnostic_level(msg) == 1
     assert msg.status[0].level == b'\x01'
     assert ros_convert.diagnostic_values(msg) == {
         'peak': '0.25', 'mode': 'envelope', 'n': '3', 'angles': '[1.5, -2.0]', 'none': 'nan',
         'flag': 'True'}
     assert ros_convert.stamp_to_ns(msg.header.stamp) == 3 * NS
+    by_id = ros_convert.statuses_by_id(msg)
+    assert by_id['a'] == (2, 'failed', {'state': 'failed'})
+    assert by_id['/drone_risk'][0] == 1
 
 
 def test_markers():
-    msg = ros_convert.markers_msg(NS, 'map', (1.0, 2.0, 3.0),
-                                  [((1.0, 2.0, 3.0), (4.0, 5.0, 6.0))] * 2,
+    segments = [((1.0, 2.0, 3.0), (4.0, 5.0, 6.0))] * 2
+    msg = ros_convert.markers_msg(NS, 'map', [(7, (1.0, 2.0, 3.0), segments)], [3],
                                   np.zeros((10, 3)), (7.0, 8.0, 9.0), 500.0, 300.0, True)
     markers = msg.markers
-    assert markers[0].action == Marker.DELETEALL
-    by_ns = {m.ns: m for m in markers[1:]}
+    # The markers of a track gone are deleted by id; the others replaced, never all deleted.
+    assert [(m.ns, m.id, m.action) for m in markers[:2]] == [
+        ('sighting', 3, Marker.DELETE), ('drone_courses', 3, Marker.DELETE)]
+    by_ns = {m.ns: m for m in markers[2:]}
     assert set(by_ns) == {'sighting', 'drone_courses', 'aircraft_path', 'collision_zone'}
+    assert by_ns['sighting'].id == by_ns['drone_courses'].id == 7
     assert len(by_ns['drone_courses'].points) == 4
     zone = by_ns['collision_zone']
-    assert zone.type == Marker.CYLINDER
+    assert zone.type == Marker.CYLINDER and zone.action == Marker.ADD
     assert (zone.scale.x, zone.scale.y, zone.scale.z) == (1000.0, 1000.0, 300.0)
     assert (zone.pose.position.x, zone.pose.position.z) == (7.0, 9.0)
-    assert all(m.header.frame_id == 'map' for m in markers[1:])
-    no_zone = ros_convert.markers_msg(NS, 'map', (0, 0, 0), [], np.zeros((1, 3)), None, 1.0,
-                                      1.0, False)
-    assert [m.ns for m in no_zone.markers[1:]] == ['sighting']
+    assert all(m.header.frame_id == 'map' for m in markers)
+    no_zone = ros_convert.markers_msg(NS, 'map', [], [], np.zeros((1, 3)), None, 1.0, 1.0,
+                                      False)
+    assert [(m.ns, m.action) for m in no_zone.markers] == [('collision_zone', Marker.DELETE)]
+
+
+def test_odometry_fields():
+    cov = np.diag([16.0, 9.0, 4.0])
+    msg = ros_convert.odometry_msg('map', 7 * NS + 3, 'radar-17', (4.0, 5.0, 6.0), cov,
+                                   velocity=(1.0, 2.0, 0.5))
+    frame, stamp, track_id, position, got = ros_convert.odometry_fields(msg)
+    assert (frame, stamp, track_id) == ('map', 7 * NS + 3, 'radar-17')
+    np.testing.assert_array_equal(position, [4.0, 5.0, 6.0])
+    np.testing.assert_array_equal(got, cov)
+    assert msg.twist.twist.linear.y == 2.0     # carried, not used
+    unknown = ros_convert.odometry_msg('map', NS, 'x', (0.0, 0.0, 0.0))
+    assert unknown.pose.covariance[0] == -1.0
+    assert ros_convert.odometry_fields(unknown)[4] is None
+
+
+def test_phases_round_trip_is_exact():
+    """A phases message of the default take-off flies exactly the scenario's FlightPlan."""
+    plan = load_scenario({}).aircraft.flight_plan
+    liftoff = 1_767_225_600 * NS
+    msg = deserialize_message(serialize_message(ros_convert.phases_msg('map', liftoff, plan)),
+                              MultiDOFJointTrajectory)
+    assert len(msg.points) == 5                  # 4 phases and the end of the plan
+    frame, got_liftoff, times, p, v, a, missing = ros_convert.phases_fields(msg)
+    assert (frame, got_liftoff, missing) == ('map', liftoff, [])
+    assert times[-1] == 69_900_000_000
+    phase_plan = ros_convert.PhasePlan(times, p, v, a)
+    got, want = phase_plan.flight_plan.trajectory, plan.trajectory
+    for name in ('start_times', 'positions', 'velocities', 'accelerations'):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
+    assert phase_plan.flight_plan.end_time == plan.end_time
+    # The same plan as scenario phases (for the core's checks): Table 2 of the paper.
+    assert phase_plan.start == [0.0, 0.0, 0.0]
+    speeds = [ph['speed'] for ph in phase_plan.phases]
+    np.testing.assert_allclose(speeds, [61.03, 65.98, 65.98, 95.98], rtol=1e-12)
+    np.testing.assert_allclose([ph['climb'] for ph in phase_plan.phases], [10, 10, 0, 7],
+                               atol=1e-9)
+    np.testing.assert_allclose([ph['acceleration'] for ph in phase_plan.phases],
+                               [1.471, 0.0, 2.942, 0.0], atol=1e-12)
+
+
+def test_phases_fields_names_missing_data():
+    msg = ros_convert.phases_msg('map', 0, load_scenario({}).aircraft.flight_plan)
+    msg.points[2].velocities = []
+    *_, v, a, missing = ros_convert.phases_fields(msg)
+    assert missing == ['point 2 needs transforms, velocities and accelerations']
+    assert np.isnan(v[2]).all()
+
+
+def test_sizes_read_from_the_bytes():
+    path = ros_convert.path_msg('map', list(range(1, 8)), np.zeros((7, 3)))
+    assert ros_convert.path_pose_count(serialize_message(path)) == 7
+    assert ros_convert.path_pose_count(serialize_message(Path())) == 0
+    phases = ros_convert.phases_msg('a_longer_frame', 0, load_scenario({}).aircraft.flight_plan)
+    phases.joint_names = ['aircraft', 'x', 'abcdefg']
+    assert ros_convert.phases_point_count(serialize_message(phases)) == 5
+    with pytest.raises(ValueError):
+        ros_convert.path_pose_count(serialize_message(path)[:14])
+    with pytest.raises(ValueError):
+        ros_convert.phases_point_count(b'\x00\x01')
+
+
+def test_track_risk_round_trip():
+    t = 0.1 * np.arange(-5, 700)
+    each = np.random.default_rng(1).uniform(size=(3, t.size))
+    msg = ros_convert.track_risk_msg('map', 1_767_225_600 * NS, ['b', 'a', 'c'], t, each)
+    assert msg.header.frame_id == 'map' and len(msg.points) == t.size
+    assert list(msg.points[10].positions) == list(each[:, 10])
+    liftoff, ids, got_t, got = ros_convert.track_risk_from_msg(
+        deserialize_message(serialize_message(msg), JointTrajectory))
+    assert (liftoff, ids) == (1_767_225_600 * NS, ['b', 'a', 'c'])
+    np.testing.assert_allclose(got_t, t, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(got, each)
+    empty = ros_convert.track_risk_msg('map', 0, [], np.empty(0), np.empty((0, 0)))
+    assert empty.points == [] and empty.joint_names == []
+    with pytest.raises(ValueError):
+        ros_convert.track_risk_msg('map', 0, ['a'], t, each)

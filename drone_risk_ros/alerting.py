@@ -1,14 +1,15 @@
 """
 Collision alert with hysteresis: pure Python, no rclpy.
 
-The alert switches on when the peak collision probability of the latest re-plan reaches
-``on_threshold`` and off again only when it falls below ``off_threshold``; between the two it
-keeps its state, so a peak that hovers around one threshold does not make the flag chatter.
+The alert switches on when a peak collision probability reaches ``on_threshold`` and off
+again only when it falls below ``off_threshold``; between the two it keeps its state, so a
+peak that hovers around one threshold does not make the flag chatter. The node keeps one
+such state for the combined risk of all tracks (the ``alert`` topic) and one per track.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Iterable, List, Optional, Tuple
+from typing import Iterable, List, Optional, Sequence, Tuple
 
 
 def check_thresholds(on_threshold: float, off_threshold: float) -> Optional[str]:
@@ -82,27 +83,15 @@ def alert_sequence(peaks: Iterable[float], on_threshold: float,
     return [state.update(float(p)).active for p in peaks]
 
 
-#: Diagnostic levels (the values of diagnostic_msgs/DiagnosticStatus).
-OK, WARN, ERROR = 0, 1, 2
-
-
-def status(alert_active: bool, peak: Optional[float], off_threshold: float,
-           staleness: float, stale_after: float, have_plan: bool) -> Tuple[int, str]:
+def alert_tracks(active: bool, tracks: Sequence[Tuple[str, bool, float]]) -> List[str]:
     """
-    Diagnostic level and message of the node's state.
+    Name the tracks that raise the alert, the riskiest first; ``tracks`` = (id, alert, peak).
 
-    ERROR while the alert is on; WARN when the peak is in the hysteresis band (at or above
-    the off threshold, alert off), when the latest sighting is older than ``stale_after``,
-    or when there is no flight plan; OK otherwise.
+    While the alert is on these are the tracks whose own alert is on; when the combination
+    alone raises it (several tracks, none above the threshold by itself), every track with
+    a nonzero peak. While it is off, none.
     """
-    if alert_active:
-        return ERROR, f'ALERT: peak collision probability {peak:.3g}'
-    if not have_plan:
-        return WARN, 'no flight plan: waiting for one on flight_plan'
-    if peak is None:
-        return OK, 'waiting for sightings'
-    if math.isfinite(staleness) and staleness > stale_after:
-        return WARN, f'latest sighting is {staleness:.1f} s old'
-    if peak >= off_threshold:
-        return WARN, f'peak collision probability {peak:.3g} near the alert threshold'
-    return OK, f'no alert (peak {peak:.3g})'
+    if not active:
+        return []
+    raising = [t for t in tracks if t[1]] or [t for t in tracks if t[2] > 0.0]
+    return [t[0] for t in sorted(raising, key=lambda t: (-t[2], t[0]))]

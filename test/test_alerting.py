@@ -1,14 +1,11 @@
-"""The alert's hysteresis state machine and the diagnostic status (pure Python)."""
+"""The alert's hysteresis state machine and which tracks raise it (pure Python)."""
 
 import math
 
 from drone_risk_ros.alerting import alert_sequence
+from drone_risk_ros.alerting import alert_tracks
 from drone_risk_ros.alerting import AlertState
 from drone_risk_ros.alerting import check_thresholds
-from drone_risk_ros.alerting import ERROR
-from drone_risk_ros.alerting import OK
-from drone_risk_ros.alerting import status
-from drone_risk_ros.alerting import WARN
 import pytest
 
 
@@ -84,15 +81,13 @@ def test_zero_on_threshold_always_on():
     assert alert_sequence([0.0, 0.0], 0.0, 0.0) == [True, True]
 
 
-@pytest.mark.parametrize('args, level, fragment', [
-    ((True, 0.2, 0.005, 1.0, 5.0, True), ERROR, 'ALERT'),
-    ((False, None, 0.005, math.nan, 5.0, False), WARN, 'no flight plan'),
-    ((False, None, 0.005, math.nan, 5.0, True), OK, 'waiting for sightings'),
-    ((False, 0.001, 0.005, 9.0, 5.0, True), WARN, 's old'),
-    ((False, 0.007, 0.005, 1.0, 5.0, True), WARN, 'near the alert threshold'),
-    ((False, 0.001, 0.005, 1.0, 5.0, True), OK, 'no alert'),
-])
-def test_status(args, level, fragment):
-    got_level, message = status(*args)
-    assert got_level == level
-    assert fragment in message
+def test_alert_tracks_name_the_tracks_whose_own_alert_is_on():
+    tracks = [('a', False, 0.004), ('b', True, 0.02), ('c', True, 0.5)]
+    assert alert_tracks(True, tracks) == ['c', 'b']      # riskiest first
+    assert alert_tracks(False, tracks) == []
+
+
+def test_alert_tracks_when_only_the_combination_raises_it():
+    # Each below the threshold, together above it: every track with some risk is named.
+    tracks = [('a', False, 0.006), ('b', False, 0.0), ('c', False, 0.007)]
+    assert alert_tracks(True, tracks) == ['c', 'a']

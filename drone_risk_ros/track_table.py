@@ -1,0 +1,242 @@
+"""
+Per-track state of the node: each drone track's latest fix, its place in the queue, its result.
+
+Pure Python, no rclpy: the node keeps one :class:`TrackTable` under its lock. A track is
+named by the detection stack's id (``child_frame_id`` of its Odometry fixes); the
+``sightings`` topics feed the one anonymous track :data:`ANONYMOUS_TRACK`.
+
+Scheduling: a track with a fix newer than its result is *dirty*. Only its newest fix is kept
+(coalescing), and the next one computed is the dirty track served least recently, so a
+track reporting at 100 Hz cannot delay one reporting at 1 Hz by more than the computation
+already running.
+
+Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
+setting starts a new generation, drops every result and makes every track dirty again.
+"""
+
+from dataclasses import dataclass
+from dataclasses import field
+from typing import Any, Dict, Iterator, List, Optional, Tuple
+
+import numpy as np
+
+from .alerting import AlertState
+from .input_guard import Refusal
+
+#: Track id of fixes from ``sightings`` and ``sightings_with_covariance`` (no id of their own).
+ANONYMOUS_TRACK = 'sightings'
+#: Longest track id accepted (ids are kept per live track and shown in every output).
+MAX_ID_LENGTH = 128
+
+# What a track's latest fix has come to.
+WAITING = 'waiting_for_departure'   # kept: no flight plan or liftoff time to assess it against
+PENDING = 'pending'                 # queued for a computation (a new fix, plan or setting)
+ASSESSED = 'assessed'               # its result answers its latest fix
+BEYOND_HORIZON = 'beyond_horizon'   # the plan in force ends before the fix
+TOO_MUCH_WORK = 'too_much_work'     # the series from the fix exceeds the core's work limits
+FAILED = 'failed'                   # the core raised on it (see the log)
+STATES = (WAITING, PENDING, ASSESSED, BEYOND_HORIZON, TOO_MUCH_WORK, FAILED)
+
+
+@dataclass(frozen=True, eq=False)
+class Fix:
+    """An accepted fix as received: absolute stamp (ns), position, covariance or None."""
+
+    stamp_ns: int
+    position: np.ndarray
+    covariance: Optional[np.ndarray]
+    received: float = 0.0      # time.perf_counter() on arrival, for compute_ms
+    done_before: int = 0       # computations finished when it was accepted
+
+
+@dataclass(eq=False)
+class Track:
+    """One live track."""
+
+    track_id: str
+    serial: int                 # unique per track for the node's life (RViz marker ids)
+    fix: Fix                    # latest accepted fix
+    updated_ns: int             # node time of the latest accepted fix
+    alert: AlertState
+    dirty: bool = True
+    served: int = -1            # job number of its latest computation (-1: none yet)
+    state: str = PENDING
+    detail: str = ''
+    result: Any = None          # core Update answering result_fix (current generation)
+    result_fix: Optional[Fix] = None
+    waited: int = 0             # computations finished between result_fix and its own
+    compute_ms: float = float('nan')   # arrival of result_fix to its result
+
+
+@dataclass(frozen=True)
+class Job:
+    """One computation to run: the newest fix of a track, for one generation."""
+
+    track_id: str
+    fix: Fix
+    generation: int
+    waited: int
+
+
+@dataclass
+class TrackTable:
+    """The live tracks, at most ``max_tracks``, dropped ``timeout_ns`` after their last fix."""
+
+    max_tracks: int
+    timeout_ns: int
+    on_threshold: float
+    off_threshold: float
+    generation: int = 0
+    done: int = 0               # computations finished (stored or discarded)
+    dropped: int = 0            # tracks timed out
+    _tracks: Dict[str, Track] = field(default_factory=dict)
+    _jobs: int = 0
+    _serials: int = 0
+
+    # --- admission -------------------------------------------------------------------------
+
+    @staticmethod
+    def check_id(track_id: str, reserved_ok: bool = False) -> Optional[Refusal]:
+        """Refuse an empty, overlong or (on the tracks topic) the anonymous track id."""
+        if not track_id:
+            return Refusal('bad_track_id', 'no track id (child_frame_id is empty)')
+        if len(track_id) > MAX_ID_LENGTH:
+            return Refusal('bad_track_id', f'track id of {len(track_id)} characters (limit '
+                                           f'{MAX_ID_LENGTH})')
+        if track_id == ANONYMOUS_TRACK and not reserved_ok:
+            return Refusal('bad_track_id', f'{ANONYMOUS_TRACK!r} is reserved for the fixes '
+                                           'of the sightings topics')
+        return None
+
+    def admit(self, track_id: str) -> Optional[Refusal]:
+        """Refuse a new track id when the table is full (existing tracks always pass)."""
+        if track_id in self._tracks or len(self._tracks) < self.max_tracks:
+            return None
+        return Refusal('too_many_tracks', f'{len(self._tracks)} live tracks (max_tracks '
+                                          f'{self.max_tracks}): new track {track_id!r} '
+                                          'refused until one times out')
+
+    def last_stamp(self, track_id: str) -> Optional[int]:
+        """Stamp of the track's latest accepted fix (None: no such track)."""
+        track = self._tracks.get(track_id)
+        return track.fix.stamp_ns if track is not None else None
+
+    def accept(self, track_id: str, fix: Fix, now_ns: int, waiting: bool = False) -> Track:
+        """Store the track's newest fix (creating the track) and queue it."""
+        fix = Fix(fix.stamp_ns, fix.position, fix.covariance, fix.received, self.done)
+        track = self._tracks.get(track_id)
+        if track is None:
+            self._serials += 1
+            track = Track(track_id, self._serials, fix, now_ns,
+                          AlertState(self.on_threshold, self.off_threshold))
+            self._tracks[track_id] = track
+        track.fix, track.updated_ns = fix, now_ns
+        track.dirty, track.state, track.detail = True, WAITING if waiting else PENDING, ''
+        return track
+
+    # --- life cycle ------------------------------------------------------------------------
+
+    def expire(self, now_ns: int) -> List[Track]:
+        """Drop the tracks without a fix for longer than the timeout; return them."""
+        old = [t for t in self._tracks.values() if now_ns - t.updated_ns > self.timeout_ns]
+        for track in old:
+            del self._tracks[track.track_id]
+        self.dropped += len(old)
+        return old
+
+    def clear(self) -> List[Track]:
+        """Drop every track (e.g. when the frame changes); return them."""
+        old = list(self._tracks.values())
+        self._tracks.clear()
+        return old
+
+    def invalidate(self) -> None:
+        """Start a new generation: drop every result and queue every track again."""
+        self.generation += 1
+        for track in self._tracks.values():
+            track.result, track.result_fix = None, None
+            track.dirty, track.state, track.detail = True, PENDING, ''
+
+    def set_thresholds(self, on_threshold: float, off_threshold: float) -> None:
+        """Change the alert thresholds of every track (and of tracks to come)."""
+        self.on_threshold, self.off_threshold = on_threshold, off_threshold
+        for track in self._tracks.values():
+            track.alert.set_thresholds(on_threshold, off_threshold)
+
+    def mark_waiting(self) -> None:
+        """Mark the queued tracks as waiting for a departure (there is none)."""
+        for track in self._tracks.values():
+            if track.dirty:
+                track.state = WAITING
+
+    # --- scheduling ------------------------------------------------------------------------
+
+    def has_dirty(self) -> bool:
+        """Return whether some track waits for a computation."""
+        return any(t.dirty for t in self._tracks.values())
+
+    def take(self) -> Optional[Job]:
+        """Take the dirty track served least recently (ties: the oldest track first)."""
+        best: Optional[Track] = None
+        for track in self._tracks.values():
+            if track.dirty and (best is None or track.served < best.served):
+                best = track
+        if best is None:
+            return None
+        self._jobs += 1
+        best.dirty, best.served, best.state = False, self._jobs, PENDING
+        return Job(best.track_id, best.fix, self.generation, self.done - best.fix.done_before)
+
+    def finish(self, job: Job, result: Any = None, state: str = ASSESSED, detail: str = '',
+               compute_ms: float = float('nan')) -> Optional[Track]:
+        """
+        Store what a job gave: a result, or the state that kept it from one.
+
+        Returns the track, or None when the result no longer applies (the track was
+        dropped, or a new generation started meanwhile). A track with a newer fix keeps
+        the result and stays queued (state ``pending``).
+        """
+        self.done += 1
+        track = self._tracks.get(job.track_id)
+        if track is None or job.generation != self.generation:
+            return None
+        if result is not None:
+            track.result, track.result_fix, track.waited = result, job.fix, job.waited
+            track.compute_ms = compute_ms
+            peak = result.peak['probability']
+            track.alert.update(float(peak) if peak is not None else 0.0)
+        else:
+            track.result, track.result_fix = None, None
+            track.alert.reset()
+        if not track.dirty:
+            track.state, track.detail = state, detail
+        return track
+
+    # --- reading ---------------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        """Return the number of live tracks."""
+        return len(self._tracks)
+
+    def __iter__(self) -> Iterator[Track]:
+        """Iterate over the live tracks, sorted by id."""
+        return iter(sorted(self._tracks.values(), key=lambda t: t.track_id))
+
+    def get(self, track_id: str) -> Optional[Track]:
+        """Return the track of that id, or None."""
+        return self._tracks.get(track_id)
+
+    def assessed(self) -> List[Track]:
+        """Return the tracks with a result of the current generation, sorted by id."""
+        return [t for t in self if t.result is not None]
+
+    def newest_stamp(self) -> Optional[int]:
+        """Return the stamp of the newest accepted fix of any live track (None: no track)."""
+        return max((t.fix.stamp_ns for t in self._tracks.values()), default=None)
+
+    def counts(self) -> Tuple[int, Dict[str, int]]:
+        """Return the number of live tracks and how many are in each state."""
+        by_state = dict.fromkeys(STATES, 0)
+        for track in self._tracks.values():
+            by_state[track.state] += 1
+        return len(self._tracks), by_state

@@ -1,0 +1,125 @@
+"""What /diagnostics and track_status say: health levels, not the collision alarm."""
+
+import dataclasses
+import math
+
+from drone_risk_ros.diagnostics import combined_status
+from drone_risk_ros.diagnostics import Counts
+from drone_risk_ros.diagnostics import ERROR
+from drone_risk_ros.diagnostics import node_status
+from drone_risk_ros.diagnostics import NodeReport
+from drone_risk_ros.diagnostics import OK
+from drone_risk_ros.diagnostics import track_status
+from drone_risk_ros.diagnostics import TrackReport
+from drone_risk_ros.diagnostics import WARN
+from drone_risk_ros.input_guard import REASONS
+import pytest
+
+NS = 1_000_000_000
+LIFTOFF = 1_767_225_600 * NS
+
+
+def track(track_id='a', state='assessed', age=0.5, **kw):
+    values = {'answers_stamp_ns': LIFTOFF + 10 * NS, 'fix_time': 10.0, 'series_start': 10.0,
+              'peak': 0.2, 'peak_time': 40.0, 'mode': 'collision_course', 'trajectories': 9}
+    values.update(kw)
+    return TrackReport(track_id, state, '', LIFTOFF + 10 * NS, age, **values)
+
+
+def report(**kw):
+    values = {'departure': 'flight_plan topic', 'liftoff_ns': LIFTOFF, 'horizon': 69.9,
+              'alert': False, 'alert_tracks': (), 'peak': 0.001, 'peak_time': 40.0,
+              'tracks': (track(peak=0.001),), 'max_tracks': 32, 'tracks_dropped': 0,
+              'counts': Counts(received=1, accepted=1, by_reason=dict.fromkeys(REASONS, 0)),
+              'stale_after': 5.0, 'max_trajectories': 256}
+    values.update(kw)
+    return NodeReport(**values)
+
+
+def test_healthy_node_is_ok():
+    level, message, values = node_status(report(), None)
+    assert level == OK and '1 track(s)' in message
+    assert values['flight_plan'] == 'flight_plan topic'
+    assert values['liftoff_time'] == 1767225600.0
+    assert values['refused'] == 0 and values['received'] == 1
+
+
+def test_alert_on_a_healthy_node_is_not_an_error():
+    level, message, values = node_status(report(alert=True, alert_tracks=('a',), peak=0.8), None)
+    assert level == OK
+    assert 'collision alert (track(s) a)' in message
+    assert values['alert'] is True and values['alert_tracks'] == ['a']
+
+
+def test_no_departure_warns_with_its_reason():
+    level, message, values = node_status(report(departure='none', liftoff_ns=None,
+                                                tracks=(track(state='waiting_for_departure'),)),
+                                         None)
+    assert level == WARN
+    assert 'no departure' in message and 'liftoff_time' in message and '1 track(s) kept' \
+        in message
+    assert values['flight_plan'] == 'none' and math.isnan(values['liftoff_time'])
+
+
+def test_refusals_since_the_last_report_warn():
+    before = Counts(received=5, accepted=4, by_reason=dict(dict.fromkeys(REASONS, 0), stale=1))
+    now = dataclasses.replace(before, received=8, accepted=5,
+                              by_reason=dict(before.by_reason, stale=2, wrong_frame=1))
+    level, message, values = node_status(report(counts=now), before)
+    assert level == WARN and 'refused 2 input(s)' in message
+    assert 'stale: 1' in message and 'wrong_frame: 1' in message
+    assert values['refused'] == 3 and values['refused.stale'] == 2
+    # Nothing new since: OK again.
+    assert node_status(report(counts=now), now)[0] == OK
+
+
+def test_failures_since_the_last_report_are_errors():
+    before = Counts(by_reason=dict.fromkeys(REASONS, 0))
+    now = dataclasses.replace(before, assess_failed=1)
+    level, message, _ = node_status(report(counts=now), before)
+    assert level == ERROR and '1 failure(s)' in message
+    assert node_status(report(counts=now), now)[0] == OK
+    level, message, _ = node_status(report(tracks=(track(state='failed'),)), None)
+    assert level == ERROR and 'assessment failed for track(s) a' in message
+
+
+def test_stale_and_unassessed_tracks_warn():
+    level, message, _ = node_status(report(tracks=(track(age=7.25),)), None)
+    assert level == WARN and 'stale track(s): a (7.2 s)' in message
+    level, message, _ = node_status(report(tracks=(track(state='beyond_horizon'),)), None)
+    assert level == WARN and 'a (beyond_horizon)' in message
+
+
+def test_long_lists_are_cut():
+    many = tuple(track(f't{i}', age=9.0) for i in range(5))
+    _, message, _ = node_status(report(tracks=many), None)
+    assert 't0 (9.0 s), t1 (9.0 s), t2 (9.0 s) and 2 more' in message
+
+
+@pytest.mark.parametrize('state, age, level', [
+    ('assessed', 1.0, OK), ('pending', 1.0, OK), ('assessed', 6.0, WARN),
+    ('waiting_for_departure', 1.0, WARN), ('beyond_horizon', 1.0, WARN),
+    ('too_much_work', 1.0, WARN), ('failed', 1.0, ERROR)])
+def test_track_levels(state, age, level):
+    assert track_status(track(state=state, age=age), 5.0)[0] == level
+
+
+def test_track_values_tie_the_series_to_its_fix():
+    level, message, values = track_status(track(alert=True), 5.0)
+    assert level == OK and 'ALERT' in message and 'peak 0.2 at t = 40.0 s' in message
+    assert values['answers_stamp'] == '1767225610.000000000'
+    assert values['fix_stamp'] == '1767225610.000000000'
+    assert values['alert'] is True and values['planning_mode'] == 'collision_course'
+    none = track_status(track(answers_stamp_ns=None, state='waiting_for_departure'), 5.0)[2]
+    assert none['answers_stamp'] == ''
+
+
+def test_combined_status():
+    r = report(tracks=(track('a'), track('b', state='pending', answers_stamp_ns=None)),
+               alert=True, alert_tracks=('a',))
+    level, message, values = combined_status(r, ['a'], 10.0, LIFTOFF + 10 * NS)
+    assert level == WARN and 'left out: b' in message and 'collision alert (a)' in message
+    assert values['tracks'] == ['a'] and values['left_out'] == ['b']
+    assert values['liftoff_stamp'] == '1767225600.000000000'
+    assert values['newest_fix_stamp'] == '1767225610.000000000'
+    assert combined_status(report(), ['a'], 10.0, LIFTOFF)[0] == OK

@@ -1,0 +1,168 @@
+"""Per-track state: admission, ordering, coalescing, fair scheduling, timeouts (pure Python)."""
+
+from dataclasses import dataclass
+
+from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from drone_risk_ros.track_table import ASSESSED
+from drone_risk_ros.track_table import BEYOND_HORIZON
+from drone_risk_ros.track_table import Fix
+from drone_risk_ros.track_table import MAX_ID_LENGTH
+from drone_risk_ros.track_table import PENDING
+from drone_risk_ros.track_table import TrackTable
+from drone_risk_ros.track_table import WAITING
+import numpy as np
+
+NS = 1_000_000_000
+
+
+@dataclass
+class FakeUpdate:
+    """What the table reads of a core Update: its peak."""
+
+    peak: dict
+
+
+def fix(stamp_s: float) -> Fix:
+    return Fix(int(stamp_s * NS), np.zeros(3), None)
+
+
+def table(max_tracks: int = 4, timeout_s: float = 10.0) -> TrackTable:
+    return TrackTable(max_tracks, int(timeout_s * NS), 0.01, 0.005)
+
+
+def update(p: float) -> FakeUpdate:
+    return FakeUpdate({'t': 1.0, 'probability': p})
+
+
+def test_ids():
+    assert TrackTable.check_id('radar-1') is None
+    assert TrackTable.check_id('').reason == 'bad_track_id'
+    assert TrackTable.check_id('x' * (MAX_ID_LENGTH + 1)).reason == 'bad_track_id'
+    assert TrackTable.check_id('x' * MAX_ID_LENGTH) is None
+    # The anonymous id belongs to the sightings topics only.
+    assert TrackTable.check_id(ANONYMOUS_TRACK).reason == 'bad_track_id'
+    assert TrackTable.check_id(ANONYMOUS_TRACK, reserved_ok=True) is None
+
+
+def test_admission_is_bounded_and_keeps_existing_tracks():
+    tracks = table(max_tracks=2)
+    for name in ('a', 'b'):
+        assert tracks.admit(name) is None
+        tracks.accept(name, fix(1.0), NS)
+    refusal = tracks.admit('c')
+    assert refusal.reason == 'too_many_tracks' and "'c'" in refusal.detail
+    assert tracks.admit('a') is None          # a live track always gets its fixes in
+    assert len(tracks) == 2 and tracks.get('c') is None
+
+
+def test_each_track_keeps_its_own_latest_stamp():
+    tracks = table()
+    tracks.accept('a', fix(5.0), NS)
+    tracks.accept('b', fix(3.0), NS)
+    assert tracks.last_stamp('a') == 5 * NS and tracks.last_stamp('b') == 3 * NS
+    assert tracks.last_stamp('c') is None
+    assert tracks.newest_stamp() == 5 * NS
+
+
+def test_coalescing_keeps_the_newest_fix():
+    tracks = table()
+    for s in (1.0, 2.0, 3.0):
+        tracks.accept('a', fix(s), NS)
+    job = tracks.take()
+    assert job.track_id == 'a' and job.fix.stamp_ns == 3 * NS
+    assert tracks.take() is None
+
+
+def test_least_recently_served_goes_first():
+    """A track reporting often cannot delay another by more than the running computation."""
+    tracks = table()
+    tracks.accept('fast', fix(1.00), NS)
+    running = tracks.take()                    # 'fast' is being computed ...
+    tracks.accept('fast', fix(1.01), NS)       # ... while its next fix arrives first,
+    tracks.accept('slow', fix(1.005), NS)      # then one of the slow track.
+    tracks.finish(running, update(0.0))
+    job = tracks.take()
+    assert job.track_id == 'slow'
+    assert job.waited == 1                     # only the computation that was running
+    tracks.finish(job, update(0.0))
+    assert tracks.take().track_id == 'fast'
+
+
+def test_round_robin_over_many_dirty_tracks():
+    """Tracks that always have a newer fix are served in turn, the flooding one too."""
+    tracks = table()
+    for name in ('a', 'b', 'c'):
+        tracks.accept(name, fix(1.0), NS)
+    order, stamp = [], 1.0
+    for _ in range(9):
+        job = tracks.take()
+        order.append(job.track_id)
+        tracks.finish(job, update(0.0))
+        for name in ('a', 'a', job.track_id):          # 'a' floods; the others report again
+            stamp += 0.01
+            tracks.accept(name, fix(stamp), NS)
+    assert order == ['a', 'b', 'c'] * 3
+
+
+def test_results_and_states():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    job = tracks.take()
+    track = tracks.finish(job, update(0.5))
+    assert track.state == ASSESSED and track.result_fix.stamp_ns == NS
+    assert track.alert.active                  # its own peak is above the on threshold
+    assert [t.track_id for t in tracks.assessed()] == ['a']
+    # A newer fix while computing: the result is kept, the track stays queued.
+    tracks.accept('a', fix(2.0), NS)
+    assert tracks.get('a').state == PENDING and tracks.assessed()
+    job = tracks.take()
+    track = tracks.finish(job, None, BEYOND_HORIZON, 'too late')
+    assert (track.state, track.detail, track.result) == (BEYOND_HORIZON, 'too late', None)
+    assert not track.alert.active and tracks.assessed() == []
+
+
+def test_new_generation_drops_results_and_requeues():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    old = tracks.take()
+    tracks.invalidate()                        # a new flight plan while 'a' was computed
+    assert tracks.finish(old, update(0.5)) is None
+    assert tracks.assessed() == [] and tracks.has_dirty()
+    job = tracks.take()
+    assert job.generation == tracks.generation and job.fix.stamp_ns == NS
+    tracks.accept('b', fix(2.0), NS, waiting=True)
+    assert tracks.get('b').state == WAITING
+    tracks.mark_waiting()
+    assert tracks.get('b').state == WAITING
+
+
+def test_timeout_drops_tracks_on_node_time():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('a', fix(1.0), 1 * NS)
+    tracks.accept('b', fix(1.0), 5 * NS)
+    assert tracks.expire(11 * NS) == []        # exactly the timeout: kept
+    gone = tracks.expire(11 * NS + 1)
+    assert [t.track_id for t in gone] == ['a'] and tracks.dropped == 1
+    assert [t.track_id for t in tracks] == ['b']
+    job = tracks.take()
+    tracks.expire(100 * NS)
+    assert tracks.finish(job, update(0.1)) is None    # dropped while computed
+
+
+def test_thresholds_reach_every_track():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.set_thresholds(0.6, 0.4)
+    tracks.finish(tracks.take(), update(0.5))
+    assert not tracks.get('a').alert.active
+    tracks.accept('b', fix(1.0), NS)
+    assert tracks.get('b').alert.on_threshold == 0.6
+
+
+def test_counts_by_state():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.accept('b', fix(1.0), NS, waiting=True)
+    live, by_state = tracks.counts()
+    assert live == 2 and by_state[PENDING] == 1 and by_state[WAITING] == 1
+    assert [t.track_id for t in tracks.clear()] == ['a', 'b'] and len(tracks) == 0

@@ -1,18 +1,19 @@
 """
-drone_risk_node: live sightings and flight plans in, collision probability and alerts out.
+drone_risk_node: drone track fixes and flight plans in, collision probability and alerts out.
 
-A thin adapter around the numerical core (DESIGN 3.2): every accepted sighting is re-planned
-with ``core.assess`` on the scenario built from the ``scenario`` file and the parameters, so
-the node publishes exactly what ``drone-risk assess`` computes for the same inputs. The node
-does no model maths itself.
+A thin adapter around the numerical core (docs/node.md): every track's latest accepted fix is
+assessed with the core's ``Assessor`` of the flight plan and parameters in force, so each
+track's series is exactly what ``drone-risk assess`` computes for that fix alone; the
+combination over the tracks is the core's too (``core.combined_risk``). The node converts
+messages, checks input, keeps per-track state (:mod:`.track_table`) and publishes.
 
-Threading: all ROS callbacks run on a SingleThreadedExecutor and only check and store the
-latest accepted sighting; one worker thread computes, always for the newest stored one. A
-flood of sightings therefore never queues computations: while one runs, newer sightings
-overwrite the pending one, and the next computation takes the newest. Every message is still
-checked and counted on arrival, because the executor thread never waits for a computation.
-(rclpy's MultiThreadedExecutor was measured here to take only about half of 1 kHz sightings
-even with an empty callback, the SingleThreadedExecutor all of them; see docs/node.md.)
+Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
+fix, store it as its track's newest, read a plan); one worker thread computes, one track at a
+time, the dirty track served least recently first. A flood never queues computations: newer
+fixes of a track overwrite its pending one. (rclpy's MultiThreadedExecutor was measured here
+to take only about half of 1 kHz sightings even with an empty callback, the
+SingleThreadedExecutor all of them; see docs/node.md.) One lock guards what the callbacks
+share with the worker.
 """
 
 import dataclasses
@@ -20,11 +21,12 @@ import math
 import sys
 import threading
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
 from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -34,21 +36,30 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from . import diagnostics
 from . import node_params
 from . import ros_convert
+from .alerting import alert_tracks
 from .alerting import AlertState
-from .alerting import status
-from .core import assess
-from .core import load_scenario
+from .core import Assessor
 from .core import read_scenario_dict
 from .core import Scenario
 from .core import ScenarioError
+from .core.combined_risk import combine
+from .input_guard import check_flight_plan
 from .input_guard import check_horizon
+from .input_guard import check_phases
+from .input_guard import check_plan_size
+from .input_guard import check_sighting
+from .input_guard import check_work
 from .input_guard import InputGuard
 from .input_guard import REASONS
 from .input_guard import Refusal
@@ -56,40 +67,66 @@ from .paths import default_scenario_path
 from .ros_convert import LATCHED_QOS
 from .ros_convert import RESULT_QOS
 from .ros_convert import SIGHTING_QOS
+from .track_table import ANONYMOUS_TRACK
+from .track_table import ASSESSED
+from .track_table import BEYOND_HORIZON
+from .track_table import FAILED
+from .track_table import Fix
+from .track_table import Job
+from .track_table import TOO_MUCH_WORK
+from .track_table import Track
+from .track_table import TrackTable
 
-#: Refusals of one reason are warned about at most once per this many seconds.
+#: Messages of one kind (a refusal reason, a failure) are logged at most once per this many s.
 WARN_THROTTLE_S = 2.0
 #: Samples of the CA path drawn in the markers.
 CA_PATH_SAMPLES = 141
 
-
-@dataclasses.dataclass(frozen=True)
-class _Fix:
-    """An accepted sighting as received: absolute stamp, position, covariance or None."""
-
-    stamp_ns: int
-    position: np.ndarray
-    covariance: Optional[np.ndarray]
-    received: float   # time.perf_counter() at arrival, for the compute-time diagnostics
+# Where the departure in force comes from (the ``flight_plan`` key-value of /diagnostics).
+FROM_PATH = 'flight_plan topic'
+FROM_PHASES = 'flight_plan_phases topic'
+FROM_PARAMETER = 'liftoff_time parameter'
+NO_DEPARTURE = 'none'
 
 
 @dataclasses.dataclass(frozen=True)
-class _Result:
-    """What the latest re-plan produced, for diagnostics."""
+class _Plan:
+    """A flight plan received on a topic: its liftoff and its waypoints or phases."""
 
-    fix: _Fix
-    t: float                  # sighting time since liftoff
-    peak: float
-    peak_time: float
-    mode: str
-    trajectories: int
-    angles: Optional[Tuple[float, float]]
-    compute_ms: float
+    source: str
+    liftoff_ns: int
+    waypoints: Optional[List[Dict[str, Any]]] = None
+    phase_plan: Optional[ros_convert.PhasePlan] = None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Model:
+    """What the computations of one generation use: scenario, its Assessor, the departure."""
+
+    scenario: Scenario
+    assessor: Assessor
+    liftoff_ns: Optional[int]      # None: no departure yet
+    departure: str
+
+
+class _Throttle:
+    """At most one message per key and period (cheap, unlike a stack-inspecting throttle)."""
+
+    def __init__(self, period: float) -> None:
+        self._period = period
+        self._last: Dict[str, float] = {}
+
+    def ready(self, key: str) -> bool:
+        now = time.monotonic()
+        if now - self._last.get(key, -math.inf) < self._period:
+            return False
+        self._last[key] = now
+        return True
 
 
 class DroneRiskNode(Node):
     """
-    The collision-risk node (DESIGN 3.2).
+    The collision-risk node.
 
     Spin it on a SingleThreadedExecutor (as :func:`main` does): the callbacks rely on running
     one at a time; the lock only guards what they share with the worker thread.
@@ -109,110 +146,235 @@ class DroneRiskNode(Node):
             raise ScenarioError(reason)
 
         self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
         self._values: Dict[str, Any] = values
         self._settings = settings
-        self._waypoints: Optional[List[Dict[str, Any]]] = None   # from flight_plan
-        self._plan_liftoff_ns: Optional[int] = None
-        self._scenario: Scenario = load_scenario(node_params.scenario_dict(self._base, values))
+        self._plan: Optional[_Plan] = None
+        self._model = self._build_model(values, settings, None)
+        self._table = TrackTable(settings.max_tracks, settings.track_timeout_ns,
+                                 settings.on_threshold, settings.off_threshold)
         self._guard = InputGuard(settings.limits)
         self._alert = AlertState(settings.on_threshold, settings.off_threshold)
-        self._latest: Optional[_Fix] = None     # latest accepted sighting
-        self._pending: Optional[_Fix] = None    # accepted, not yet computed
-        self._result: Optional[_Result] = None
-        self._computed = 0
-        self._candidate: Optional[Tuple[Any, ...]] = None
-        self._warners = {r: self.get_logger().get_child(r) for r in REASONS + ('assess_failed',)}
-        self._assess_failed = 0
-        self._last_warning: Dict[str, float] = {}
-
-        self._wake = threading.Condition(self._lock)
+        self._peak: Tuple[float, float] = (math.nan, math.nan)   # combined: probability, t
+        self._alert_ids: Tuple[str, ...] = ()
+        self._computed = self._assess_failed = self._callback_failed = 0
+        self._latest_id: Optional[str] = None
+        self._previous: Optional[diagnostics.Counts] = None
+        self._gone_markers: List[int] = []
+        self._recombine = False
         self._stopping = False
+        self._candidate: Optional[Tuple[Any, ...]] = None
+        self._throttle = _Throttle(WARN_THROTTLE_S)
+        self._loggers = {k: self.get_logger().get_child(k)
+                         for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
+        self._create_interfaces(settings)
+        self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
+                                        daemon=True)
+        self._worker.start()
+        self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
+        self._log_departure()
+
+    def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
         self._series_pub = self.create_publisher(Float64MultiArray, 'collision_probability',
                                                  RESULT_QOS)
+        self._risk_pub = self.create_publisher(JointTrajectory, 'track_risk', RESULT_QOS)
+        self._status_pub = self.create_publisher(DiagnosticArray, 'track_status', RESULT_QOS)
         self._peak_pub = self.create_publisher(Float64, 'peak', RESULT_QOS)
         self._alert_pub = self.create_publisher(Bool, 'alert', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, 'markers', RESULT_QOS)
-        self.create_subscription(PointStamped, 'sightings', self._on_point, SIGHTING_QOS)
-        self.create_subscription(PoseWithCovarianceStamped, 'sightings_with_covariance',
-                                 self._on_pose, SIGHTING_QOS)
-        self.create_subscription(Path, 'flight_plan', self._on_plan, LATCHED_QOS)
-        self.create_timer(settings.diagnostics_period, self._publish_diagnostics)
+        fixes = (
+            (Odometry, 'tracks', lambda m: (ros_convert.odometry_fields(m), False)),
+            (PointStamped, 'sightings', lambda m: (self._anonymous(
+                ros_convert.point_stamped_fields(m)), True)),
+            (PoseWithCovarianceStamped, 'sightings_with_covariance', lambda m: (
+                self._anonymous(ros_convert.pose_with_covariance_fields(m)), True)))
+        for msg_type, topic, convert in fixes:
+            self.create_subscription(msg_type, topic, self._fix_callback(convert),
+                                     SIGHTING_QOS)
+        # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
+        # 100,000 poses takes seconds to turn into Python objects).
+        self.create_subscription(Path, 'flight_plan', self._plan_callback(
+            ros_convert.path_pose_count, Path, self._plan_from_path), LATCHED_QOS, raw=True)
+        self.create_subscription(MultiDOFJointTrajectory, 'flight_plan_phases',
+                                 self._plan_callback(ros_convert.phases_point_count,
+                                                     MultiDOFJointTrajectory,
+                                                     self._plan_from_phases),
+                                 LATCHED_QOS, raw=True)
+        self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer))
         self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.add_post_set_parameters_callback(self._guarded('parameters',
+                                                            self._apply_parameters))
         self._alert_pub.publish(Bool(data=False))
-        self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
-                                        daemon=True)
-        self._worker.start()
-        self.get_logger().info(
-            f'scenario {path}; frame {settings.frame_id!r}; flight plan: '
-            + (f'default until one arrives, liftoff at {values["liftoff_time"]:.3f} s'
-               if settings.default_flight_plan else 'waiting for flight_plan'))
 
-    # --- inputs --------------------------------------------------------------------------
+    @staticmethod
+    def _anonymous(fields: Tuple[Any, ...]) -> Tuple[Any, ...]:
+        frame_id, stamp_ns, position, covariance = fields
+        return frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance
 
-    def _liftoff_ns(self) -> Optional[int]:
-        """Liftoff of the flight plan in force (None: none). Call with the lock held."""
-        if self._plan_liftoff_ns is not None:
-            return self._plan_liftoff_ns
-        return self._settings.liftoff_ns if self._settings.default_flight_plan else None
+    # --- failures and logging --------------------------------------------------------------
+
+    def _guarded(self, kind: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """Wrap a callback: a failure is logged and counted, and the node goes on."""
+        def run(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: B902 - no input may stop the node
+                self.report_failure(kind, exc)
+                return None
+        return run
+
+    def report_failure(self, kind: str, exc: BaseException) -> None:
+        """Log (throttled) and count a failure the node survived."""
+        with self._lock:
+            self._callback_failed += 1
+        if self._throttle.ready('callback_failed'):
+            self._loggers['callback_failed'].error(f'{kind} failed: {exc!r}')
 
     def _refused(self, what: str, refusal: Refusal) -> None:
-        """Warn about a refusal, at most once per WARN_THROTTLE_S per reason."""
-        # Throttled here rather than by rclpy (throttle_duration_sec), whose throttling
-        # inspects the caller's stack frame on every call: a flood of bad input stays cheap.
-        now = time.monotonic()
-        if now - self._last_warning.get(refusal.reason, -math.inf) < WARN_THROTTLE_S:
-            return
-        self._last_warning[refusal.reason] = now
-        self._warners[refusal.reason].warning(f'refused {what} ({refusal.reason}): '
-                                              f'{refusal.detail}')
+        if self._throttle.ready(refusal.reason):
+            self._loggers[refusal.reason].warning(f'refused {what} ({refusal.reason}): '
+                                                  f'{refusal.detail}')
 
-    def _on_point(self, msg: PointStamped) -> None:
-        self._on_sighting(*ros_convert.point_stamped_fields(msg))
+    def _log_departure(self) -> None:
+        model = self._model
+        if model.liftoff_ns is None:
+            self._loggers['departure'].warning(
+                'no departure: fixes are kept, and assessed once a flight plan arrives on '
+                'flight_plan or flight_plan_phases, or liftoff_time is set')
+        else:
+            self.get_logger().info(
+                f'departure from the {model.departure}: liftoff at '
+                f'{ros_convert.seconds_since(model.liftoff_ns, 0):.3f} s, horizon '
+                f'{model.scenario.horizon:g} s')
 
-    def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
-        self._on_sighting(*ros_convert.pose_with_covariance_fields(msg))
+    # --- fixes -----------------------------------------------------------------------------
 
-    def _on_sighting(self, frame_id: str, stamp_ns: int, position: np.ndarray,
-                     covariance: Optional[np.ndarray]) -> None:
+    def _fix_callback(self, convert: Callable[[Any], Tuple[Tuple[Any, ...], bool]]
+                      ) -> Callable[[Any], None]:
+        def callback(msg: Any) -> None:
+            try:
+                refusal = self._on_fix(*convert(msg))
+            except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
+                with self._lock:
+                    self._guard.fix(Refusal('internal_error', repr(exc)))
+                self.report_failure('fix', exc)
+                return
+            if refusal is not None:
+                self._refused('fix', refusal)
+        return callback
+
+    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool) -> Optional[Refusal]:
+        """Check one fix and keep it as its track's newest; return the refusal or None."""
+        frame_id, stamp_ns, track_id, position, covariance = fields
         received = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            refusal = self._guard.sighting(frame_id, stamp_ns, now_ns, position, covariance,
-                                           self._liftoff_ns(), self._scenario.horizon)
+            model = self._model
+            refusal = (check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
+                                      covariance, self._table.last_stamp(track_id),
+                                      model.liftoff_ns, model.scenario.horizon)
+                       or TrackTable.check_id(track_id, reserved_ok)
+                       or self._table.admit(track_id))
             if refusal is None:
-                self._latest = self._pending = _Fix(stamp_ns, position, covariance, received)
+                self._table.accept(track_id, Fix(stamp_ns, position, covariance, received),
+                                   now_ns, waiting=model.liftoff_ns is None)
                 self._wake.notify()
-        if refusal is not None:
-            self._refused('sighting', refusal)
+            self._guard.fix(refusal)
+        if refusal is None and model.liftoff_ns is None and self._throttle.ready('kept'):
+            self._loggers['departure'].warning(f'kept the fix of track {track_id!r}: no '
+                                               'departure to assess it against yet')
+        return refusal
 
-    def _on_plan(self, msg: Path) -> None:
-        frame_id, pose_frames, stamps_ns, positions = ros_convert.path_fields(msg)
-        with self._lock:
-            refusal = self._guard.flight_plan(frame_id, pose_frames, stamps_ns, positions)
-        if refusal is None:
-            liftoff_ns, waypoints = ros_convert.waypoints_from_path(stamps_ns, positions)
+    # --- flight plans ----------------------------------------------------------------------
+
+    def _plan_callback(self, count: Callable[[bytes], int], msg_type: Any,
+                       convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
+                       ) -> Callable[[bytes], None]:
+        def callback(data: bytes) -> None:
             try:
-                scenario = load_scenario(node_params.scenario_dict(self._base, self._values,
-                                                                   waypoints))
-            except ScenarioError as exc:
-                with self._lock:
-                    self._guard.count('plan_rejected')
-                refusal = Refusal('plan_rejected', str(exc))
-        if refusal is not None:
-            self._refused('flight plan', refusal)
-            return
-        with self._lock:
-            self._waypoints, self._plan_liftoff_ns, self._scenario = (
-                waypoints, liftoff_ns, scenario)
-            self._pending = self._latest
-            self._wake.notify()
-        self.get_logger().info(
-            f'flight plan: {len(waypoints)} waypoints, liftoff at '
-            f'{ros_convert.seconds_since(liftoff_ns, 0):.3f} s, horizon {scenario.horizon:g} s')
+                refusal, plan = self._read_plan(data, count, msg_type, convert)
+                if plan is not None:
+                    refusal = self._take_plan(plan)
+            except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
+                refusal = Refusal('plan_internal_error', repr(exc))
+                self.report_failure('flight plan', exc)
+            with self._lock:
+                self._guard.plan(refusal)
+            if refusal is not None:
+                self._refused('flight plan', refusal)
+        return callback
 
-    # --- parameters ----------------------------------------------------------------------
+    def _read_plan(self, data: bytes, count: Callable[[bytes], int], msg_type: Any,
+                   convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
+                   ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        """Size first, from the bytes; then deserialize, convert and check."""
+        try:
+            refusal = check_plan_size(count(data))
+        except ValueError as exc:
+            return Refusal('plan_malformed', str(exc)), None
+        if refusal is not None:
+            return refusal, None
+        try:
+            msg = deserialize_message(data, msg_type)
+        except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
+            return Refusal('plan_malformed', repr(exc)), None
+        return convert(msg)
+
+    def _plan_from_path(self, msg: Path) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        frame_id, pose_frames, stamps_ns, positions = ros_convert.path_fields(msg)
+        refusal = check_flight_plan(self._guard.limits, frame_id, pose_frames, stamps_ns,
+                                    positions)
+        if refusal is not None:
+            return refusal, None
+        liftoff_ns, waypoints = ros_convert.waypoints_from_path(stamps_ns, positions)
+        return None, _Plan(FROM_PATH, liftoff_ns, waypoints=waypoints)
+
+    def _plan_from_phases(self, msg: MultiDOFJointTrajectory
+                          ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        frame_id, liftoff_ns, times_ns, p, v, a, missing = ros_convert.phases_fields(msg)
+        refusal = check_phases(self._guard.limits, frame_id, times_ns, p, v, a, missing)
+        if refusal is not None:
+            return refusal, None
+        return None, _Plan(FROM_PHASES, liftoff_ns,
+                           phase_plan=ros_convert.PhasePlan(times_ns, p, v, a))
+
+    def _take_plan(self, plan: _Plan) -> Optional[Refusal]:
+        """Put a checked plan in force, unless the core refuses it with the parameters."""
+        try:
+            model = self._build_model(self._values, self._settings, plan)
+        except ScenarioError as exc:
+            return Refusal('plan_rejected', str(exc))
+        with self._lock:
+            self._plan = plan
+            self._new_generation(model)
+        self._log_departure()
+        return None
+
+    def _build_model(self, values: Dict[str, Any], settings: node_params.NodeSettings,
+                     plan: Optional[_Plan]) -> _Model:
+        """Build and check what the computations use; raise ScenarioError with the reason."""
+        if plan is not None:
+            scenario = node_params.evaluated_scenario(self._base, values, plan.waypoints,
+                                                      plan.phase_plan)
+            return _Model(scenario, Assessor(scenario), plan.liftoff_ns, plan.source)
+        scenario = node_params.evaluated_scenario(self._base, values)
+        if settings.liftoff_ns is None:
+            return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE)
+        return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER)
+
+    def _new_generation(self, model: _Model) -> None:
+        """Use a new model: every track is assessed again. Call with the lock held."""
+        published = bool(self._table.assessed())
+        self._model = model
+        self._table.invalidate()
+        if model.liftoff_ns is None:
+            # Nothing will be computed: retract what was published for the old departure.
+            self._table.mark_waiting()
+            self._recombine = self._recombine or published
+        self._wake.notify()
+
+    # --- parameters ------------------------------------------------------------------------
 
     def _check_parameters(self, params: Sequence[Parameter]) -> SetParametersResult:
         """Refuse a change that makes no valid scenario or node settings, with the reason."""
@@ -220,57 +382,108 @@ class DroneRiskNode(Node):
         mine = {p.name: p.value for p in params if p.name in node_params.SPECS_BY_NAME}
         if not mine:
             return SetParametersResult(successful=True)
-        with self._lock:
-            values = dict(self._values)
-            waypoints = self._waypoints
-        values.update(mine)
-        settings, reason = node_params.node_settings(values)
-        if settings is None:
-            return SetParametersResult(successful=False, reason=reason)
         try:
-            scenario = load_scenario(node_params.scenario_dict(self._base, values, waypoints))
+            values = dict(self._values, **mine)
+            settings, reason = node_params.node_settings(values)
+            if settings is None:
+                return SetParametersResult(successful=False, reason=reason)
+            plan = self._plan if settings.frame_id == self._settings.frame_id else None
+            model = self._build_model(values, settings, plan)
         except ScenarioError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self._candidate = (values, settings, scenario)
+        except Exception as exc:  # noqa: B902 - a bug must not stop the node
+            self.report_failure('parameter check', exc)
+            return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
+        self._candidate = (values, settings, model, plan)
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params: Sequence[Parameter]) -> None:
-        """Take a validated change into use and re-plan the latest sighting."""
+        """Take a validated change into use and assess every track again."""
         if self._candidate is None or not any(p.name in node_params.SPECS_BY_NAME
                                               for p in params):
             return
-        values, settings, scenario = self._candidate
+        values, settings, model, plan = self._candidate
         self._candidate = None
         with self._lock:
-            self._values, self._settings, self._scenario = values, settings, scenario
+            if settings.frame_id != self._settings.frame_id:
+                # Fixes and plans of the old frame mean nothing in the new one.
+                self._gone_markers += [t.serial for t in self._table.clear()]
+            self._values, self._settings, self._plan = values, settings, plan
             self._guard.limits = settings.limits
             self._alert.set_thresholds(settings.on_threshold, settings.off_threshold)
-            self._pending = self._latest
-            self._wake.notify()
+            self._table.set_thresholds(settings.on_threshold, settings.off_threshold)
+            self._table.max_tracks = settings.max_tracks
+            self._table.timeout_ns = settings.track_timeout_ns
+            self._new_generation(model)
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
 
-    # --- computing -----------------------------------------------------------------------
+    # --- computing -------------------------------------------------------------------------
 
     def _work(self) -> None:
-        """Run the worker thread: re-plan the newest pending sighting whenever there is one."""
+        """Run the worker thread: one job at a time, then publish the outputs."""
         while True:
             with self._wake:
-                while self._pending is None and not self._stopping:
-                    self._wake.wait()
-                if self._stopping:
-                    return
-                fix, self._pending = self._pending, None
-                scenario = self._scenario
-                liftoff_ns = self._liftoff_ns()
-            if liftoff_ns is None:
-                continue
+                job, model = self._next_job()
+            if model is None:
+                return
             try:
-                self._replan(scenario, fix, ros_convert.seconds_since(fix.stamp_ns, liftoff_ns))
+                if job is not None:
+                    self._compute(job, model)
+                self._publish(model)
             except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
                 if self._stopping or not self.context.ok():
                     return
-                self.get_logger().error(f're-plan failed: {exc!r}')
+                self.report_failure('worker', exc)
+
+    def _next_job(self) -> Tuple[Optional[Job], Optional[_Model]]:
+        """Wait for a track to compute or outputs to refresh; (None, None): stop."""
+        while not self._stopping:
+            if self._model.liftoff_ns is not None:
+                job = self._table.take()
+                if job is not None:
+                    return job, self._model
+            if self._recombine:
+                self._recombine = False
+                return None, self._model
+            self._wake.wait()
+        return None, None
+
+    def _compute(self, job: Job, model: _Model) -> None:
+        """Assess one fix with the model's Assessor and store the result in its track."""
+        scenario = model.scenario
+        t = ros_convert.seconds_since(job.fix.stamp_ns, model.liftoff_ns)
+        refusal = check_horizon(t, scenario.horizon)
+        result, state, detail = None, ASSESSED, ''
+        if refusal is not None:
+            state, detail = BEYOND_HORIZON, refusal.detail
+        else:
+            why = check_work(scenario, t)
+            if why is not None:
+                state, detail = TOO_MUCH_WORK, why
+        if state == ASSESSED:
+            sighting = ros_convert.make_sighting(t, job.fix.position, job.fix.covariance,
+                                                 scenario.drone.sighting_covariance)
+            try:
+                result = model.assessor.update(sighting)
+            except Exception as exc:  # noqa: B902 - the node must survive any input
+                state, detail = FAILED, repr(exc)
+                self._assess_error(job.track_id, t, exc)
+        compute_ms = (time.perf_counter() - job.fix.received) * 1e3
+        with self._lock:
+            track = self._table.finish(job, result, state, detail, compute_ms)
+            if track is not None and result is not None:
+                self._computed += 1
+                self._latest_id = track.track_id
+            elif track is not None:
+                self._gone_markers.append(track.serial)
+
+    def _assess_error(self, track_id: str, t: float, exc: BaseException) -> None:
+        with self._lock:
+            self._assess_failed += 1
+        if self._throttle.ready('assess_failed'):
+            self._loggers['assess_failed'].error(
+                f'assessment failed for track {track_id!r} at t = {t:.3f} s: {exc!r}')
 
     def destroy_node(self) -> None:
         """Stop the worker thread (after its current computation), then destroy the node."""
@@ -281,106 +494,146 @@ class DroneRiskNode(Node):
             self._worker.join(timeout=10.0)
         super().destroy_node()
 
-    def _replan(self, scenario: Scenario, fix: _Fix, t: float) -> None:
-        # Checked on arrival too, but a new flight plan or horizon may have come since.
-        refusal = check_horizon(t, scenario.horizon)
-        if refusal is not None:
-            with self._lock:
-                self._guard.count(refusal.reason)
-            self._refused('sighting', refusal)
-            return
-        sighting = ros_convert.make_sighting(t, fix.position, fix.covariance,
-                                             scenario.drone.sighting_covariance)
-        try:
-            result = assess(dataclasses.replace(
-                scenario, drone=dataclasses.replace(scenario.drone, sightings=(sighting,))))
-        except Exception as exc:  # noqa: B902 - the node must survive any input
-            with self._lock:
-                self._assess_failed += 1
-            self._warners['assess_failed'].error(
-                f'assessment failed for the sighting at t = {t:.3f} s: {exc!r}',
-                throttle_duration_sec=WARN_THROTTLE_S)
-            return
-        peak = result.peak
-        update = result.updates[0]
-        with self._lock:
-            alert = self._alert.update(float(peak['probability']))
-            self._computed += 1
-            self._result = _Result(fix, t, float(peak['probability']), float(peak['t']),
-                                   update.mode, update.trajectories,
-                                   update.collision_angle_deg,
-                                   (time.perf_counter() - fix.received) * 1e3)
-        # Alert and peak first: whoever reacts to the series finds them already updated.
-        self._alert_pub.publish(Bool(data=alert.active))
-        self._peak_pub.publish(Float64(data=float(peak['probability'])))
-        self._series_pub.publish(ros_convert.series_msg(result.t, result.probability))
-        if alert.changed:
-            self.get_logger().warning(
-                f'alert {"ON" if alert.active else "off"}: peak {peak["probability"]:.3g} at '
-                f't = {peak["t"]:.1f} s')
-        self._publish_diagnostics()
-        self._publish_markers(scenario, update, peak, alert.active)
+    # --- outputs ---------------------------------------------------------------------------
 
-    # --- outputs -------------------------------------------------------------------------
-
-    def _publish_markers(self, scenario: Scenario, update: Any, peak: Dict[str, Any],
-                         alert: bool) -> None:
-        plan = scenario.aircraft.flight_plan
-        courses = update.courses
-        ends = np.where(np.isfinite(courses.target_times), courses.target_times,
-                        scenario.horizon)
-        segments = [(courses.start, courses.start + v * (end - courses.start_time))
-                    for v, end in zip(courses.velocities, ends)]
-        zone = scenario.collision_zone
-        self._markers_pub.publish(ros_convert.markers_msg(
-            self.get_clock().now().nanoseconds, self._settings.frame_id, courses.start,
-            segments, plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
-            plan.position(float(peak['t'])), zone.radius, zone.height, alert))
-
-    def _publish_diagnostics(self) -> None:
+    def _publish(self, model: _Model) -> None:
+        """Publish the combination of the assessed tracks, their series and statuses."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            result = self._result
-            settings = self._settings
-            staleness = self._guard.staleness(now_ns)
-            liftoff_ns = self._liftoff_ns()
-            counts = dict(self._guard.counts)
-            accepted = self._guard.accepted
-            refused = self._guard.refused
-            alert = self._alert.active
-            computed = self._computed
-            failed = self._assess_failed
-            source = ('flight_plan topic' if self._plan_liftoff_ns is not None else
-                      'default' if settings.default_flight_plan else 'none')
-            max_trajectories = self._scenario.planning.max_trajectories
-        level, message = status(alert, result.peak if result else None,
-                                settings.off_threshold, staleness,
-                                settings.limits.stale_after, liftoff_ns is not None)
-        nan = math.nan
-        values: Dict[str, Any] = {
-            'alert': alert,
-            'peak_probability': result.peak if result else nan,
-            'peak_time': result.peak_time if result else nan,
-            'collision_angle_deg': (list(result.angles) if result and result.angles
-                                    else [nan, nan]),
-            'planning_mode': result.mode if result else 'none',
-            'trajectories': result.trajectories if result else 0,
-            'max_trajectories': max_trajectories,
-            'sighting_time': result.t if result else nan,
-            'staleness': staleness,
-            'flight_plan': source,
-            'liftoff_time': (ros_convert.seconds_since(liftoff_ns, 0) if liftoff_ns is not None
-                             else nan),
-            'accepted': accepted,
-            'computed': computed,
-            'refused': refused,
-            'assess_failed': failed,
-            'compute_ms': result.compute_ms if result else nan,
-        }
-        values.update({f'refused.{reason}': n for reason, n in counts.items()})
-        self._diag_pub.publish(ros_convert.diagnostic_array(
-            now_ns, f'{self.get_name()}: collision risk', self.get_fully_qualified_name(),
-            level, message, values))
+            if model is not self._model:
+                return       # superseded: the new generation's jobs publish
+            assessed = self._table.assessed()
+            combined = combine([t.result for t in assessed]) if assessed else None
+            peak = combined.peak if combined is not None else {'t': None, 'probability': None}
+            p = peak['probability']
+            alert = self._alert.update(float(p) if p is not None else 0.0)
+            self._alert_ids = tuple(alert_tracks(alert.active, [
+                (t.track_id, t.alert.active, float(t.result.peak['probability'] or 0.0))
+                for t in assessed]))
+            self._peak = ((float(p), float(peak['t'])) if p is not None
+                          else (math.nan, math.nan))
+            report = self._report(now_ns)
+            latest = self._table.get(self._latest_id) if self._latest_id else None
+            drawn = [latest] if latest is not None and latest.result is not None else []
+            gone, self._gone_markers = self._gone_markers, []
+        # Alert and peak first: whoever reacts to the series finds them already updated.
+        self._alert_pub.publish(Bool(data=alert.active))
+        self._peak_pub.publish(Float64(data=float(p) if p is not None else 0.0))
+        self._publish_series(model, report, assessed, combined, now_ns)
+        if alert.changed:
+            self.get_logger().warning(
+                f'alert {"ON" if alert.active else "off"}: combined peak {p or 0.0:.3g}'
+                + (f' at t = {peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
+                   if alert.active else ''))
+        self._publish_markers(model.scenario, drawn, gone, peak['t'], alert.active, now_ns)
+
+    def _publish_series(self, model: _Model, report: diagnostics.NodeReport,
+                        assessed: List[Track], combined: Any, now_ns: int) -> None:
+        ids = [t.track_id for t in assessed]
+        if combined is not None:
+            t, probability, each = combined.t, combined.probability, combined.each
+        else:
+            t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
+        self._series_pub.publish(ros_convert.series_msg(t, probability))
+        self._risk_pub.publish(ros_convert.track_risk_msg(
+            self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
+        newest = max((tr.result_fix.stamp_ns for tr in assessed), default=None)
+        name = self.get_name()
+        statuses = [ros_convert.diagnostic_status(
+            f'{name}: combined risk', '', *diagnostics.combined_status(
+                report, ids, float(t[0]) if t.size else math.nan, newest))]
+        statuses += [ros_convert.diagnostic_status(
+            f'{name}: track {tr.track_id}', tr.track_id,
+            *diagnostics.track_status(tr, self._settings.limits.stale_after))
+            for tr in report.tracks]
+        self._status_pub.publish(ros_convert.diagnostic_array(now_ns, statuses))
+
+    def _publish_markers(self, scenario: Scenario, drawn: List[Track], gone: List[int],
+                         peak_t: Optional[float], alert: bool, now_ns: int) -> None:
+        plan = scenario.aircraft.flight_plan
+        drones = []
+        for track in drawn:
+            courses = track.result.courses
+            ends = np.where(np.isfinite(courses.target_times), courses.target_times,
+                            scenario.horizon)
+            drones.append((track.serial, courses.start, [
+                (courses.start, courses.start + v * (end - courses.start_time))
+                for v, end in zip(courses.velocities, ends)]))
+        zone = scenario.collision_zone
+        self._markers_pub.publish(ros_convert.markers_msg(
+            now_ns, self._settings.frame_id, drones, gone,
+            plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
+            plan.position(float(peak_t)) if peak_t is not None else None,
+            zone.radius, zone.height, alert))
+
+    def _on_timer(self) -> None:
+        """Drop timed-out tracks, publish /diagnostics."""
+        now_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            gone = self._table.expire(now_ns) if now_ns > 0 else []
+            if any(t.result is not None for t in gone):
+                self._recombine = True      # their risk leaves the published combination
+                self._wake.notify()
+            self._gone_markers += [t.serial for t in gone]
+            report = self._report(now_ns)
+            previous, self._previous = self._previous, report.counts
+        for track in gone:
+            self.get_logger().info(f'track {track.track_id!r} timed out: dropped')
+        level, message, values = diagnostics.node_status(report, previous)
+        self._diag_pub.publish(ros_convert.diagnostic_array(now_ns, [
+            ros_convert.diagnostic_status(f'{self.get_name()}: collision risk',
+                                          self.get_fully_qualified_name(), level, message,
+                                          values)]))
+
+    def _report(self, now_ns: int) -> diagnostics.NodeReport:
+        """Collect the state for the diagnostics functions. Call with the lock held."""
+        model = self._model
+        tracks = tuple(_track_report(t, now_ns, model.liftoff_ns) for t in self._table)
+        latest = next((r for r in tracks if r.track_id == self._latest_id), None)
+        g = self._guard
+        counts = diagnostics.Counts(g.received, g.accepted, g.plans_received, g.plans_accepted,
+                                    self._computed, self._assess_failed,
+                                    self._callback_failed, dict(g.counts))
+        return diagnostics.NodeReport(
+            departure=model.departure, liftoff_ns=model.liftoff_ns,
+            horizon=model.scenario.horizon, alert=self._alert.active,
+            alert_tracks=self._alert_ids, peak=self._peak[0], peak_time=self._peak[1],
+            tracks=tracks, max_tracks=self._table.max_tracks,
+            tracks_dropped=self._table.dropped, counts=counts,
+            stale_after=self._settings.limits.stale_after,
+            max_trajectories=model.scenario.planning.max_trajectories, latest=latest)
+
+
+def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]
+                  ) -> diagnostics.TrackReport:
+    """One track as the diagnostics functions read it."""
+    base = diagnostics.TrackReport(
+        track.track_id, track.state, track.detail, track.fix.stamp_ns,
+        ros_convert.seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active)
+    result, fix = track.result, track.result_fix
+    if result is None or fix is None or liftoff_ns is None:
+        return base
+    peak = result.peak
+    return dataclasses.replace(
+        base, answers_stamp_ns=fix.stamp_ns,
+        fix_time=ros_convert.seconds_since(fix.stamp_ns, liftoff_ns),
+        series_start=float(result.t[0]) if len(result.t) else math.nan,
+        peak=float(peak['probability']) if peak['probability'] is not None else math.nan,
+        peak_time=float(peak['t']) if peak['t'] is not None else math.nan,
+        mode=result.mode, trajectories=result.trajectories, converged=result.converged,
+        angles=result.collision_angle_deg, waited=track.waited, compute_ms=track.compute_ms)
+
+
+def _spin(executor: SingleThreadedExecutor, node: DroneRiskNode) -> None:
+    """Spin until shutdown; a failure outside the node's callbacks is logged and counted."""
+    while executor.context.ok():
+        try:
+            executor.spin()
+            return
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: B902 - e.g. a message rclpy could not take
+            node.report_failure('executor', exc)
 
 
 def main(args: Optional[List[str]] = None) -> int:
@@ -393,7 +646,7 @@ def main(args: Optional[List[str]] = None) -> int:
         node = DroneRiskNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        _spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ScenarioError, ParameterException, FileNotFoundError) as exc:

@@ -22,6 +22,7 @@ The functions that build scenario dicts are pure (no rclpy) and unit-tested; onl
 """
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 import math
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
@@ -33,6 +34,10 @@ from rcl_interfaces.msg import ParameterType
 
 from .alerting import check_thresholds
 from .core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS, read_scenario_dict
+from .core import load_scenario
+from .core import Scenario
+from .core import ScenarioError
+from .input_guard import check_work
 from .input_guard import GuardLimits
 from .ros_convert import seconds_to_ns
 
@@ -136,24 +141,27 @@ SCENARIO_SPECS: Tuple[Spec, ...] = (
 NODE_SPECS: Tuple[Spec, ...] = (
     Spec('scenario', STRING, 'scenario YAML file for every model setting (its sightings are '
          "not replayed); '': config/default_scenario.yaml", default='', read_only=True),
-    Spec('frame_id', STRING, 'the frame of sightings, flight plans and outputs', default='map',
+    Spec('frame_id', STRING, 'the frame of fixes, flight plans and outputs', default='map',
          constraints='not empty'),
-    Spec('default_flight_plan', BOOL, "use the scenario's flight plan, lifting off at "
-         'liftoff_time, until a flight_plan message arrives', default=True),
-    Spec('liftoff_time', DOUBLE, 'ROS time (s) of liftoff for the default flight plan',
-         0.0, 1e10, default=0.0),
+    Spec('liftoff_time', DOUBLE, "ROS time (s) at which the scenario's flight plan lifts off, "
+         'until a flight plan message arrives; negative: none (wait for one)', -1.0, 1e10,
+         default=-1.0),
+    Spec('track_timeout', DOUBLE, 'drop a track and its risk when no fix of it was accepted for '
+         'this long (s, node clock)', 0.1, 86400.0, default=30.0),
+    Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
+         'this many are live', 1, 1000, default=32),
     Spec('alert.on_threshold', DOUBLE, 'alert switches on when the peak probability reaches '
          'this', 0.0, 1.0, default=0.01),
     Spec('alert.off_threshold', DOUBLE, 'an active alert switches off when the peak falls '
          'below this', 0.0, 1.0, default=0.005, constraints='<= alert.on_threshold'),
-    Spec('input.max_future', DOUBLE, 'refuse sightings stamped more than this ahead of the '
-         'node clock (s)', 0.0, 1e6, default=1.0),
-    Spec('input.stale_after', DOUBLE, 'refuse sightings older than this on arrival; '
-         'diagnostics warn when the latest is older (s)', 1e-3, 1e9, default=5.0),
+    Spec('input.max_future', DOUBLE, 'refuse fixes stamped more than this ahead of the node '
+         'clock (s)', 0.0, 1e6, default=1.0),
+    Spec('input.stale_after', DOUBLE, 'refuse fixes older than this on arrival; diagnostics '
+         'warn about tracks whose latest fix is older (s)', 1e-3, 1e9, default=5.0),
     Spec('input.max_abs_coordinate', DOUBLE, 'refuse positions with a coordinate larger in '
          'magnitude (m)', 1.0, 1e9, default=1.0e5),
-    Spec('diagnostics_period', DOUBLE, 'period of /diagnostics between re-plans (s, node '
-         'clock)', 0.05, 3600.0, default=1.0, read_only=True),
+    Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
+         '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
 )
 
 ALL_SPECS: Tuple[Spec, ...] = SCENARIO_SPECS + NODE_SPECS
@@ -242,13 +250,16 @@ def _model_fallback(spec: Spec, packaged: Mapping[str, Any]) -> Any:
 
 
 def scenario_dict(base: Mapping[str, Any], values: Mapping[str, Any],
-                  waypoints: Optional[Sequence[Mapping[str, Any]]] = None) -> Dict[str, Any]:
+                  waypoints: Optional[Sequence[Mapping[str, Any]]] = None,
+                  phases: Optional[Tuple[Sequence[float], Sequence[Mapping[str, Any]]]] = None
+                  ) -> Dict[str, Any]:
     """
     Build the scenario dict the node evaluates: ``base`` with the parameters over it.
 
-    ``base`` is the merged scenario file (with its sightings removed); ``waypoints``, when a
-    flight plan arrived, replace the aircraft's phases. Nothing here is checked: pass the
-    result to ``core.load_scenario``, which names the key of any problem.
+    ``base`` is the merged scenario file (with its sightings removed); ``waypoints`` or
+    ``phases`` (start, phases), when a flight plan arrived, replace the aircraft's plan.
+    Nothing here is checked: pass the result to ``core.load_scenario``, which names the key
+    of any problem.
     """
     out = copy.deepcopy(dict(base))
     for spec in SCENARIO_SPECS:
@@ -264,11 +275,41 @@ def scenario_dict(base: Mapping[str, Any], values: Mapping[str, Any],
             _set(out, f'{vehicle}.uncertainty', block)
             continue
         _set(out, spec.name, _to_scenario(spec, values[spec.name]))
+    aircraft = out.setdefault('aircraft', {})
     if waypoints is not None:
-        aircraft = out.setdefault('aircraft', {})
         aircraft.pop('phases', None)
         aircraft['waypoints'] = [copy.deepcopy(dict(w)) for w in waypoints]
+    elif phases is not None:
+        aircraft.pop('waypoints', None)
+        aircraft['start'] = [float(x) for x in phases[0]]
+        aircraft['phases'] = [copy.deepcopy(dict(p)) for p in phases[1]]
     return out
+
+
+def evaluated_scenario(base: Mapping[str, Any], values: Mapping[str, Any],
+                       waypoints: Optional[Sequence[Mapping[str, Any]]] = None,
+                       phase_plan: Any = None) -> Scenario:
+    """
+    Build and check the scenario of the parameters and the flight plan in force.
+
+    The core checks it as it checks a scenario file (``core.load_scenario``) and checks the
+    work of a series from liftoff. A plan of phases (``ros_convert.PhasePlan``) is checked
+    as its scenario phases and then flown exactly as its points give it. Raises
+    ScenarioError with the reason.
+    """
+    phases = (phase_plan.start, phase_plan.phases) if phase_plan is not None else None
+    scenario = load_scenario(scenario_dict(base, values, waypoints, phases))
+    if phase_plan is not None:
+        plan = phase_plan.flight_plan
+        horizon = plan.end_time if _to_scenario(SPECS_BY_NAME['horizon'],
+                                                values['horizon']) is None else scenario.horizon
+        scenario = dataclasses.replace(
+            scenario, horizon=horizon,
+            aircraft=dataclasses.replace(scenario.aircraft, flight_plan=plan))
+    why = check_work(scenario, 0.0)
+    if why is not None:
+        raise ScenarioError(why)
+    return scenario
 
 
 def without_sightings(scenario: Mapping[str, Any]) -> Dict[str, Any]:
@@ -285,8 +326,9 @@ class NodeSettings:
     """The node parameters in a checked, typed form."""
 
     frame_id: str
-    default_flight_plan: bool
-    liftoff_ns: int
+    liftoff_ns: Optional[int]        # None: no liftoff time, wait for a flight plan message
+    track_timeout_ns: int
+    max_tracks: int
     on_threshold: float
     off_threshold: float
     limits: GuardLimits
@@ -302,16 +344,18 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
     reason = check_thresholds(on, off)
     if reason is not None:
         return None, reason
-    for name in ('liftoff_time', 'input.max_future', 'input.stale_after',
+    for name in ('liftoff_time', 'track_timeout', 'input.max_future', 'input.stale_after',
                  'input.max_abs_coordinate'):
         if not math.isfinite(float(values[name])):
             return None, f'{name}: must be finite (got {values[name]!r})'
+    liftoff = float(values['liftoff_time'])
     limits = GuardLimits(frame_id=frame_id, max_future=float(values['input.max_future']),
                          stale_after=float(values['input.stale_after']),
                          max_abs_coordinate=float(values['input.max_abs_coordinate']))
     return NodeSettings(frame_id=frame_id,
-                        default_flight_plan=bool(values['default_flight_plan']),
-                        liftoff_ns=seconds_to_ns(float(values['liftoff_time'])),
+                        liftoff_ns=seconds_to_ns(liftoff) if liftoff >= 0.0 else None,
+                        track_timeout_ns=seconds_to_ns(float(values['track_timeout'])),
+                        max_tracks=int(values['max_tracks']),
                         on_threshold=on, off_threshold=off, limits=limits,
                         diagnostics_period=float(values['diagnostics_period'])), None
 

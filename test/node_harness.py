@@ -18,10 +18,12 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 from diagnostic_msgs.msg import DiagnosticArray
 from drone_risk_ros import ros_convert
 from drone_risk_ros.demo import stop_process
+from drone_risk_ros.input_guard import stamp_from_text
 from drone_risk_ros.ros_convert import LATCHED_QOS
 from drone_risk_ros.ros_convert import RESULT_QOS
 from geometry_msgs.msg import PointStamped
 from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import rclpy
@@ -34,6 +36,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 import yaml
 
@@ -87,8 +91,20 @@ class NodeProcess:
 
     def output(self) -> str:
         """Return what the node logged so far."""
-        self._log_file.flush()
+        if not self._log_file.closed:
+            self._log_file.flush()
         return self.log.read_text()
+
+    def rss_mb(self) -> float:
+        """Resident memory of the node process (MB), from /proc."""
+        for line in Path(f'/proc/{self.proc.pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+        raise AssertionError('no VmRSS for the node process')
+
+    def alive(self) -> bool:
+        """Return whether the node process is still running."""
+        return self.proc.poll() is None
 
     def stop(self) -> int:
         """SIGINT, then SIGKILL if it does not end within 15 s; return the exit status."""
@@ -115,6 +131,35 @@ class Received:
     msg: Any
 
 
+@dataclasses.dataclass
+class Cycle:
+    """
+    What one computation of the node published (paired by order across the topics).
+
+    ``series`` the combined (t, P); ``liftoff_ns``, ``ids``, ``t``, ``each`` the per-track
+    series of track_risk; ``combined`` the combination's key-values and ``tracks`` id ->
+    (level, message, key-values) of track_status.
+    """
+
+    series: Tuple[np.ndarray, np.ndarray]
+    liftoff_ns: int
+    ids: List[str]
+    t: np.ndarray
+    each: np.ndarray
+    combined: Dict[str, str]
+    tracks: Dict[str, Tuple[int, str, Dict[str, str]]]
+
+    def track(self, track_id: str) -> np.ndarray:
+        """Return one track's series on the cycle's samples."""
+        return self.each[self.ids.index(track_id)]
+
+    def answers(self, track_id: str) -> Optional[int]:
+        """Return the stamp of the fix that the track's series answers, or None."""
+        values = self.tracks.get(track_id, (0, '', {}))[2]
+        text = values.get('answers_stamp', '')
+        return stamp_from_text(text) if text else None
+
+
 class Probe:
     """
     The test's side of the graph: publishers of the node's inputs, recorders of its outputs.
@@ -136,6 +181,9 @@ class Probe:
         self.alerts: List[Received] = []
         self.diagnostics: List[Received] = []
         self.markers: List[Received] = []
+        self.risks: List[Received] = []
+        self.statuses: List[Received] = []
+        self._cycles: Dict[int, Cycle] = {}
         n = self.node
         self.series_sub = n.create_subscription(
             Float64MultiArray, 'collision_probability', self._keep(self.series), RESULT_QOS)
@@ -143,7 +191,13 @@ class Probe:
         n.create_subscription(Bool, 'alert', self._keep(self.alerts), LATCHED_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, RESULT_QOS)
         n.create_subscription(MarkerArray, 'markers', self._keep(self.markers), RESULT_QOS)
+        n.create_subscription(JointTrajectory, 'track_risk', self._keep(self.risks), RESULT_QOS)
+        n.create_subscription(DiagnosticArray, 'track_status', self._keep(self.statuses),
+                              RESULT_QOS)
         self.point_pub = n.create_publisher(PointStamped, 'sightings', 10)
+        self.track_pub = n.create_publisher(Odometry, 'tracks', 10)
+        self.phases_pub = n.create_publisher(MultiDOFJointTrajectory, 'flight_plan_phases',
+                                             LATCHED_QOS)
         self.pose_pub = n.create_publisher(PoseWithCovarianceStamped,
                                            'sightings_with_covariance', 10)
         self.plan_pub = n.create_publisher(PathMsg, 'flight_plan', LATCHED_QOS)
@@ -192,6 +246,8 @@ class Probe:
         wait_for(lambda: (self.point_pub.get_subscription_count() > 0
                           and self.pose_pub.get_subscription_count() > 0
                           and self.plan_pub.get_subscription_count() > 0
+                          and self.track_pub.get_subscription_count() > 0
+                          and self.phases_pub.get_subscription_count() > 0
                           and self.series_sub.get_publisher_count() > 0
                           and self.params.services_are_ready()),
                  what=f'{self.node_name} to be discovered')
@@ -216,9 +272,19 @@ class Probe:
         self.pose_pub.publish(ros_convert.pose_with_covariance_msg(frame_id, stamp_ns, position,
                                                                    covariance))
 
+    def track(self, track_id: str, stamp_ns: int, position: Sequence[float],
+              covariance: Optional[np.ndarray] = None, frame_id: str = 'map') -> None:
+        """Publish a track fix (nav_msgs/Odometry)."""
+        self.track_pub.publish(ros_convert.odometry_msg(frame_id, stamp_ns, track_id, position,
+                                                        covariance))
+
     def plan(self, msg: PathMsg) -> None:
         """Publish a flight plan."""
         self.plan_pub.publish(msg)
+
+    def phases(self, msg: MultiDOFJointTrajectory) -> None:
+        """Publish a flight plan of phases."""
+        self.phases_pub.publish(msg)
 
     # --- outputs ----------------------------------------------------------------------------
 
@@ -231,10 +297,54 @@ class Probe:
         wait_for(lambda: len(self.series) >= count, what=f'{what} (#{count})')
         return ros_convert.series_from_msg(self.series[count - 1].msg)
 
+    def cycle(self, k: int) -> Cycle:
+        """
+        Return the k-th computation's outputs, once all three topics have it.
+
+        The node publishes collision_probability, track_risk and track_status in this order
+        after every computation; the k-th of each belong together (checked: same samples
+        and tracks).
+        """
+        if k in self._cycles:
+            return self._cycles[k]
+        wait_for(lambda: min(len(self.series), len(self.risks), len(self.statuses)) > k,
+                 what=f'the outputs of computation #{k + 1}')
+        series = ros_convert.series_from_msg(self.series[k].msg)
+        liftoff_ns, ids, t, each = ros_convert.track_risk_from_msg(self.risks[k].msg)
+        statuses = ros_convert.statuses_by_id(self.statuses[k].msg)
+        combined = statuses.pop('')[2]
+        assert combined['tracks'] == '[' + ', '.join(ids) + ']', (combined, ids)
+        assert series[0].size == t.size
+        np.testing.assert_allclose(series[0], t, rtol=0, atol=1e-9)
+        self._cycles[k] = Cycle(series, liftoff_ns, ids, t, each, combined, statuses)
+        return self._cycles[k]
+
+    def wait_answer(self, track_id: str, stamp_ns: int, start: int = 0,
+                    what: str = '') -> Cycle:
+        """Wait for the first computation from ``start`` on that answers this fix."""
+        def find() -> Optional[Cycle]:
+            for k in range(start, min(len(self.series), len(self.risks), len(self.statuses))):
+                cycle = self.cycle(k)
+                if cycle.answers(track_id) == stamp_ns:
+                    return cycle
+            return None
+        return wait_for(find, what=what or f'the answer to {track_id} at {stamp_ns}')
+
     def latest_diagnostics(self) -> Dict[str, str]:
         """Key-values of the latest diagnostics ({} if none yet)."""
         return ros_convert.diagnostic_values(self.diagnostics[-1].msg) if self.diagnostics \
             else {}
+
+    def wait_node_time(self, ns: int) -> None:
+        """Wait until the node's diagnostics are stamped ``ns`` or later (its clock)."""
+        wait_for(lambda: self.diagnostics and ros_convert.stamp_to_ns(
+            self.diagnostics[-1].msg.header.stamp) >= ns, what='the node clock')
+
+    def fresh_diagnostics(self) -> Dict[str, str]:
+        """Wait for diagnostics made after this call (the second new message); return them."""
+        count = len(self.diagnostics)
+        wait_for(lambda: len(self.diagnostics) >= count + 2, what='fresh diagnostics')
+        return self.latest_diagnostics()
 
     def wait_diagnostic(self, key: str, predicate: Callable[[str], bool], what: str = ''
                         ) -> Dict[str, str]:

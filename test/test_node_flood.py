@@ -1,21 +1,22 @@
 """
 A flood of sightings (1 kHz for 2 s) builds no backlog: the node answers the latest one.
 
-The node coalesces: it computes for the newest accepted sighting only, so it publishes far
-fewer series than it receives sightings, each for a newer sighting than the one before, and
-the last series answers the last sighting shortly after the flood stops. On the wall clock
-(use_sim_time false), liftoff a few seconds before the test.
+The node coalesces: it computes for the newest accepted fix of a track only, so it publishes
+far fewer series than it receives sightings, each answering a newer sighting than the one
+before (track_status says which), and the last series answers the last sighting shortly
+after the flood stops. On the wall clock (use_sim_time false), liftoff a few seconds before
+the test.
 """
 
 import time
 
+from drone_risk_ros.track_table import ANONYMOUS_TRACK
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import predicted
 from node_harness import Probe
 from node_harness import scenario_for
-from node_harness import wait_for
 import numpy as np
 import pytest
 
@@ -56,31 +57,28 @@ def test_flood_is_coalesced(node_and_probe):
         stamp = probe.node.get_clock().now().nanoseconds
         probe.point(stamp, flood_position(i))
         stamps.append(stamp)
-    t_last = (stamps[-1] - liftoff_ns) / NS
 
     # Soon after the flood, a series answers its last sighting (bounded wait, no timing).
-    def answered():
-        arrays = probe.series_arrays()
-        return arrays if arrays and arrays[-1][0][0] == t_last else None
-    arrays = wait_for(answered, what='the series of the last sighting')
+    last = probe.wait_answer(ANONYMOUS_TRACK, stamps[-1], what='the answer to the last one')
+    t_last = (stamps[-1] - liftoff_ns) / NS
     want = predicted(scenario_for([(t_last, flood_position(count - 1), None)]))
-    assert_series_equal(arrays[-1], want)
+    assert_series_equal(last.series, want)
 
     # Coalesced, not queued: few series, each for a newer sighting than the previous.
-    starts = np.array([t[0] for t, _ in arrays])
-    assert len(arrays) <= count / 4, f'{len(arrays)} series for {count} sightings'
-    assert np.all(np.diff(starts) > 0)
-    sent = {round((s - liftoff_ns) / NS, 9) for s in stamps}
-    assert all(round(float(s), 9) in sent for s in starts)
+    cycles = [probe.cycle(k) for k in range(len(probe.series))]
+    answered = [c.answers(ANONYMOUS_TRACK) for c in cycles]
+    assert len(cycles) <= count / 4, f'{len(cycles)} series for {count} sightings'
+    assert np.all(np.diff(answered) > 0)
+    assert set(answered) <= set(stamps)
 
     # Every sighting that arrived was checked and accepted, none refused.
-    values = probe.wait_diagnostic('computed', lambda v: int(v) == len(arrays))
+    values = probe.wait_diagnostic('computed', lambda v: int(v) == len(cycles))
     assert values['refused'] == '0'
-    assert count / 2 <= int(values['accepted']) <= count
+    assert count / 2 <= int(values['accepted']) == int(values['received']) <= count
 
     # And the node still answers a sighting after the flood.
     stamp = probe.node.get_clock().now().nanoseconds
     probe.point(stamp, (1700.0, 1400.0, 400.0))
-    got = probe.wait_series(len(arrays) + 1, 'the answer after the flood')
-    assert_series_equal(got, predicted(scenario_for([((stamp - liftoff_ns) / NS,
-                                                      (1700.0, 1400.0, 400.0), None)])))
+    got = probe.wait_answer(ANONYMOUS_TRACK, stamp, len(cycles), 'the answer after the flood')
+    assert_series_equal(got.series, predicted(scenario_for([((stamp - liftoff_ns) / NS,
+                                                             (1700.0, 1400.0, 400.0), None)])))

@@ -1,11 +1,11 @@
 """
-Bad input is refused and counted, and the node still answers the next valid sighting.
+Bad input is refused and counted, and the node still answers the next valid fix.
 
 The node runs on simulated time (the probe publishes /clock from 1000 s, far from the wall
-clock, so any wall-clock dependence would show); the default flight plan lifts off at
-LIFTOFF_S. Each case sends one bad input, waits for its diagnostics count to increase, then
-sends a valid sighting and checks the series against the core's prediction — and that the
-bad input produced no series.
+clock, so any wall-clock dependence would show); the scenario's flight plan lifts off at
+LIFTOFF_S (``liftoff_time``). Each case sends one bad input, waits for its diagnostics count
+to increase and checks that nothing was accepted, then sends a valid fix and checks the
+answer against the core's prediction.
 """
 
 import math
@@ -13,6 +13,9 @@ from typing import Optional, Sequence
 
 from drone_risk_ros import ros_convert
 from drone_risk_ros.core import load_scenario
+from drone_risk_ros.input_guard import PLAN_REASONS
+from drone_risk_ros.input_guard import SIGHTING_REASONS
+from drone_risk_ros.track_table import ANONYMOUS_TRACK
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
@@ -42,27 +45,29 @@ class Session:
         self.last_stamp = 0
 
     def valid(self, stamp: Optional[int] = None) -> None:
-        """Send a valid sighting; check that exactly one new series answers it correctly."""
+        """Send a valid sighting; check that the node's answer is the core's."""
         before = len(self.probe.series)
         self.k += 1
         position = (1800.0 - 10.0 * self.k, 1500.0 + 7.0 * self.k, 500.0 - 3.0 * self.k)
         stamp = self.probe.sim_now_ns() - NS // 20 if stamp is None else stamp
         self.probe.point(stamp, position)
-        got = self.probe.wait_series(before + 1, f'the answer to valid sighting {self.k}')
+        cycle = self.probe.wait_answer(ANONYMOUS_TRACK, stamp, before,
+                                       f'the answer to valid sighting {self.k}')
         self.last_stamp = stamp
         t = (stamp - self.liftoff_ns) / NS
-        assert_series_equal(got, predicted(scenario_for([(t, position, None)],
-                                                        self.waypoints)))
-        assert len(self.probe.series) == before + 1
+        assert cycle.liftoff_ns == self.liftoff_ns
+        assert_series_equal(cycle.series, predicted(scenario_for([(t, position, None)],
+                                                                 self.waypoints)))
 
-    def refused(self, reason: str, send) -> None:
+    def refused(self, reason: str, send, plan: bool = False) -> None:
         """``send()`` a bad input; check it is counted under ``reason``, then a valid one."""
-        count = self.probe.refused(reason)
-        series = len(self.probe.series)
+        accepted = 'plans_accepted' if plan else 'accepted'
+        values = self.probe.fresh_diagnostics()
+        count, before = int(values[f'refused.{reason}']), values[accepted]
         send()
-        self.probe.wait_diagnostic(f'refused.{reason}', lambda v: int(v) == count + 1,
-                                   f'refused.{reason} to reach {count + 1}')
-        assert len(self.probe.series) == series, f'a {reason} input produced a series'
+        values = self.probe.wait_diagnostic(f'refused.{reason}', lambda v: int(v) == count + 1,
+                                            f'refused.{reason} to reach {count + 1}')
+        assert values[accepted] == before, f'a {reason} input was accepted'
         self.valid()
 
 
@@ -74,11 +79,14 @@ def session(tmp_path_factory):
                        tmp_path_factory.mktemp('inputs') / 'node.log')
     try:
         probe.wait_for_node()
-        # Before the first /clock the node clock reads 0: refuse rather than guess.
-        probe.point(SIM_START_NS, (1800.0, 1500.0, 500.0))
-        wait_for(lambda: 'no_clock' in node.output(), what='the no_clock warning')
+        # Before the first /clock the node clock reads 0: refuse rather than guess. (Sent
+        # until it arrives: the node may not have matched the publisher yet.)
+        def refused_no_clock() -> bool:
+            probe.point(SIM_START_NS, (1800.0, 1500.0, 500.0))
+            return 'no_clock' in node.output()
+        wait_for(refused_no_clock, what='the no_clock warning')
         probe.start_clock(SIM_START_NS)
-        probe.wait_diagnostic('refused.no_clock', lambda v: v == '1')
+        probe.wait_diagnostic('refused.no_clock', lambda v: int(v) >= 1)
         yield Session(probe, node)
     finally:
         probe.close()
@@ -94,7 +102,7 @@ def _point(session: Session, position: Sequence[float], frame: str = 'map',
 def test_first_valid_sighting(session):
     session.valid()
     values = session.probe.latest_diagnostics()
-    assert values['flight_plan'] == 'default'
+    assert values['flight_plan'] == 'liftoff_time parameter'
     assert float(values['liftoff_time']) == LIFTOFF_S
 
 
@@ -132,8 +140,10 @@ def test_stale(session):
                                                  (1800.0, 1500.0, 500.0)))
 
 
-def test_bad_covariance(session):
-    bad = np.diag([25.0, -25.0, 9.0])
+@pytest.mark.parametrize('bad', [np.diag([25.0, -25.0, 9.0]), np.diag([1e300, 25.0, 9.0])],
+                         ids=['negative', 'absurd'])
+def test_bad_covariance(session, bad):
+    # 1e300: refused as a scenario file's covariance is (the same rule).
     session.refused('bad_covariance', lambda: session.probe.pose(
         session.probe.sim_now_ns(), (1800.0, 1500.0, 500.0), bad))
 
@@ -144,7 +154,7 @@ def test_covariance_sighting_is_answered(session):
     cov = np.diag([100.0, 64.0, 16.0])
     stamp = probe.sim_now_ns()
     probe.pose(stamp, (1700.0, 1600.0, 450.0), cov)
-    got = probe.wait_series(before + 1)
+    got = probe.wait_answer(ANONYMOUS_TRACK, stamp, before).series
     session.last_stamp = stamp
     t = (stamp - LIFTOFF_NS) / NS
     assert_series_equal(got, predicted(scenario_for([(t, (1700.0, 1600.0, 450.0), cov)])))
@@ -165,31 +175,35 @@ def _waypoint_plan():
 
 
 def test_empty_flight_plan(session):
-    session.refused('plan_empty', lambda: session.probe.plan(_path([], np.empty((0, 3)))))
+    session.refused('plan_empty', lambda: session.probe.plan(_path([], np.empty((0, 3)))),
+                    plan=True)
 
 
 def test_single_pose_flight_plan(session):
     stamps, positions, _ = _waypoint_plan()
-    session.refused('plan_empty', lambda: session.probe.plan(_path(stamps[:1], positions[:1])))
+    session.refused('plan_empty', lambda: session.probe.plan(_path(stamps[:1], positions[:1])),
+                    plan=True)
 
 
 def test_non_monotonic_flight_plan(session):
     stamps, positions, _ = _waypoint_plan()
     stamps[5], stamps[6] = stamps[6], stamps[5]
-    session.refused('plan_non_monotonic', lambda: session.probe.plan(_path(stamps, positions)))
+    session.refused('plan_non_monotonic', lambda: session.probe.plan(_path(stamps, positions)),
+                    plan=True)
 
 
 def test_flight_plan_wrong_frame(session):
     stamps, positions, _ = _waypoint_plan()
     session.refused('plan_wrong_frame',
-                    lambda: session.probe.plan(_path(stamps, positions, 'odom')))
+                    lambda: session.probe.plan(_path(stamps, positions, 'odom')), plan=True)
 
 
 def test_flight_plan_nan(session):
     stamps, positions, _ = _waypoint_plan()
     positions = positions.copy()
     positions[3, 2] = math.nan
-    session.refused('plan_non_finite', lambda: session.probe.plan(_path(stamps, positions)))
+    session.refused('plan_non_finite', lambda: session.probe.plan(_path(stamps, positions)),
+                    plan=True)
 
 
 def test_valid_flight_plan_replans_latest_sighting(session):
@@ -197,12 +211,14 @@ def test_valid_flight_plan_replans_latest_sighting(session):
     before = len(probe.series)
     stamps, positions, waypoints = _waypoint_plan()
     probe.plan(_path(stamps, positions))
-    got = probe.wait_series(before + 1, 're-plan on the new flight plan')
+    cycle = probe.wait_answer(ANONYMOUS_TRACK, session.last_stamp, before,
+                              're-plan on the new flight plan')
     # The latest sighting again, timed against the new liftoff (3 s later).
     session.liftoff_ns, session.waypoints = stamps[0], waypoints
+    assert cycle.liftoff_ns == session.liftoff_ns
     t = (session.last_stamp - session.liftoff_ns) / NS
     want = predicted(scenario_for([(t, probe_position(session), None)], waypoints))
-    assert_series_equal(got, want)
+    assert_series_equal(cycle.series, want)
     probe.wait_diagnostic('flight_plan', lambda v: v == 'flight_plan topic')
     session.valid()
 
@@ -217,13 +233,13 @@ def test_beyond_horizon(session):
     probe = session.probe
     horizon_ns = session.liftoff_ns + int(session.waypoints[-1]['t']) * NS
     probe.start_clock(horizon_ns + NS // 10)
-    probe.wait_diagnostic('staleness', lambda v: float(v) > 5.0, 'the clock jump')
+    probe.wait_node_time(horizon_ns + NS // 10)
     count = probe.refused('beyond_horizon')
     probe.point(horizon_ns + NS // 20, (1800.0, 1500.0, 500.0))
     probe.wait_diagnostic('refused.beyond_horizon', lambda v: int(v) == count + 1)
     # Just before the horizon: a valid sighting with a one-sample series.
     session.valid(horizon_ns - NS // 20)
-    assert probe.series_arrays()[-1][0].size == 1
+    assert probe.cycle(len(probe.series) - 1).t.size == 1
 
 
 def test_warnings_are_logged(session):
@@ -232,39 +248,9 @@ def test_warnings_are_logged(session):
                    'stale', 'bad_covariance', 'plan_empty', 'plan_non_monotonic'):
         assert f'({reason})' in log, reason
     values = session.probe.latest_diagnostics()
-    assert int(values['refused']) == sum(int(v) for k, v in values.items()
-                                         if k.startswith('refused.'))
-
-
-def test_sighting_before_any_plan_without_default_plan(session, tmp_path):
-    """
-    default_flight_plan false: refuse sightings until a Path arrives, then answer them.
-
-    A second node, in namespace /noplan and on the wall clock (use_sim_time false).
-    """
-    probe = Probe(DOMAIN, namespace='/noplan')
-    node = NodeProcess(DOMAIN, {'default_flight_plan': False, 'diagnostics_period': 0.2},
-                       tmp_path / 'noplan.log', extra=['-r', '__ns:=/noplan'])
-    try:
-        probe.wait_for_node()
-        now = probe.node.get_clock().now().nanoseconds
-        probe.point(now, (1800.0, 1500.0, 500.0))
-        values = probe.wait_diagnostic('refused.no_flight_plan', lambda v: v == '1')
-        assert values['flight_plan'] == 'none'
-        assert probe.series == []
-        # A flight plan that lifted off 10 s ago: the next sighting is answered.
-        plan = load_scenario({}).aircraft.flight_plan
-        t = np.arange(0.0, 70.0, 1.0)
-        liftoff = now - 10 * NS
-        probe.plan(_path([liftoff + int(x) * NS for x in t], plan.position(t)))
-        probe.wait_diagnostic('flight_plan', lambda v: v == 'flight_plan topic')
-        stamp = probe.node.get_clock().now().nanoseconds
-        probe.point(stamp, (1800.0, 1500.0, 500.0))
-        got = probe.wait_series(1)
-        waypoints = [{'t': float(x), 'position': p.tolist()} for x, p in zip(t, plan.position(t))]
-        want = predicted(scenario_for([((stamp - liftoff) / NS, (1800.0, 1500.0, 500.0), None)],
-                                      waypoints))
-        assert_series_equal(got, want)
-    finally:
-        probe.close()
-        assert node.stop() == 0, node.output()
+    fixes = sum(int(values[f'refused.{r}']) for r in SIGHTING_REASONS)
+    plans = sum(int(values[f'refused.{r}']) for r in PLAN_REASONS)
+    assert (int(values['refused']), int(values['plans_refused'])) == (fixes, plans)
+    # The counts add up: every fix received was accepted or refused, once.
+    assert int(values['received']) == int(values['accepted']) + fixes
+    assert int(values['plans_received']) == int(values['plans_accepted']) + plans

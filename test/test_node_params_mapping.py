@@ -204,11 +204,14 @@ def test_bad_values_are_named_by_the_core(merged, name, value, fragment):
 def test_node_settings(merged):
     values = node_params.parameter_defaults(merged)
     settings, reason = node_params.node_settings(values)
-    assert reason is None and settings.frame_id == 'map' and settings.default_flight_plan
-    assert settings.limits.max_abs_coordinate == 1e5 and settings.liftoff_ns == 0
+    assert reason is None and settings.frame_id == 'map'
+    assert settings.limits.max_abs_coordinate == 1e5 and settings.liftoff_ns is None
+    assert (settings.max_tracks, settings.track_timeout_ns) == (32, 30 * 10 ** 9)
     values.update({'liftoff_time': 1767225600.0, 'frame_id': 'airport'})
     settings, _ = node_params.node_settings(values)
     assert settings.liftoff_ns == 1767225600 * 10 ** 9 and settings.limits.frame_id == 'airport'
+    values.update({'liftoff_time': 0.0})      # 0 is a time (a simulation's start)
+    assert node_params.node_settings(values)[0].liftoff_ns == 0
     for change, fragment in [({'frame_id': ''}, 'frame_id'),
                              ({'alert.off_threshold': 0.5}, 'alert.off_threshold')]:
         bad = dict(values, **change)

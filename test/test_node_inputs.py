@@ -81,6 +81,7 @@ def session(tmp_path_factory):
         probe.wait_for_node()
         # Before the first /clock the node clock reads 0: refuse rather than guess. (Sent
         # until it arrives: the node may not have matched the publisher yet.)
+
         def refused_no_clock() -> bool:
             probe.point(SIM_START_NS, (1800.0, 1500.0, 500.0))
             return 'no_clock' in node.output()

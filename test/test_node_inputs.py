@@ -207,6 +207,50 @@ def test_flight_plan_nan(session):
                     plan=True)
 
 
+def _phases(liftoff_ns: int = LIFTOFF_NS + NS):
+    """Return the default take-off as a plan of phases, lifting off at ``liftoff_ns``."""
+    return ros_convert.phases_msg('map', liftoff_ns, load_scenario({}).aircraft.flight_plan)
+
+
+def test_phases_discontinuous(session):
+    msg = _phases()
+    msg.points[2].transforms[0].translation.z += 1.0       # a 1 m jump at a phase start
+    session.refused('plan_discontinuous', lambda: session.probe.phases(msg), plan=True)
+
+
+def test_phases_acceleration_off_track(session):
+    msg = _phases()
+    msg.points[0].accelerations[0].linear.z += 0.5          # not along the velocity
+    session.refused('plan_inconsistent', lambda: session.probe.phases(msg), plan=True)
+
+
+def test_phases_not_from_liftoff(session):
+    msg = _phases()
+    for point in msg.points:
+        point.time_from_start.sec += 1
+    session.refused('plan_inconsistent', lambda: session.probe.phases(msg), plan=True)
+
+
+def test_phases_in_another_frame(session):
+    msg = _phases()
+    msg.header.frame_id = 'odom'
+    session.refused('plan_wrong_frame', lambda: session.probe.phases(msg), plan=True)
+
+
+def test_valid_phases_replan_latest_sighting(session):
+    probe = session.probe
+    before = len(probe.series)
+    probe.phases(_phases(LIFTOFF_NS + NS))
+    cycle = probe.wait_answer(ANONYMOUS_TRACK, session.last_stamp, before, 'the re-plan')
+    session.liftoff_ns, session.waypoints = LIFTOFF_NS + NS, None
+    assert cycle.liftoff_ns == session.liftoff_ns
+    t = (session.last_stamp - session.liftoff_ns) / NS
+    want = predicted(scenario_for([(t, probe_position(session), None)]))
+    assert_series_equal(cycle.series, want)
+    probe.wait_diagnostic('flight_plan', lambda v: v == 'flight_plan_phases topic')
+    session.valid()
+
+
 def test_valid_flight_plan_replans_latest_sighting(session):
     probe = session.probe
     before = len(probe.series)

@@ -150,9 +150,9 @@ NODE_SPECS: Tuple[Spec, ...] = (
          'this long (s, node clock)', 0.1, 86400.0, default=30.0),
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
          'this many are live', 1, 1000, default=32),
-    Spec('alert.on_threshold', DOUBLE, 'alert switches on when the peak probability reaches '
-         'this', 0.0, 1.0, default=0.01),
-    Spec('alert.off_threshold', DOUBLE, 'an active alert switches off when the peak falls '
+    Spec('alert.on_threshold', DOUBLE, 'an alert (of the combined risk, and of each track) '
+         'switches on when its peak probability reaches this', 0.0, 1.0, default=0.01),
+    Spec('alert.off_threshold', DOUBLE, 'an active alert switches off when its peak falls '
          'below this', 0.0, 1.0, default=0.005, constraints='<= alert.on_threshold'),
     Spec('input.max_future', DOUBLE, 'refuse fixes stamped more than this ahead of the node '
          'clock (s)', 0.0, 1e6, default=1.0),

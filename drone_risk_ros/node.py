@@ -387,7 +387,7 @@ class DroneRiskNode(Node):
             settings, reason = node_params.node_settings(values)
             if settings is None:
                 return SetParametersResult(successful=False, reason=reason)
-            plan = self._plan if settings.frame_id == self._settings.frame_id else None
+            plan = self._kept_plan(mine, settings)
             model = self._build_model(values, settings, plan)
         except ScenarioError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
@@ -396,6 +396,15 @@ class DroneRiskNode(Node):
             return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
         self._candidate = (values, settings, model, plan)
         return SetParametersResult(successful=True)
+
+    def _kept_plan(self, changes: Dict[str, Any], settings: node_params.NodeSettings
+                   ) -> Optional[_Plan]:
+        """Return the plan message that stays in force after a parameter change, if any."""
+        if settings.frame_id != self._settings.frame_id:
+            return None      # its coordinates mean nothing in the new frame
+        if 'liftoff_time' in changes and settings.liftoff_ns is not None:
+            return None      # set liftoff_time: fly the scenario's plan from then on
+        return self._plan
 
     def _apply_parameters(self, params: Sequence[Parameter]) -> None:
         """Take a validated change into use and assess every track again."""

@@ -143,9 +143,9 @@ NODE_SPECS: Tuple[Spec, ...] = (
          "not replayed); '': config/default_scenario.yaml", default='', read_only=True),
     Spec('frame_id', STRING, 'the frame of fixes, flight plans and outputs', default='map',
          constraints='not empty'),
-    Spec('liftoff_time', DOUBLE, "ROS time (s) at which the scenario's flight plan lifts off, "
-         'until a flight plan message arrives; negative: none (wait for one)', -1.0, 1e10,
-         default=-1.0),
+    Spec('liftoff_time', DOUBLE, "ROS time (s) at which the scenario's flight plan lifts off; "
+         'the latest of it and a flight plan message is in force; negative: none', -1.0,
+         1e10, default=-1.0),
     Spec('track_timeout', DOUBLE, 'drop a track and its risk when no fix of it was accepted for '
          'this long (s, node clock)', 0.1, 86400.0, default=30.0),
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '

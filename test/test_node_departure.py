@@ -22,6 +22,7 @@ from node_harness import scenario_for
 from node_harness import wait_for
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 
 DOMAIN = domain_id(6)
 NS = 1_000_000_000
@@ -134,3 +135,27 @@ def test_a_plan_that_ends_before_a_fix_shows_in_its_track(live):
     assert cycle.liftoff_ns == liftoff
     values = probe.fresh_diagnostics()
     assert values['accepted'] == before['accepted'] and counts_add_up(values)
+
+
+def test_the_latest_departure_is_in_force(live):
+    """Setting liftoff_time replaces a plan message, a plan message replaces it."""
+    probe, _ = live
+    stamp = probe.cycle(len(probe.series) - 1).answers(ANONYMOUS_TRACK)
+    plan = load_scenario({}).aircraft.flight_plan
+
+    def departure(change, liftoff, source):
+        start = len(probe.series)
+        change()
+        cycle = probe.wait_answer(ANONYMOUS_TRACK, stamp, start, source)
+        assert cycle.liftoff_ns == liftoff
+        probe.wait_diagnostic('flight_plan', lambda v: v == source)
+    liftoff = now_ns(probe) // NS * NS - 4 * NS
+    departure(lambda: probe.set_parameters([Parameter('liftoff_time', value=liftoff / NS)]),
+              liftoff, 'liftoff_time parameter')
+    departure(lambda: probe.phases(ros_convert.phases_msg('map', liftoff - NS, plan)),
+              liftoff - NS, 'flight_plan_phases topic')
+    # Other changes, and liftoff_time set to none, keep the plan message in force.
+    departure(lambda: probe.set_parameters([Parameter('collision_zone.radius', value=400.0)]),
+              liftoff - NS, 'flight_plan_phases topic')
+    departure(lambda: probe.set_parameters([Parameter('liftoff_time', value=-1.0)]),
+              liftoff - NS, 'flight_plan_phases topic')

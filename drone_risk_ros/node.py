@@ -165,6 +165,7 @@ class DroneRiskNode(Node):
         self._stopping = False
         self._candidate: Optional[Tuple[Any, ...]] = None
         self._throttle = _Throttle(WARN_THROTTLE_S)
+        self._risk_messages = ros_convert.TrackRiskMessages()   # worker thread only
         self._loggers = {k: self.get_logger().get_child(k)
                          for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
         self._create_interfaces(settings)
@@ -544,7 +545,7 @@ class DroneRiskNode(Node):
         else:
             t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
         self._series_pub.publish(ros_convert.series_msg(t, probability))
-        self._risk_pub.publish(ros_convert.track_risk_msg(
+        self._risk_pub.publish(self._risk_messages.build(
             self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
         newest = max((tr.result_fix.stamp_ns for tr in assessed), default=None)
         name = self.get_name()

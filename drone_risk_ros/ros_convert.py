@@ -337,22 +337,46 @@ def track_risk_msg(frame_id: str, liftoff_ns: int, track_ids: Sequence[str], t: 
     ``header.stamp`` is liftoff, ``joint_names`` the track ids, and point i holds
     ``time_from_start`` = t[i] (s since liftoff) and ``positions`` = every track's P(t[i]).
     """
-    t = np.asarray(t, dtype=float).reshape(-1)
-    each = np.asarray(each, dtype=np.float64)
-    if each.size != len(track_ids) * t.size:
-        raise ValueError(f'{len(track_ids)} track ids and {t.size} times but {each.size} '
-                         'probabilities')
-    cols = np.ascontiguousarray(each.reshape(len(track_ids), t.size).T)
-    msg = JointTrajectory()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = ns_to_stamp(liftoff_ns)
-    msg.joint_names = [str(i) for i in track_ids]
-    sec, nanosec = np.divmod(np.round(t * NS_PER_S).astype(np.int64), NS_PER_S)
-    msg.points = [JointTrajectoryPoint(positions=array.array('d', cols[i].tobytes()),
-                                       time_from_start=DurationMsg(sec=int(sec[i]),
-                                                                   nanosec=int(nanosec[i])))
-                  for i in range(t.size)]
-    return msg
+    return TrackRiskMessages().build(frame_id, liftoff_ns, track_ids, t, each)
+
+
+class TrackRiskMessages:
+    """
+    Build track_risk messages (:func:`track_risk_msg`) reusing their point objects.
+
+    Creating a point costs microseconds, hundreds of them per message; refilling one a
+    fraction of that. A message is serialized when it is published, so the points of one
+    message are refilled for the next: a message built here is valid until the next build.
+    """
+
+    def __init__(self) -> None:
+        """Start with no points."""
+        self._points: List[JointTrajectoryPoint] = []
+
+    def build(self, frame_id: str, liftoff_ns: int, track_ids: Sequence[str], t: np.ndarray,
+              each: np.ndarray) -> JointTrajectory:
+        """Return the message of :func:`track_risk_msg`."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        each = np.asarray(each, dtype=np.float64)
+        k = len(track_ids)
+        if each.size != k * t.size:
+            raise ValueError(f'{k} track ids and {t.size} times but {each.size} '
+                             'probabilities')
+        while len(self._points) < t.size:
+            self._points.append(JointTrajectoryPoint())
+        rows = np.ascontiguousarray(each.reshape(k, t.size).T).tobytes()
+        width = 8 * k
+        sec, nanosec = np.divmod(np.round(t * NS_PER_S).astype(np.int64), NS_PER_S)
+        for i, (s_i, n_i) in enumerate(zip(sec.tolist(), nanosec.tolist())):
+            point = self._points[i]
+            point.positions = array.array('d', rows[i * width:(i + 1) * width])
+            point.time_from_start.sec, point.time_from_start.nanosec = s_i, n_i
+        msg = JointTrajectory()
+        msg.header.frame_id = frame_id
+        msg.header.stamp = ns_to_stamp(liftoff_ns)
+        msg.joint_names = [str(i) for i in track_ids]
+        msg.points = self._points[:t.size]
+        return msg
 
 
 def track_risk_from_msg(msg: JointTrajectory

@@ -256,3 +256,17 @@ def test_track_risk_round_trip():
     assert empty.points == [] and empty.joint_names == []
     with pytest.raises(ValueError):
         ros_convert.track_risk_msg('map', 0, ['a'], t, each)
+
+
+def test_track_risk_messages_reuse_their_points():
+    builder = ros_convert.TrackRiskMessages()
+    rng = np.random.default_rng(2)
+    for n, ids in ((700, ['a', 'b']), (12, ['c']), (800, ['a', 'b', 'c'])):
+        t = 0.1 * np.arange(100, 100 + n)
+        each = rng.uniform(size=(len(ids), n))
+        data = serialize_message(builder.build('map', 5 * NS, ids, t, each))
+        liftoff, got_ids, got_t, got = ros_convert.track_risk_from_msg(
+            deserialize_message(data, JointTrajectory))
+        assert (liftoff, got_ids) == (5 * NS, ids)
+        np.testing.assert_allclose(got_t, t, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(got, each)

@@ -102,16 +102,24 @@ def stamp_from_text(text: str) -> int:
     return sign * (int(sec) * NS_PER_S + int((frac + '000000000')[:9]))
 
 
+def _shown(text: str, limit: int = 64) -> str:
+    """Quote a string from a message for a log line, cut to ``limit`` characters."""
+    return repr(text[:limit]) + (f'... ({len(text)} characters)' if len(text) > limit else '')
+
+
 def _check_frame(frame_id: str, limits: GuardLimits, reason: str) -> Optional[Refusal]:
     if frame_id != limits.frame_id:
-        return Refusal(reason, f'frame {frame_id!r} is not {limits.frame_id!r}')
+        return Refusal(reason, f'frame {_shown(frame_id)} is not {limits.frame_id!r}')
     return None
 
 
 def _check_positions(positions: np.ndarray, limits: GuardLimits,
                      non_finite: str, absurd: str) -> Optional[Refusal]:
-    if not np.all(np.isfinite(positions)):
-        return Refusal(non_finite, f'position has NaN or Inf: {positions.tolist()}')
+    rows = positions.reshape(-1, 3) if positions.size % 3 == 0 else positions.reshape(1, -1)
+    bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
+    if bad.size:
+        where = f' (point {bad[0]} of {len(rows)})' if len(rows) > 1 else ''
+        return Refusal(non_finite, f'position has NaN or Inf{where}: {rows[bad[0]].tolist()}')
     biggest = float(np.max(np.abs(positions))) if positions.size else 0.0
     if biggest > limits.max_abs_coordinate:
         return Refusal(absurd, f'|coordinate| {biggest:g} m exceeds '

@@ -124,6 +124,25 @@ class _Throttle:
         return True
 
 
+# A fix as (frame_id, stamp_ns, track id, position, covariance), and whether the track id may
+# be the reserved anonymous one (only the sightings topics give it).
+_FixFields = Tuple[Tuple[str, int, str, np.ndarray, Optional[np.ndarray]], bool]
+
+
+def _track_fix(msg: Odometry) -> _FixFields:
+    return ros_convert.odometry_fields(msg), False
+
+
+def _point_fix(msg: PointStamped) -> _FixFields:
+    frame_id, stamp_ns, position, covariance = ros_convert.point_stamped_fields(msg)
+    return (frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance), True
+
+
+def _pose_fix(msg: PoseWithCovarianceStamped) -> _FixFields:
+    frame_id, stamp_ns, position, covariance = ros_convert.pose_with_covariance_fields(msg)
+    return (frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance), True
+
+
 class DroneRiskNode(Node):
     """
     The collision-risk node.
@@ -184,13 +203,10 @@ class DroneRiskNode(Node):
         self._alert_pub = self.create_publisher(Bool, 'alert', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, 'markers', RESULT_QOS)
-        fixes = (
-            (Odometry, 'tracks', lambda m: (ros_convert.odometry_fields(m), False)),
-            (PointStamped, 'sightings', lambda m: (self._anonymous(
-                ros_convert.point_stamped_fields(m)), True)),
-            (PoseWithCovarianceStamped, 'sightings_with_covariance', lambda m: (
-                self._anonymous(ros_convert.pose_with_covariance_fields(m)), True)))
-        for msg_type, topic, convert in fixes:
+        for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
+                                         (PointStamped, 'sightings', _point_fix),
+                                         (PoseWithCovarianceStamped,
+                                          'sightings_with_covariance', _pose_fix)):
             self.create_subscription(msg_type, topic, self._fix_callback(convert),
                                      SIGHTING_QOS)
         # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
@@ -207,11 +223,6 @@ class DroneRiskNode(Node):
         self.add_post_set_parameters_callback(self._guarded('parameters',
                                                             self._apply_parameters))
         self._alert_pub.publish(Bool(data=False))
-
-    @staticmethod
-    def _anonymous(fields: Tuple[Any, ...]) -> Tuple[Any, ...]:
-        frame_id, stamp_ns, position, covariance = fields
-        return frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance
 
     # --- failures and logging --------------------------------------------------------------
 
@@ -251,8 +262,7 @@ class DroneRiskNode(Node):
 
     # --- fixes -----------------------------------------------------------------------------
 
-    def _fix_callback(self, convert: Callable[[Any], Tuple[Tuple[Any, ...], bool]]
-                      ) -> Callable[[Any], None]:
+    def _fix_callback(self, convert: Callable[[Any], _FixFields]) -> Callable[[Any], None]:
         def callback(msg: Any) -> None:
             try:
                 refusal = self._on_fix(*convert(msg))

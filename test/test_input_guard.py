@@ -221,3 +221,15 @@ def test_work_limits():
     fine = load_scenario({'time_step': 0.001, 'horizon': 86400.0, 'drone': {'sightings': []}})
     assert 'samples' in check_work(fine, 0.0)
     assert 'samples' in check_work(scenario, -1e6)
+
+
+def test_details_stay_short_whatever_the_input():
+    # Details go to the log: a huge frame id or plan must not make a huge log line.
+    refusal = check(frame='x' * 1_000_000)
+    assert refusal.reason == 'wrong_frame' and len(refusal.detail) < 200
+    stamps = [LIFTOFF + k * NS for k in range(1000)]
+    positions = np.zeros((1000, 3))
+    positions[700, 2] = math.nan
+    refusal = _plan(stamps, positions)
+    assert refusal.reason == 'plan_non_finite' and 'point 700 of 1000' in refusal.detail
+    assert len(refusal.detail) < 200

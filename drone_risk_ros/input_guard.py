@@ -15,9 +15,10 @@ from typing import Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .core import scenario as core_scenario
-from .core.scenario import covariance as core_covariance
-from .core.scenario import ScenarioError
+from .core import check_work as core_check_work
+from .core.limits import MAX_LIST_ITEMS
+from .core.scenario_checks import covariance as core_covariance
+from .core.scenario_checks import ScenarioError
 
 NS_PER_S = 1_000_000_000
 
@@ -39,7 +40,7 @@ SIGHTING_REASONS: Tuple[str, ...] = (
 
 #: Why a flight plan (nav_msgs/Path or trajectory_msgs/MultiDOFJointTrajectory) can be refused.
 PLAN_REASONS: Tuple[str, ...] = (
-    'plan_too_large',           # more poses or points than the core's segment limit
+    'plan_too_large',           # more poses or points than a scenario file may list
     'plan_malformed',           # the message bytes could not be read
     'plan_wrong_frame',         # header.frame_id (or a pose's) is not the node's frame_id
     'plan_inconsistent',        # phases: a point lacks data, the first is not at liftoff, or
@@ -60,9 +61,6 @@ REASONS: Tuple[str, ...] = SIGHTING_REASONS + PLAN_REASONS
 PHASE_POSITION_TOLERANCE = 0.01
 #: Phases: the largest sine of the angle between a phase's acceleration and its velocity.
 PHASE_ALIGNMENT_TOLERANCE = 1e-6
-#: Stand-in for the core's limit on flight-plan segments until the core exports one
-#: (``MAX_SEGMENTS``): one re-plan takes about 0.3 s and 160 MB at 1000 segments.
-FALLBACK_MAX_SEGMENTS = 1000
 
 
 @dataclass(frozen=True)
@@ -182,45 +180,26 @@ def check_horizon(t: float, horizon: float) -> Optional[Refusal]:
     return None
 
 
-def max_plan_segments() -> int:
-    """Return the most segments a flight plan may have: the core's limit."""
-    return int(getattr(core_scenario, 'MAX_SEGMENTS', FALLBACK_MAX_SEGMENTS))
+def check_plan_size(count: int, end_points: int = 0) -> Optional[Refusal]:
+    """
+    Refuse a plan of more poses or points than a scenario file may list, before reading it.
 
-
-def check_plan_size(count: int) -> Optional[Refusal]:
-    """Refuse a plan of more poses or points than the core's segment limit, before reading it."""
-    limit = max_plan_segments()
+    ``end_points`` are the points that are no list item of a scenario file (a plan of
+    phases has one point more than phases: its end).
+    """
+    limit = MAX_LIST_ITEMS + end_points
     if count > limit:
         return Refusal('plan_too_large', f'{count} poses or points (limit {limit})')
     return None
 
 
 def check_work(scenario: Any, start: float) -> Optional[str]:
-    """
-    Return why the series from ``start`` (s since liftoff) is too much work, or None.
-
-    The core's ``check_work`` decides; where the core has none yet, its sample limit, the
-    one a scenario file's first sighting must meet.
-    """
-    from . import core
-    core_check = getattr(core, 'check_work', None) or getattr(core_scenario, 'check_work',
-                                                              None)
+    """Return why the core refuses the work of a series from ``start`` (s since liftoff)."""
     try:
-        if core_check is not None:
-            core_check(scenario, start)
-        else:
-            _check_samples(scenario, start)
+        core_check_work(scenario, start)
     except ScenarioError as exc:
         return str(exc)
     return None
-
-
-def _check_samples(scenario: Any, start: float) -> None:
-    samples = (scenario.horizon - start) / scenario.time_step
-    if samples > core_scenario.MAX_SAMPLES:
-        raise ScenarioError(f'time_step: {scenario.time_step:g} s from t = {start:g} s to the '
-                            f'horizon makes {samples:.3g} output samples (limit '
-                            f'{core_scenario.MAX_SAMPLES:g})')
 
 
 def check_flight_plan(limits: GuardLimits, frame_id: str, pose_frame_ids: Sequence[str],

@@ -212,11 +212,13 @@ class DroneRiskNode(Node):
         # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
         # 100,000 poses takes seconds to turn into Python objects).
         self.create_subscription(Path, 'flight_plan', self._plan_callback(
-            ros_convert.path_pose_count, Path, self._plan_from_path), LATCHED_QOS, raw=True)
+            lambda data: check_plan_size(ros_convert.path_pose_count(data)), Path,
+            self._plan_from_path), LATCHED_QOS, raw=True)
         self.create_subscription(MultiDOFJointTrajectory, 'flight_plan_phases',
-                                 self._plan_callback(ros_convert.phases_point_count,
-                                                     MultiDOFJointTrajectory,
-                                                     self._plan_from_phases),
+                                 self._plan_callback(
+                                     lambda data: check_plan_size(
+                                         ros_convert.phases_point_count(data), end_points=1),
+                                     MultiDOFJointTrajectory, self._plan_from_phases),
                                  LATCHED_QOS, raw=True)
         self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer))
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -299,12 +301,12 @@ class DroneRiskNode(Node):
 
     # --- flight plans ----------------------------------------------------------------------
 
-    def _plan_callback(self, count: Callable[[bytes], int], msg_type: Any,
+    def _plan_callback(self, size: Callable[[bytes], Optional[Refusal]], msg_type: Any,
                        convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
                        ) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
             try:
-                refusal, plan = self._read_plan(data, count, msg_type, convert)
+                refusal, plan = self._read_plan(data, size, msg_type, convert)
                 if plan is not None:
                     refusal = self._take_plan(plan)
             except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
@@ -316,12 +318,13 @@ class DroneRiskNode(Node):
                 self._refused('flight plan', refusal)
         return callback
 
-    def _read_plan(self, data: bytes, count: Callable[[bytes], int], msg_type: Any,
+    def _read_plan(self, data: bytes, size: Callable[[bytes], Optional[Refusal]],
+                   msg_type: Any,
                    convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
                    ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
         """Size first, from the bytes; then deserialize, convert and check."""
         try:
-            refusal = check_plan_size(count(data))
+            refusal = size(data)
         except ValueError as exc:
             return Refusal('plan_malformed', str(exc)), None
         if refusal is not None:

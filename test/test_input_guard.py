@@ -1,8 +1,10 @@
 """Acceptance rules for fixes and flight plans (pure Python)."""
 
+import dataclasses
 import math
 
 from drone_risk_ros.core import load_scenario
+from drone_risk_ros.core.limits import MAX_LIST_ITEMS
 from drone_risk_ros.input_guard import check_covariance
 from drone_risk_ros.input_guard import check_flight_plan
 from drone_risk_ros.input_guard import check_horizon
@@ -12,7 +14,6 @@ from drone_risk_ros.input_guard import check_sighting
 from drone_risk_ros.input_guard import check_work
 from drone_risk_ros.input_guard import GuardLimits
 from drone_risk_ros.input_guard import InputGuard
-from drone_risk_ros.input_guard import max_plan_segments
 from drone_risk_ros.input_guard import PHASE_POSITION_TOLERANCE
 from drone_risk_ros.input_guard import PLAN_REASONS
 from drone_risk_ros.input_guard import REASONS
@@ -205,22 +206,26 @@ def test_phases_must_be_continuous():
     assert check_plan(times, within, v, a) is None
 
 
-def test_plan_size_is_the_core_limit():
-    limit = max_plan_segments()
-    assert check_plan_size(limit) is None
-    refusal = check_plan_size(limit + 1)
-    assert refusal.reason == 'plan_too_large' and str(limit) in refusal.detail
+def test_plan_size_is_what_a_scenario_file_may_list():
+    assert check_plan_size(MAX_LIST_ITEMS) is None
+    refusal = check_plan_size(MAX_LIST_ITEMS + 1)
+    assert refusal.reason == 'plan_too_large' and str(MAX_LIST_ITEMS) in refusal.detail
+    # Phases: one point more than phases, the end of the plan.
+    assert check_plan_size(MAX_LIST_ITEMS + 1, end_points=1) is None
+    assert check_plan_size(MAX_LIST_ITEMS + 2, end_points=1).reason == 'plan_too_large'
 
 
 def test_work_limits():
     scenario = load_scenario({})
     assert check_work(scenario, 0.0) is None
     assert check_work(scenario, -5000.0) is None
-    # The scenario file's limit: a series of more than a million samples.
-    # (A scenario without sightings: the file's own check only counts from its first one.)
-    fine = load_scenario({'time_step': 0.001, 'horizon': 86400.0, 'drone': {'sightings': []}})
-    assert 'samples' in check_work(fine, 0.0)
-    assert 'samples' in check_work(scenario, -1e6)
+    # The core's limits: a series of more than a million samples, or too many course-samples.
+    fine = dataclasses.replace(scenario, time_step=0.001, horizon=86400.0)
+    assert 'output samples' in check_work(fine, 0.0)
+    assert 'output samples' in check_work(scenario, -1e6)
+    many = dataclasses.replace(scenario, time_step=0.01, planning=dataclasses.replace(
+        scenario.planning, max_trajectories=4097))
+    assert 'course-samples' in check_work(many, 0.0)
 
 
 def test_details_stay_short_whatever_the_input():

@@ -11,7 +11,6 @@ answered with the core's numbers.
 import struct
 import time
 
-from drone_risk_ros import core
 from drone_risk_ros import ros_convert
 from drone_risk_ros.core import load_scenario
 from drone_risk_ros.input_guard import stamp_text
@@ -143,26 +142,34 @@ def test_plan_bytes_that_lie_about_their_size(session):
                      plan=True)
 
 
-@pytest.mark.parametrize('params', [
-    [('time_step', 0.001), ('horizon', 86400.0)],     # 86 million samples per series
-], ids=['time_step_horizon'])
-def test_settings_beyond_the_work_limits(session, params):
+@pytest.mark.parametrize('params, reason', [
+    ([('time_step', 0.001), ('horizon', 86400.0)], 'output samples'),   # 86 million samples
+    ([('planning.epsilon', 1e-12), ('planning.max_trajectories', 4097),
+      ('planning.method', 'paper'), ('time_step', 0.01)], 'course-samples'),
+], ids=['samples', 'course_samples'])
+def test_settings_beyond_the_work_limits(session, params, reason):
     result = session.probe.set_parameters_atomically(
         [Parameter(name, value=value) for name, value in params])
-    assert not result.successful and 'samples' in result.reason, result.reason
+    assert not result.successful and reason in result.reason, result.reason
     assert session.node.alive()
     session.answered()
 
 
-@pytest.mark.skipif(not hasattr(core, 'check_work'),
-                    reason='the core has no check_work yet: it decides what is too much work')
-def test_settings_too_much_work_for_the_core(session):
-    # 4097 courses to 1e-12: 14 s per re-plan before the core's work limit.
+def test_extreme_settings_within_the_limits(session):
+    """4097 courses to 1e-12 (14 s per re-plan once): within the core's limits, answered."""
+    settings = {'planning.epsilon': 1e-12, 'planning.max_trajectories': 4097,
+                'planning.method': 'paper'}
     result = session.probe.set_parameters_atomically(
-        [Parameter('planning.epsilon', value=1e-12),
-         Parameter('planning.max_trajectories', value=4097)])
-    assert not result.successful, 'accepted settings the core finds too much work'
-    session.answered()
+        [Parameter(name, value=value) for name, value in settings.items()])
+    assert result.successful, result.reason
+    try:
+        session.answered(overrides=settings)
+    finally:
+        result = session.probe.set_parameters_atomically([
+            Parameter('planning.epsilon', value=1e-3),
+            Parameter('planning.max_trajectories', value=256),
+            Parameter('planning.method', value='quadrature')])
+        assert result.successful, result.reason
 
 
 def test_fixes_long_before_liftoff_are_bounded(session):

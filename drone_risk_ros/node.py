@@ -601,7 +601,8 @@ class DroneRiskNode(Node):
             report = self._report(now_ns)
             previous, self._previous = self._previous, report.counts
         for track in gone:
-            self.get_logger().info(f'track {track.track_id!r} timed out: dropped')
+            self.get_logger().info(f'track {track.track_id!r} timed out (or the clock went back): '
+                                   'dropped')
         level, message, values = diagnostics.node_status(report, previous)
         self._diag_pub.publish(ros_convert.diagnostic_array(now_ns, [
             ros_convert.diagnostic_status(f'{self.get_name()}: collision risk',

@@ -137,8 +137,14 @@ class TrackTable:
     # --- life cycle ------------------------------------------------------------------------
 
     def expire(self, now_ns: int) -> List[Track]:
-        """Drop the tracks without a fix for longer than the timeout; return them."""
-        old = [t for t in self._tracks.values() if now_ns - t.updated_ns > self.timeout_ns]
+        """
+        Drop the tracks without a fix for longer than the timeout; return them.
+
+        A track updated after ``now_ns`` goes too: the clock went back (a bag played
+        again), and its newer stamps would refuse every fix to come as out of order.
+        """
+        old = [t for t in self._tracks.values()
+               if not 0 <= now_ns - t.updated_ns <= self.timeout_ns]
         for track in old:
             del self._tracks[track.track_id]
         self.dropped += len(old)

@@ -149,6 +149,13 @@ def test_timeout_drops_tracks_on_node_time():
     assert tracks.finish(job, update(0.1)) is None    # dropped while computed
 
 
+def test_a_clock_that_goes_back_drops_the_tracks():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('a', fix(50.0), 50 * NS)
+    assert tracks.expire(55 * NS) == []
+    assert [t.track_id for t in tracks.expire(2 * NS)] == ['a']     # a bag played again
+
+
 def test_thresholds_reach_every_track():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)

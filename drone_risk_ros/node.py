@@ -361,7 +361,7 @@ class DroneRiskNode(Node):
             return Refusal('plan_rejected', str(exc))
         with self._lock:
             self._plan = plan
-            self._new_generation(model)
+            self._new_generation(model, bool(self._table.assessed()))
         self._log_departure()
         return None
 
@@ -377,15 +377,19 @@ class DroneRiskNode(Node):
             return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE)
         return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER)
 
-    def _new_generation(self, model: _Model) -> None:
-        """Use a new model: every track is assessed again. Call with the lock held."""
-        published = bool(self._table.assessed())
+    def _new_generation(self, model: _Model, published: bool) -> None:
+        """
+        Use a new model: every track is assessed again. Call with the lock held.
+
+        ``published``: whether the outputs in force hold tracks. When nothing will be
+        computed (no departure, or no track left) they are published again, empty.
+        """
         self._model = model
         self._table.invalidate()
         if model.liftoff_ns is None:
-            # Nothing will be computed: retract what was published for the old departure.
             self._table.mark_waiting()
-            self._recombine = self._recombine or published
+        if published and (model.liftoff_ns is None or not self._table.has_dirty()):
+            self._recombine = True
         self._wake.notify()
 
     # --- parameters ------------------------------------------------------------------------
@@ -428,6 +432,7 @@ class DroneRiskNode(Node):
         values, settings, model, plan = self._candidate
         self._candidate = None
         with self._lock:
+            published = bool(self._table.assessed())
             if settings.frame_id != self._settings.frame_id:
                 # Fixes and plans of the old frame mean nothing in the new one.
                 self._gone_markers += [t.serial for t in self._table.clear()]
@@ -437,7 +442,7 @@ class DroneRiskNode(Node):
             self._table.set_thresholds(settings.on_threshold, settings.off_threshold)
             self._table.max_tracks = settings.max_tracks
             self._table.timeout_ns = settings.track_timeout_ns
-            self._new_generation(model)
+            self._new_generation(model, published)
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
 

@@ -114,6 +114,27 @@ def test_threshold_change_replans_with_hysteresis(live):
     assert probe.alerts[-1].msg.data is False
 
 
+def test_frame_change_drops_the_tracks_and_retracts_their_risk(live):
+    """Fixes of the old frame mean nothing in the new one: dropped, the outputs emptied."""
+    probe, _, _ = live
+    series, alerts = len(probe.series), len(probe.alerts)
+    result = probe.set_parameters([Parameter('frame_id', value='airport')])[0]
+    assert result.successful, result.reason
+    wait_for(lambda: len(probe.series) > series and len(probe.alerts) > alerts,
+             what='the retraction')
+    assert probe.series_arrays()[-1][0].size == 0 and probe.alerts[-1].msg.data is False
+    assert probe.wait_diagnostic('tracks', lambda v: v == '0')['flight_plan'] == \
+        'liftoff_time parameter'
+    # A fix in the new frame is answered; (the frame goes back for the other tests).
+    stamp = probe.sim_now_ns()
+    probe.track('t1', stamp, POSITION, frame_id='airport')
+    cycle = probe.wait_answer('t1', stamp, series + 1)
+    t = (stamp - int(LIFTOFF_S) * NS) / NS
+    assert_series_equal(cycle.series, predicted(scenario_for(
+        [(t, POSITION, None)], overrides={'collision_zone.radius': 250.0, 'drone.speed': 15.0})))
+    assert probe.set_parameters([Parameter('frame_id', value='map')])[0].successful
+
+
 def _run_node(*args, timeout=60):
     return subprocess.run([sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', *args],
                           cwd=ROOT, timeout=timeout, capture_output=True, text=True,

@@ -92,6 +92,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import erfc, ndtr
 
+from . import double_double as dd
+
 __all__ = ['disc_probability']
 
 _SQRT_2PI = np.sqrt(2.0 * np.pi)
@@ -142,60 +144,6 @@ _GH_C2 = [np.log(_GH_TOL / 4.0) - np.log(2.0 * _n) - 0.5 * (_ldf2 + _lt)
 _GH_RHO_FRAC = (0.6, 0.75, 0.85, 0.92)
 _SYM_TOL = 1e-9
 _PSD_TOL = 1e-10
-_SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitting constant
-
-
-# ---------------------------------------------------------------- double-double helpers
-def _two_sum(a, b):
-    s = a + b
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
-
-
-def _split(a):
-    c = _SPLIT * a
-    hi = c - (c - a)
-    return hi, a - hi
-
-
-def _two_prod(a, b):
-    p = a * b
-    ah, al = _split(a)
-    bh, bl = _split(b)
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-def _dd_add(ah, al, bh, bl):
-    s, e = _two_sum(ah, bh)
-    e = e + (al + bl)
-    hi = s + e
-    return hi, e - (hi - s)
-
-
-def _dd_mul(ah, al, bh, bl):
-    p, e = _two_prod(ah, bh)
-    e = e + (ah * bl + al * bh)
-    hi = p + e
-    return hi, e - (hi - p)
-
-
-def _dd_div(ah, al, bh, bl):
-    q1 = ah / bh
-    ph, pl = _dd_mul(q1, 0.0, bh, bl)
-    rh, rl = _dd_add(ah, al, -ph, -pl)
-    q2 = rh / bh
-    hi = q1 + q2
-    return hi, q2 - (hi - q1)
-
-
-def _dd_sqrt(ah, al):
-    x = np.sqrt(ah)
-    sh, sl = _two_prod(x, x)
-    rh, rl = _dd_add(ah, al, -sh, -sl)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        c = np.where(x > 0, rh / (2.0 * x), 0.0)
-    hi = x + c
-    return hi, c - (hi - x)
 
 
 # --------------------------------------------------------------------------- public API
@@ -275,8 +223,8 @@ def _principal(mean, cov, radius):
     cs = _pow2_scale(np.maximum(c00, c11))       # exact scaling of the covariance
     a, b, c = c00 / cs, c01 / cs, c11 / cs
     lam1 = 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
-    p1, e1 = _two_prod(a, c)
-    p2, e2 = _two_prod(b, b)
+    p1, e1 = dd.two_prod(a, c)
+    p2, e2 = dd.two_prod(b, b)
     det = (p1 - p2) + (e1 - e2)
     with np.errstate(divide='ignore', invalid='ignore'):
         lam2 = np.where(lam1 > 0, det / lam1, 0.0)
@@ -288,27 +236,23 @@ def _principal(mean, cov, radius):
     # Minor-axis eigenvector v (unnormalised, exact in double-double):
     # (b, lam2 - a) if a >= c else (lam2 - c, b).
     first = a >= c
-    dh, dl = _two_sum(lam2, -np.where(first, a, c))
-    v0h = np.where(first, b, dh)
-    v0l = np.where(first, 0.0, dl)
-    v1h = np.where(first, dh, b)
-    v1l = np.where(first, dl, 0.0)
-    nh, nl = _dd_add(*_dd_mul(mx, 0.0, v0h, v0l), *_dd_mul(my, 0.0, v1h, v1l))
-    qh, ql = _dd_add(*_dd_mul(v0h, v0l, v0h, v0l), *_dd_mul(v1h, v1l, v1h, v1l))
-    vh, vl = _dd_sqrt(qh, ql)
+    dh, dl = dd.two_sum(lam2, -np.where(first, a, c))
+    v0 = (np.where(first, b, dh), np.where(first, 0.0, dl))
+    v1 = (np.where(first, dh, b), np.where(first, dl, 0.0))
+    nh, nl = dd.add(dd.mul_double(v0, mx), dd.mul_double(v1, my))
+    vh, vl = dd.sqrt(dd.add(dd.square(v0), dd.square(v1)))
     round_ = vh == 0.0                           # isotropic: any frame, mean along x
     safe_vh = np.where(round_, 1.0, vh)
-    m2h, m2l = _dd_div(np.abs(nh), np.where(nh < 0, -nl, nl), safe_vh, vl)
+    m2h, m2l = dd.div((np.abs(nh), np.where(nh < 0, -nl, nl)), (safe_vh, vl))
     m2h = np.where(round_, 0.0, m2h)
     m2l = np.where(round_, 0.0, m2l)
     dist = np.hypot(mx, my)
-    m1 = np.where(round_, dist, np.abs(mx * v1h - my * v0h) / safe_vh)
+    m1 = np.where(round_, dist, np.abs(mx * v1[0] - my * v0[0]) / safe_vh)
     # r - m2 and r**2 - |m|**2 without cancellation.
-    d_top = _dd_add(r, 0.0, -m2h, -m2l)[0]
-    r2h, r2l = _two_prod(r, r)
-    xh, xl = _two_prod(mx, mx)
-    yh, yl = _two_prod(my, my)
-    d0 = _dd_add(*_dd_add(r2h, r2l, -xh, -xl), -yh, -yl)[0]
+    d_top = dd.add((r, 0.0), (-m2h, -m2l))[0]
+    x2 = dd.two_square(mx)
+    y2 = dd.two_square(my)
+    d0 = dd.add(dd.add(dd.two_square(r), (-x2[0], -x2[1])), (-y2[0], -y2[1]))[0]
     return {'r': r, 'm1': m1, 'm2': m2h, 'd_top': d_top, 'd0': d0, 's1': s1, 's2': s2,
             'dist': dist}
 

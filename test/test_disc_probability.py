@@ -9,6 +9,7 @@ chi-square CDF (Marcum Q) of scipy.
 
 import functools
 
+from drone_risk_ros.core import disc_geometry, disc_hermite
 from drone_risk_ros.core.disc_probability import disc_probability
 from hypothesis import given, settings, strategies as st
 import mpmath as mp
@@ -377,24 +378,13 @@ def _hermite_path_cases(n=60, seed=7):
 
 
 def test_gauss_hermite_path_within_1e_10_of_the_reference():
-    import drone_risk_ros.core.disc_probability as dp
     cases = _hermite_path_cases()
     mean = np.array([c[0] for c in cases])
     cov = np.array([c[1] for c in cases])
     radius = np.array([c[2] for c in cases])
-    taken = []
-    choice = dp._hermite_choice
-
-    def spy(g):
-        use, n = choice(g)
-        taken.append(int(np.sum(use)))
-        return use, n
-    dp._hermite_choice = spy
-    try:
-        p = disc_probability(mean, cov, radius)
-    finally:
-        dp._hermite_choice = choice
-    assert sum(taken) >= 10                       # the path is exercised (20 of 60)
+    chosen = disc_hermite.choose_rules(disc_geometry.principal_axes(mean, cov, radius))
+    assert np.sum(chosen >= 0) >= 10              # the path is exercised (20 of 60)
+    p = disc_probability(mean, cov, radius)
     ref = np.array([float(reference(*c)) for c in cases])
     err = np.abs(p - ref)
     assert err.max() <= TOL, (int(np.argmax(err)), err.max())

@@ -1,0 +1,206 @@
+"""
+What both quadratures of P_H share: each case in its principal frame, and the integrand.
+
+A case is reduced to the principal axes of its covariance and scaled exactly (by powers of
+two) to a radius r in [1, 2): the mean's coordinates m1 >= 0 along the major and m2 >= 0
+along the minor axis, the sigmas s1 >= s2 and, without cancellation, ``d_top = r - m2`` and
+``d0 = r**2 - |mean|**2``.  For a thin ellipse near the edge the answer depends on r - m2 at
+the scale of s2, so the minor-axis coordinate and its distance to the edge are computed in
+double-double arithmetic (to about eps**2 |mean|, not eps |mean|).
+
+The inner factor of the integrand is the major-axis integral in closed form,
+
+    F(h) = Phi((h - m1) / s1) - Phi((-h - m1) / s1),   h the half chord at height y,
+
+or its complement ``1 - F = Phi((m1 - h)/s1) + Phi((-h - m1)/s1)`` when the mean is inside the
+disc: then the quadratures integrate 1 - F and ``finish`` returns 1 - P(|y| > r) - integral,
+so that the small quantity is computed directly in both cases.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import erfc, ndtr
+
+from . import double_double as dd
+
+__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'QUOTIENT_SIGMA',
+           'twice_inner_factor']
+
+_SQRT1_2 = np.sqrt(0.5)
+# Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
+QUOTIENT_SIGMA = 1e-2
+# A covariance with s2 <= 1e-24 s1 min(s1/r, 1) is treated as rank 1 (the line formula is then
+# exact to 1e-12; see disc_probability).
+_LINE_ASPECT = 1e-24
+
+
+class Geometry:
+    """
+    Cases in their principal frame, one column each (scaled so that r is in [1, 2)).
+
+    Rows: r, m1, m2, s1, s2, d_top = r - m2, d0 = r**2 - |mean|**2 (NaN where no formula
+    uses it: only the rank-1 and the quotient rows need it) and dist = |mean|.
+    """
+
+    def __init__(self, rows: np.ndarray):
+        self.rows = rows
+        (self.r, self.m1, self.m2, self.s1, self.s2, self.d_top, self.d0,
+         self.dist) = rows
+
+    def __len__(self) -> int:
+        return self.rows.shape[1]
+
+    def take(self, index: np.ndarray) -> Geometry:
+        """Return the cases selected by ``index`` (boolean mask or indices)."""
+        return Geometry(self.rows[:, index])
+
+    @property
+    def inside(self) -> np.ndarray:
+        """Return whether the mean is inside the disc (the quadratures integrate 1 - F)."""
+        return self.dist < self.r
+
+    @property
+    def line(self) -> np.ndarray:
+        """Return whether the covariance is taken as rank 1 (s2 negligible)."""
+        return _is_line(self.r, self.s1, self.s2)
+
+    @property
+    def quotient(self) -> np.ndarray:
+        """Return whether h - m1 is also formed as a quotient, where s1 is small against r."""
+        return self.s1 < QUOTIENT_SIGMA * self.r
+
+
+def _is_line(r, s1, s2):
+    return s2 <= _LINE_ASPECT * s1 * np.minimum(s1 / r, 1.0)
+
+
+def _pow2_scale(x: np.ndarray) -> np.ndarray:
+    """Return the power of two in (x/2, x] for x > 0 (exact rescaling)."""
+    return np.ldexp(0.5, np.frexp(x)[1])
+
+
+def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geometry:
+    """
+    Reduce each case (mean (m, 2), symmetric PSD cov (m, 2, 2), radius (m,)) to its frame.
+
+    For the cases that are not trivial: radius > 0 and cov not zero.
+
+    The small eigenvalue comes from the determinant with error-free products; the minor
+    eigenvector ``(b, lam2 - a)`` (or ``(lam2 - c, b)``) is exact in double-double, and so
+    are its product with the mean and its length.  An exactly round covariance takes the
+    mean along the major axis.
+    """
+    rs = _pow2_scale(radius)                     # r in [1, 2)
+    r = radius / rs
+    mx = mean[:, 0] / rs
+    my = mean[:, 1] / rs
+    c00 = cov[:, 0, 0]
+    c11 = cov[:, 1, 1]
+    cs = _pow2_scale(np.maximum(c00, c11))
+    a = c00 / cs
+    c = c11 / cs
+    b = (0.5 * cov[:, 0, 1] + 0.5 * cov[:, 1, 0]) / cs
+    half_diff = 0.5 * (a - c)                    # a, c in [0, 2]: nothing overflows
+    lam1 = 0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b)
+    ac = dd.two_prod(a, c)
+    bb = dd.two_square(b)
+    det = (ac[0] - bb[0]) + (ac[1] - bb[1])
+    lam2 = np.minimum(np.maximum(det / lam1, 0.0), lam1)   # rounding below 0: 0
+    scale = np.sqrt(cs) / rs
+    s1 = np.sqrt(lam1) * scale
+    s2 = np.sqrt(lam2) * scale
+
+    # In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
+    # (b, w) with w = lam2 - (a or c) exact as a double-double.
+    first = a >= c
+    p = np.where(first, mx, my)
+    q = np.where(first, my, mx)
+    w = dd.two_sum(lam2, -np.where(first, a, c))
+    proj = dd.add(dd.two_prod(b, p), dd.mul_double(w, q))      # mean . (b, w)
+    norm = dd.sqrt(dd.add(bb, dd.square(w)))                   # |(b, w)|
+    round_ = norm[0] == 0.0                      # isotropic: any frame
+    safe = np.where(round_, 1.0, norm[0])
+    sgn = np.where(proj[0] < 0, -1.0, 1.0)
+    m2h, m2l = dd.div((sgn * proj[0], sgn * proj[1]), (safe, norm[1]))
+    dist = np.hypot(mx, my)
+    m1 = np.abs(p * w[0] - q * b) / safe
+    if np.any(round_):
+        m2h, m2l = np.where(round_, 0.0, m2h), np.where(round_, 0.0, m2l)
+        m1 = np.where(round_, dist, m1)
+    top, err = dd.two_sum(r, -m2h)
+    d_top = top + (err - m2l)                    # r - m2
+    d0 = np.full(r.shape, np.nan)
+    need = (s1 < QUOTIENT_SIGMA * r) | _is_line(r, s1, s2)
+    if np.any(need):
+        d0[need] = _r2_minus_mean2(r[need], mx[need], my[need])
+    return Geometry(np.stack([r, m1, m2h, s1, s2, d_top, d0, dist]))
+
+
+def _r2_minus_mean2(r, mx, my):
+    """Return r**2 - mx**2 - my**2 without cancellation (double-double)."""
+    r2 = dd.two_square(r)
+    x2 = dd.two_square(mx)
+    y2 = dd.two_square(my)
+    return dd.add(dd.add(r2, (-x2[0], -x2[1])), (-y2[0], -y2[1]))[0]
+
+
+def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
+               d0: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """
+    Return h - m1 at the nodes (rows: cases, columns: nodes), accurately where it cancels.
+
+    h - m1 loses eps (h + m1) to cancellation; on ``rows`` (s1 small against r) it is taken
+    as (h**2 - m1**2) / (h + m1) with h**2 - m1**2 = (r**2 - |m|**2) - t (2 m2 + t) (error
+    eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t`` is
+    y - m2 at the nodes; ``m1``, ``m2``, ``d0`` are columns, one row per case.
+    """
+    hmm = h - m1
+    if np.any(rows):
+        tr = t[rows]
+        hpm = h[rows] + m1[rows]
+        tq = tr * (2.0 * m2[rows] + tr)
+        d0r = d0[rows]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            hmm[rows] = np.where(np.abs(d0r) + np.abs(tq) < hpm * hpm, (d0r - tq) / hpm,
+                                 hmm[rows])
+    return hmm
+
+
+def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.ndarray,
+                       sign: np.ndarray, reflected: bool | np.ndarray) -> np.ndarray:
+    """
+    Return 2 F at the nodes, or 2 (1 - F) on the rows where ``sign`` is -1 (in ``hmm``).
+
+    With a = (h - m1)/s1 and b = -(h + m1)/s1, F = Phi(a) - Phi(b) and 1 - F = Phi(-a) +
+    Phi(b), Phi(x) = erfc(-x / sqrt 2) / 2 evaluated in place (erfc is what ndtr calls,
+    with the same accuracy; the direct call saves a pass).  ``hmm`` holds h - m1, ``h`` the
+    half chord (nodes along the columns); ``m1``, ``s1``, ``sign`` are columns.  The term
+    Phi(b) is kept on the rows ``reflected`` (True: all, False: none); the callers leave it
+    out only where b < -8.5 at every node, Phi(-8.5) = 1e-17.
+    """
+    hmm *= sign * (-_SQRT1_2 / s1)
+    val = erfc(hmm, out=hmm)
+    if reflected is True or np.all(reflected):
+        hb = h + m1
+        hb *= _SQRT1_2 / s1
+        val -= sign * erfc(hb, out=hb)
+    elif np.any(reflected):
+        hb = h[reflected] + m1[reflected]
+        hb *= _SQRT1_2 / s1[reflected]
+        val[reflected] -= sign[reflected] * erfc(hb, out=hb)
+    return val
+
+
+def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
+    """
+    Return P from the integral over the chord of F, or of 1 - F where the mean is inside.
+
+    Inside, P = 1 - P(|y| > r) - total; the result is clipped to [0, 1].
+    """
+    p = total.copy()
+    inside = geo.inside
+    if np.any(inside):
+        d_top, r, m2, s2 = geo.d_top[inside], geo.r[inside], geo.m2[inside], geo.s2[inside]
+        p[inside] = 1.0 - (ndtr(-d_top / s2) + ndtr(-(r + m2) / s2)) - total[inside]
+    return np.clip(p, 0.0, 1.0, out=p)

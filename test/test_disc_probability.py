@@ -4,31 +4,43 @@ P_H, the 2-D Gaussian mass of a disc: accuracy against independent references.
 The main reference integrates along the MAJOR principal axis (the module integrates along the
 minor one, in another variable and with other panels) with mpmath at 30 digits and adaptive
 tanh-sinh quadrature; circular covariances are also checked against the noncentral
-chi-square CDF (Marcum Q) of scipy.
+chi-square CDF (Marcum Q) of scipy.  The parts of the method are checked on their own: the
+double-double arithmetic against exact rationals and the principal frame against mpmath.
+
+mpmath is optional (a ROS workspace installed by rosdep may lack it): the tests that need
+the reference are then skipped, the others still run.
 """
 
+from fractions import Fraction
 import functools
 
-from drone_risk_ros.core import disc_geometry, disc_hermite
+from drone_risk_ros.core import disc_geometry, disc_hermite, double_double as dd
 from drone_risk_ros.core.disc_probability import disc_probability
 from hypothesis import given, settings, strategies as st
-import mpmath as mp
 import numpy as np
 import pytest
 from scipy.stats import ncx2
 
-TOL = 1e-10          # DESIGN 2.4 / 4: absolute error against a high-precision reference
+TOL = 1e-10          # the hard guarantee: absolute error against a high-precision reference
+LEVEL = 1e-14        # what the module documents and the tests of its fast paths ask for
 _CUT = 12            # |normal argument| beyond which Phi is 0 or 1 to 1e-33
+
+
+def _mp():
+    """Return mpmath, or skip the calling test."""
+    return pytest.importorskip('mpmath')
 
 
 # ------------------------------------------------------------------ 30-digit reference
 def _phi(x):
     """Return the normal CDF in mpmath (erfc: exact in the lower tail, quicker than ncdf)."""
+    mp = _mp()
     return mp.erfc(-x / mp.sqrt(2)) / 2
 
 
 def _phi_diff(u, v):
     """Phi(u) - Phi(v) (u >= v) in mpmath, the far tails short-circuited."""
+    mp = _mp()
     if u < -_CUT or v > _CUT:
         return mp.mpf(0)
     pu = mp.mpf(1) if u > _CUT else _phi(u)
@@ -44,6 +56,7 @@ def reference(mean, cov, radius):
     axis, h the half chord, with x = r sin(psi) and breakpoints at the ends of the 12-sigma
     window, at the mean and where the inner argument crosses 0.
     """
+    mp = _mp()
     with mp.workdps(30):
         mx, my = (mp.mpf(float(v)) for v in mean)
         a = mp.mpf(float(cov[0][0]))
@@ -136,7 +149,7 @@ def _stress_cases(n=200, seed=20240611):
 
 
 def _named_cases():
-    """Each degenerate or extreme geometry of DESIGN 2.4, by name."""
+    """Each degenerate or extreme geometry, by name."""
     eye = np.eye(2)
     diag = np.diag
     cases = {
@@ -219,6 +232,7 @@ def test_rank_one_is_the_chord_formula():
     """A 1-D Gaussian along a line: Phi((h - m1)/s) - Phi((-h - m1)/s), h the half chord."""
     s, m1, m2, r = 0.3, 0.2, 0.6, 1.0
     h = np.sqrt(r * r - m2 * m2)
+    mp = _mp()
     with mp.workdps(30):
         exact = float(_phi((h - m1) / s) - _phi((-h - m1) / s))
     for angle in (0.0, 0.4, np.pi / 2, 2.0):
@@ -360,8 +374,111 @@ def test_rounding_level_negative_eigenvalue_is_accepted():
     assert 0.0 < p < 1.0
 
 
+# ------------------------------------------------------------- double-double arithmetic
+def _doubles(n, seed, exponents=200):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1.0, 1.0, n) * 2.0 ** rng.integers(-exponents, exponents, n)
+
+
+def _double_doubles(n, seed):
+    """Return normalised double-doubles (hi, lo), |lo| <= ulp(hi) / 2."""
+    hi = _doubles(n, seed)
+    lo = np.random.default_rng(seed + 1).uniform(-0.5, 0.5, n) * np.spacing(hi)
+    s = hi + lo
+    return s, lo - (s - hi)
+
+
+def test_error_free_transformations_are_exact():
+    """two_sum, two_prod and two_square return the rounding error exactly (rationals)."""
+    a = _doubles(400, 1)
+    b = _doubles(400, 2)
+    b[:100] = -a[:100] * (1.0 + 2.0 ** -40)             # cancellation
+    b[100:150] = a[100:150] * 2.0 ** -60                # far apart
+    s, e = dd.two_sum(a, b)
+    p, f = dd.two_prod(a, b)
+    q, g = dd.two_square(a)
+    for i in range(a.size):
+        x, y = Fraction(a[i]), Fraction(b[i])
+        assert Fraction(s[i]) + Fraction(e[i]) == x + y
+        assert Fraction(p[i]) + Fraction(f[i]) == x * y
+        assert Fraction(q[i]) + Fraction(g[i]) == x * x
+
+
+def test_double_double_operations_carry_twice_the_precision():
+    """Relative errors of about 2**-104 against exact rationals (sums: of |x| + |y|)."""
+    x = _double_doubles(300, 3)
+    y = _double_doubles(300, 5)
+    y[0][:80], y[1][:80] = -x[0][:80] * (1 + 2.0 ** -30), -x[1][:80]   # cancellation
+    b = _doubles(300, 7)
+    pos = (np.abs(x[0]), np.where(x[0] < 0, -x[1], x[1]))
+    results = {'add': dd.add(x, y), 'mul': dd.mul(x, y), 'mul_double': dd.mul_double(x, b),
+               'square': dd.square(x), 'div': dd.div(x, y), 'sqrt': dd.sqrt(pos)}
+    bound = Fraction(2) ** -100
+    for i in range(x[0].size):
+        fx = Fraction(x[0][i]) + Fraction(x[1][i])
+        fy = Fraction(y[0][i]) + Fraction(y[1][i])
+        fb = Fraction(b[i])
+        exact = {'add': (fx + fy, abs(fx) + abs(fy)), 'mul': (fx * fy, abs(fx * fy)),
+                 'mul_double': (fx * fb, abs(fx * fb)), 'square': (fx * fx, fx * fx),
+                 'div': (fx / fy, abs(fx / fy))}
+        for name, (value, scale) in exact.items():
+            got = Fraction(results[name][0][i]) + Fraction(results[name][1][i])
+            assert abs(got - value) <= bound * scale, name
+        root = Fraction(results['sqrt'][0][i]) + Fraction(results['sqrt'][1][i])
+        assert abs(root * root - abs(fx)) <= 2 * bound * abs(fx)    # relative 2**-100
+
+
+# ------------------------------------------------------------------- principal frame
+def _frame_cases(n=40, seed=11):
+    """Thin and round ellipses, rotated, with the mean a few minor sigmas from the edge."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        s1 = 10 ** rng.uniform(-3, 0)
+        exponent = rng.choice([0.0, 1e-9, rng.uniform(0.5, 3), rng.uniform(3, 9),
+                               rng.uniform(3, 9)])
+        s2 = s1 * 10 ** -exponent
+        angle = rng.uniform(0, np.pi)
+        m1 = rng.uniform(-2, 2) * s1
+        m2 = 1.0 - rng.uniform(-5, 5) * s2
+        c, s = np.cos(angle), np.sin(angle)
+        out.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), _cov(s1, s2, angle)))
+    return out
+
+
+def test_principal_frame_against_a_30_digit_eigen_decomposition():
+    """
+    Check that r - m2 is right at the scale of the minor sigma, even for s2/r = 1e-12.
+
+    Where s1 and s2 are close the axes themselves are ill-conditioned (and irrelevant: the
+    density hardly depends on them); there only the sigmas are compared.
+    """
+    mp = _mp()
+    cases = _frame_cases()
+    mean = np.array([c[0] for c in cases])
+    cov = np.array([c[1] for c in cases])
+    geo = disc_geometry.principal_axes(mean, cov, np.ones(len(cases)))
+    checked = 0
+    with mp.workdps(40):
+        for i, (m, c) in enumerate(cases):
+            a, b, cc = (mp.mpf(float(v)) for v in (c[0, 0], c[0, 1], c[1, 1]))
+            l1 = (a + cc) / 2 + mp.sqrt(((a - cc) / 2) ** 2 + b * b)
+            l2 = (a * cc - b * b) / l1
+            v = (b, l2 - a) if a >= cc else (l2 - cc, b)          # minor eigenvector
+            nv = mp.sqrt(v[0] ** 2 + v[1] ** 2)
+            m2 = abs(mp.mpf(float(m[0])) * v[0] + mp.mpf(float(m[1])) * v[1]) / nv
+            s2 = mp.sqrt(l2)
+            assert abs(geo.s2[i] - s2) <= 1e-15 * s2
+            assert abs(geo.s1[i] - mp.sqrt(l1)) <= 1e-15 * mp.sqrt(l1)
+            if l2 < l1 / 4:
+                assert abs(geo.d_top[i] - (1 - m2)) <= 1e-15 * s2 + 3e-16 * abs(1 - m2)
+                checked += 1
+    assert checked >= 20
+
+
+# ------------------------------------------------------------------ Gauss-Hermite path
 def _hermite_path_cases(n=60, seed=7):
-    """Cases near the acceptance threshold of the Gauss-Hermite path (r - m2 = 14..40 s2)."""
+    """Cases with the mean 14 to 40 minor sigmas from the edge (r - m2 = 14..40 s2)."""
     rng = np.random.default_rng(seed)
     cases = []
     for _ in range(n):
@@ -369,23 +486,19 @@ def _hermite_path_cases(n=60, seed=7):
         s2 = s1 / 10 ** rng.uniform(0, 2)
         th = rng.uniform(0, np.pi)
         c, s = np.cos(th), np.sin(th)
-        cov = np.array([[s1**2 * c * c + s2**2 * s * s, (s1**2 - s2**2) * c * s],
-                        [(s1**2 - s2**2) * c * s, s1**2 * s * s + s2**2 * c * c]])
         m2 = 1.0 - s2 * rng.uniform(14, 40)
         m1 = rng.normal() * s1 * rng.uniform(0, 10)
-        cases.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), cov, 1.0))
+        cases.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), _cov(s1, s2, th), 1.0))
     return cases
 
 
-def test_gauss_hermite_path_within_1e_10_of_the_reference():
+def test_gauss_hermite_path_within_1e_14_of_the_reference():
     cases = _hermite_path_cases()
     mean = np.array([c[0] for c in cases])
     cov = np.array([c[1] for c in cases])
     radius = np.array([c[2] for c in cases])
     chosen = disc_hermite.choose_rules(disc_geometry.principal_axes(mean, cov, radius))
-    assert np.sum(chosen >= 0) >= 10              # the path is exercised (20 of 60)
-    p = disc_probability(mean, cov, radius)
+    assert np.sum(chosen >= 0) >= 10                 # the path is exercised (20 of 60)
     ref = np.array([float(reference(*c)) for c in cases])
-    err = np.abs(p - ref)
-    assert err.max() <= TOL, (int(np.argmax(err)), err.max())
-    assert err.max() <= 1e-13                     # the a-priori bound asks for 1e-15
+    err = np.abs(disc_probability(mean, cov, radius) - ref)
+    assert err.max() <= LEVEL, (int(np.argmax(err)), err.max())

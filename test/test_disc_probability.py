@@ -220,6 +220,26 @@ def test_named_cases_within_1e_10_of_the_reference(name):
     assert abs(float(p) - float(reference(mean, cov, radius))) <= TOL
 
 
+def test_huge_sigma_with_the_mean_on_the_circle():
+    """
+    A huge, nearly round Gaussian centred on the circle: P = r**2 / (2 sqrt(det C)).
+
+    (The density varies by 2 r**2 / sigma**2 = 1e-10 of itself over the disc.)  The mean is
+    exactly on the circle in floats and along the minor axis: the panels are anchored on
+    the edge, where the window end at y = -r once came out at theta offset +pi, not -pi.
+    """
+    mean = np.array([-846.0961725690631, 1471.8948509394047])
+    cov = np.array([[7.1135303124181416e16, 61470189.36627189],
+                    [61470189.36627189, 7.113530305258118e16]])
+    radius = 1697.749447197068
+    assert np.hypot(*mean) == radius
+    swap = np.array([[0.0, 1.0], [1.0, 0.0]])
+    for t in (np.eye(2), -np.eye(2), swap, np.diag([1.0, -1.0])):   # exact in floats
+        m, c = t @ mean, t @ cov @ t.T
+        expected = radius ** 2 / (2.0 * np.sqrt(np.linalg.det(c)))
+        assert abs(disc_probability(m, c, radius) - expected) <= 1e-20
+
+
 def test_degenerate_cases_exact():
     for name, expected in [('zero cov inside', 1.0), ('zero cov outside', 0.0),
                            ('zero cov on the circle (open disc: 0)', 0.0), ('radius 0', 0.0),

@@ -98,9 +98,12 @@ def _anchor(geo: Geometry) -> _Anchor:
 
 def _delta_at(tau, ya, ha, up, r):
     """
-    Offset from the anchor of the theta where y = ya + tau (stable; clipped to the disc).
+    Return the offset from the anchor of the theta where y = ya + tau (clipped to the disc).
 
-    ``up`` is r - ya (accurate).
+    sin(offset) r**2 = y ha - h ya = tau (ha + ya (y + ya) / (ha + h)) and cos(offset) r**2
+    = h ha + y ya, with no cancellation: ``up`` = r - ya is accurate, and y + ya is formed as
+    (r + y) - (r - ya), exact at the clipped end y = -r even when the anchor is on the edge
+    (ha -> 0, where ha + ya (y + ya) / ha decides the sign of the offset).
     """
     tau = np.clip(tau, -r - ya, up)
     top = up - tau                               # r - y
@@ -109,7 +112,7 @@ def _delta_at(tau, ya, ha, up, r):
     yt = ya + tau
     den = ha + ht
     with np.errstate(divide='ignore', invalid='ignore'):
-        frac = np.where(den > 0, ya * (yt + ya) / den, 0.0)
+        frac = np.where(den > 0, ya * (bot - up) / den, 0.0)
     sin_d = tau * (ha + frac)
     cos_d = ht * ha + yt * ya
     return np.arctan2(sin_d, cos_d)

@@ -123,7 +123,7 @@ def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geo
     safe = np.where(round_, 1.0, norm[0])
     sgn = np.where(proj[0] < 0, -1.0, 1.0)
     m2h, m2l = dd.div((sgn * proj[0], sgn * proj[1]), (safe, norm[1]))
-    dist = np.hypot(mx, my)
+    dist = np.sqrt(mx * mx + my * my)            # |mean| < 2e18 r here: no overflow
     m1 = np.abs(p * w[0] - q * b) / safe
     if np.any(round_):
         m2h, m2l = np.where(round_, 0.0, m2h), np.where(round_, 0.0, m2l)
@@ -146,49 +146,52 @@ def _r2_minus_mean2(r, mx, my):
 
 
 def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
-               d0: np.ndarray, rows: np.ndarray) -> np.ndarray:
+               d0: np.ndarray, cases: np.ndarray) -> np.ndarray:
     """
-    Return h - m1 at the nodes (rows: cases, columns: nodes), accurately where it cancels.
+    Return h - m1 at the nodes (rows: nodes, columns: cases), accurately where it cancels.
 
-    h - m1 loses eps (h + m1) to cancellation; on ``rows`` (s1 small against r) it is taken
-    as (h**2 - m1**2) / (h + m1) with h**2 - m1**2 = (r**2 - |m|**2) - t (2 m2 + t) (error
-    eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t`` is
-    y - m2 at the nodes; ``m1``, ``m2``, ``d0`` are columns, one row per case.
+    h - m1 loses eps (h + m1) to cancellation; on the ``cases`` (s1 small against r) it is
+    taken as (h**2 - m1**2) / (h + m1) with h**2 - m1**2 = (r**2 - |m|**2) - t (2 m2 + t)
+    (error eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t``
+    is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` hold one value per case.
     """
     hmm = h - m1
-    if np.any(rows):
-        tr = t[rows]
-        hpm = h[rows] + m1[rows]
-        tq = tr * (2.0 * m2[rows] + tr)
-        d0r = d0[rows]
+    if np.any(cases):
+        tc = t[:, cases]
+        hpm = h[:, cases] + m1[cases]
+        tq = tc * (2.0 * m2[cases] + tc)
+        d0c = d0[cases]
         with np.errstate(divide='ignore', invalid='ignore'):
-            hmm[rows] = np.where(np.abs(d0r) + np.abs(tq) < hpm * hpm, (d0r - tq) / hpm,
-                                 hmm[rows])
+            hmm[:, cases] = np.where(np.abs(d0c) + np.abs(tq) < hpm * hpm, (d0c - tq) / hpm,
+                                     hmm[:, cases])
     return hmm
 
 
 def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.ndarray,
                        sign: np.ndarray, reflected: bool | np.ndarray) -> np.ndarray:
     """
-    Return 2 F at the nodes, or 2 (1 - F) on the rows where ``sign`` is -1 (in ``hmm``).
+    Return 2 F at the nodes, or 2 (1 - F) for the cases where ``sign`` is -1 (in ``hmm``).
 
     With a = (h - m1)/s1 and b = -(h + m1)/s1, F = Phi(a) - Phi(b) and 1 - F = Phi(-a) +
     Phi(b), Phi(x) = erfc(-x / sqrt 2) / 2 evaluated in place (erfc is what ndtr calls,
     with the same accuracy; the direct call saves a pass).  ``hmm`` holds h - m1, ``h`` the
-    half chord (nodes along the columns); ``m1``, ``s1``, ``sign`` are columns.  The term
-    Phi(b) is kept on the rows ``reflected`` (True: all, False: none); the callers leave it
-    out only where b < -8.5 at every node, Phi(-8.5) = 1e-17.
+    half chord (rows: nodes, columns: cases); ``m1``, ``s1``, ``sign`` hold one value per
+    case.  The term Phi(b) is kept for the cases ``reflected`` (True: all, False: none);
+    the callers leave it out only where b < -8.5 at every node, Phi(-8.5) = 1e-17.
     """
     hmm *= sign * (-_SQRT1_2 / s1)
     val = erfc(hmm, out=hmm)
     if reflected is True or np.all(reflected):
         hb = h + m1
         hb *= _SQRT1_2 / s1
-        val -= sign * erfc(hb, out=hb)
+        refl = erfc(hb, out=hb)
+        if np.any(sign < 0):
+            refl *= sign
+        val -= refl
     elif np.any(reflected):
-        hb = h[reflected] + m1[reflected]
+        hb = h[:, reflected] + m1[reflected]
         hb *= _SQRT1_2 / s1[reflected]
-        val[reflected] -= sign[reflected] * erfc(hb, out=hb)
+        val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)
     return val
 
 

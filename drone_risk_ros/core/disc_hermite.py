@@ -119,12 +119,13 @@ def hermite_integral(geo: Geometry, rule: HermiteRule) -> np.ndarray:
     y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
     r - m2.  The reflected term is left out on a case when b < -8.5 at every node (h is
     concave in y, so smallest at the outermost node on the side of the edge nearer to m2).
+    Nodes along the rows, cases along the columns (long contiguous inner loops).
     """
-    col = np.s_[:, None]
-    t = geo.s2[col] * rule.x
-    h = np.sqrt((geo.d_top[col] - t) * ((geo.r + geo.m2)[col] + t))
-    hmm = h_minus_m1(h, t, geo.m1[col], geo.m2[col], geo.d0[col], geo.quotient)
-    reflected = (h[:, -1] + geo.m1) / geo.s1 < _B_CUT
+    t = rule.x[:, None] * geo.s2
+    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
+    hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
+    reflected = (h[-1] + geo.m1) / geo.s1 < _B_CUT
     sign = np.where(geo.inside, -1.0, 1.0)
-    val = twice_inner_factor(h, hmm, geo.m1[col], geo.s1[col], sign[col], reflected)
-    return 0.5 * (val @ rule.w)
+    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, sign, reflected)
+    # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
+    return 0.5 * np.einsum('j,ji->i', rule.w, val)

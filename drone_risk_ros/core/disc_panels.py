@@ -143,62 +143,102 @@ def _breakpoints(geo: Geometry, anchor: _Anchor) -> np.ndarray:
     return np.sort(br, axis=1)
 
 
+class _Ends(NamedTuple):
+    """The geometry at the panel ends (cases x ends); plain double is enough here."""
+
+    theta: np.ndarray
+    h: np.ndarray        # half chord r cos(theta)
+    y: np.ndarray        # r sin(theta)
+    z: np.ndarray        # outer argument (y - m2)/s2
+    a: np.ndarray        # inner argument (h - m1)/s1, negated in complement mode
+    b: np.ndarray        # reflected argument (h + m1)/s1 = -b
+
+
 def _mesh(geo: Geometry, anchor: _Anchor, br: np.ndarray) -> _Mesh:
+    """Decide per panel from its ends whether and how it is integrated."""
+    ends = _at_ends(geo, anchor, br)
+    logs = _logs(ends)
+    width = np.diff(br, axis=1)
+    valid, in_zone = _selection(geo, ends, logs, width)
+    rule, parts = _rule_choice(*_demand(geo, ends, logs, width, in_zone))
+    # The reflected term Phi(b) <= Phi(-(h + m1)/s1) is needed on a panel only if b > -8.5
+    # at its end nearer the edge (below, Phi(b) < 1e-17).
+    b_lo = np.minimum(ends.b[:, :-1], ends.b[:, 1:])
+    kind = np.where(in_zone, np.where(b_lo < _B_CUT, _REFLECTED, _PLAIN), _ONE)
+    return _Mesh(valid, rule, parts, kind)
+
+
+def _at_ends(geo: Geometry, anchor: _Anchor, br: np.ndarray) -> _Ends:
+    col = np.s_[:, None]
+    sign = np.where(geo.inside, -1.0, 1.0)
+    theta = anchor.theta[col] + np.where(np.isnan(br), 0.0, br)
+    h = geo.r[col] * np.cos(theta)
+    y = geo.r[col] * np.sin(theta)
+    return _Ends(theta, h, y, z=(y - geo.m2[col]) / geo.s2[col],
+                 a=(h - geo.m1[col]) * (sign / geo.s1)[col], b=(h + geo.m1[col]) / geo.s1[col])
+
+
+def _logs(ends: _Ends) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
-    Decide per panel from z and a at its ends whether and how it is integrated.
+    Return the logs of the two factors at the ends and their upper bounds on each panel.
 
     On a panel z is monotone, and a too (theta = 0 is a breakpoint), so the extremes are at
-    the ends.  Upper bounds of the logs of the outer density and of the inner factor:
-    -z**2/2 (0 where z changes sign) and -min(+-a, 0)**2/2 (Phi(-x) <= exp(-x**2/2)/2;
-    1 - F <= 2 Phi(-a) in complement mode).  Plain double is enough here.
+    the ends: -z**2/2 (0 where z changes sign) for the outer density and -min(a, 0)**2/2
+    for the inner factor (Phi(-x) <= exp(-x**2/2)/2; 1 - F <= 2 Phi(-a) in complement
+    mode).
+    """
+    l_out = -0.5 * ends.z * ends.z
+    l_in = -0.5 * np.minimum(ends.a, 0.0) ** 2
+    top_out = np.where(ends.z[:, :-1] * ends.z[:, 1:] < 0, 0.0,
+                       np.maximum(l_out[:, :-1], l_out[:, 1:]))
+    return l_out, l_in, top_out, np.maximum(l_in[:, :-1], l_in[:, 1:])
+
+
+def _selection(geo: Geometry, ends: _Ends, logs: tuple, width: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return which panels are integrated, and which lie in the inner zone.
+
+    A panel whose integral is certainly below 1e-18 is left out: integral <= width r
+    exp(top) / (sqrt(2 pi) s2), times 2 in complement mode.  Outside the inner zone the
+    inner factor is within 2 Phi(-8) of 0 (left out) or of 1.
     """
     col = np.s_[:, None]
-    inside = geo.inside
-    sign = np.where(inside, -1.0, 1.0)
-    width = np.diff(br, axis=1)
-    thb = anchor.theta[col] + np.where(np.isnan(br), 0.0, br)
-    cth = geo.r[col] * np.cos(thb)               # h at the breakpoints
-    sth = geo.r[col] * np.sin(thb)               # y
-    zz = (sth - geo.m2[col]) / geo.s2[col]
-    aa = (cth - geo.m1[col]) * (sign / geo.s1)[col]
-    bb = (cth + geo.m1[col]) / geo.s1[col]       # -b = (h + m1)/s1
-    l_out = -0.5 * zz * zz
-    l_in = -0.5 * np.minimum(aa, 0.0) ** 2
-    a_lo = np.minimum(aa[:, :-1], aa[:, 1:])
-    a_hi = np.maximum(aa[:, :-1], aa[:, 1:])
-    b_lo = np.minimum(bb[:, :-1], bb[:, 1:])
-    top_out = np.where(zz[:, :-1] * zz[:, 1:] < 0, 0.0,
-                       np.maximum(l_out[:, :-1], l_out[:, 1:]))
-    top_in = np.maximum(l_in[:, :-1], l_in[:, 1:])
-    # A panel whose integral is certainly below 1e-18 is left out:
-    # integral <= width r exp(top) / (sqrt(2 pi) s2), times 2 in complement mode.
+    _, _, top_out, top_in = logs
     with np.errstate(divide='ignore'):
         log_bound = (top_out + top_in
                      + np.log(width * (geo.r / (_SQRT_2PI * geo.s2))[col] + 1e-300)
-                     + np.log(2.0) * inside[col])
-    # Outside the inner zone the inner factor is within 2 Phi(-8) of 0 (left out) or of 1.
+                     + np.log(2.0) * geo.inside[col])
+    a_lo = np.minimum(ends.a[:, :-1], ends.a[:, 1:])
+    a_hi = np.maximum(ends.a[:, :-1], ends.a[:, 1:])
+    b_lo = np.minimum(ends.b[:, :-1], ends.b[:, 1:])
     in_zone = (((a_lo < _WINDOW - _ZONE_SLACK) & (a_hi > _ZONE_SLACK - _WINDOW))
                | (b_lo < _WINDOW - _ZONE_SLACK))
     valid = ((width > 0) & (log_bound > _LOG_SKIP)
              & (in_zone | (a_lo >= _WINDOW - _ZONE_SLACK)))
-    # What a panel asks of a rule: the variation of the logs of the two factors, and the
-    # span of z and a together (a only inside the inner zone) at their largest slope over
-    # the panel.  |theta| <= pi/2: the largest cos and |sin| over a panel are at its ends,
-    # or cos = 1 at theta = 0.
-    lo_c = np.maximum(l_out, _LOG_FLOOR)
-    li_c = np.maximum(l_in, _LOG_FLOOR)
-    var = np.abs(np.diff(lo_c, axis=1)) + np.abs(np.diff(li_c, axis=1))
-    cos_max = np.where(thb[:, :-1] * thb[:, 1:] < 0, geo.r[col],
-                       np.maximum(cth[:, :-1], cth[:, 1:]))
-    sin_max = np.maximum(np.abs(sth[:, :-1]), np.abs(sth[:, 1:]))
+    return valid, in_zone
+
+
+def _demand(geo: Geometry, ends: _Ends, logs: tuple, width: np.ndarray,
+            in_zone: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return what each panel asks of a rule: the span of z and a, and the log variation.
+
+    The span of z and a together (a only inside the inner zone) at their largest slope
+    over the panel: |theta| <= pi/2, so the largest cos and |sin| over a panel are at its
+    ends, or cos = 1 at theta = 0.  The variation of the logs of the two factors is clipped
+    at -45 (below, the rest of the panel does not count).
+    """
+    col = np.s_[:, None]
+    l_out, l_in, _, _ = logs
+    var = (np.abs(np.diff(np.maximum(l_out, _LOG_FLOOR), axis=1))
+           + np.abs(np.diff(np.maximum(l_in, _LOG_FLOOR), axis=1)))
+    cos_max = np.where(ends.theta[:, :-1] * ends.theta[:, 1:] < 0, geo.r[col],
+                       np.maximum(ends.h[:, :-1], ends.h[:, 1:]))
+    sin_max = np.maximum(np.abs(ends.y[:, :-1]), np.abs(ends.y[:, 1:]))
     span_z = width * cos_max / geo.s2[col]
     span_a = np.where(in_zone, width * sin_max / geo.s1[col], 0.0)
-    rule, parts = _rule_choice(np.nan_to_num(np.hypot(span_z, span_a), nan=0.0),
-                               np.nan_to_num(var, nan=0.0))
-    # The reflected term Phi(b) <= Phi(-(h + m1)/s1) is needed on a panel only if b > -8.5
-    # at its end nearer the edge (below, Phi(b) < 1e-17).
-    kind = np.where(in_zone, np.where(b_lo < _B_CUT, _REFLECTED, _PLAIN), _ONE)
-    return _Mesh(valid, rule, parts, kind)
+    return np.nan_to_num(np.hypot(span_z, span_a), nan=0.0), np.nan_to_num(var, nan=0.0)
 
 
 def _rule_choice(span: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -223,7 +263,7 @@ def _integrate(geo: Geometry, anchor: _Anchor, br: np.ndarray, mesh: _Mesh) -> n
     m = len(geo)
     sign = np.where(geo.inside, -1.0, 1.0)
     par = np.stack([anchor.ta, anchor.ha, anchor.ya, geo.m1, geo.m2, geo.d0, geo.s1, sign,
-                    -0.5 / (geo.s2 * geo.s2), anchor.quotient], axis=1)
+                    -0.5 / (geo.s2 * geo.s2), anchor.quotient])
     width = np.diff(br, axis=1)
     total = np.zeros(m)
     for rule, (x, w) in enumerate(_RULES):
@@ -248,7 +288,7 @@ def _integrate(geo: Geometry, anchor: _Anchor, br: np.ndarray, mesh: _Mesh) -> n
         for k in (_ONE, _PLAIN, _REFLECTED):
             for b0 in range(ends[k], ends[k + 1], step):
                 blk = slice(b0, min(b0 + step, ends[k + 1]))
-                sums[blk] = _panel_sums(mid[blk], half[blk], par[case[blk]], k, x, w)
+                sums[blk] = _panel_sums(mid[blk], half[blk], par[:, case[blk]], k, x, w)
         total += np.bincount(case, weights=sums, minlength=m)
     return total * (1.0 / (_SQRT_2PI * geo.s2))
 
@@ -257,12 +297,13 @@ def _panel_sums(mid, half, par, kind, gl_x, gl_w):
     """
     Gauss-Legendre sums (without the factor 1/(sqrt(2 pi) s2)) over a block of panels.
 
-    ``par`` holds, per panel, the columns ta, ha, ya, m1, m2, d0, s1, sign, -1/(2 s2**2)
-    and the flag "quotient form of h - m1" of its case; ``kind`` is the kind of all of them.
+    ``par`` holds, per panel (columns), the rows ta, ha, ya, m1, m2, d0, s1, sign,
+    -1/(2 s2**2) and the flag "quotient form of h - m1" of its case; ``kind`` is the kind of
+    all of them.  Nodes along the rows, panels along the columns.
     """
-    ta, ha, ya, m1, m2, d0, s1, sign, k_out, quot = (par[:, i:i + 1] for i in range(10))
-    sh = (0.5 * half)[:, None] * gl_x[None, :]
-    sh += (0.5 * mid)[:, None]
+    ta, ha, ya, m1, m2, d0, s1, sign, k_out, quot = par
+    sh = gl_x[:, None] * (0.5 * half)
+    sh += 0.5 * mid
     np.sin(sh, out=sh)                           # sin(delta / 2)
     c2 = sh * sh
     cos_h = 1.0 - sh
@@ -283,7 +324,8 @@ def _panel_sums(mid, half, par, kind, gl_x, gl_w):
     np.exp(dens, out=dens)                       # exp(-z**2 / 2)
     dens *= h                                    # times the Jacobian dy/dtheta = h
     if kind == _ONE:
-        return (dens @ gl_w) * half
-    hmm = h_minus_m1(h, t, m1, m2, d0, quot[:, 0] > 0)
+        return np.einsum('j,ji->i', gl_w, dens) * half
+    hmm = h_minus_m1(h, t, m1, m2, d0, quot > 0)
     dens *= twice_inner_factor(h, hmm, m1, s1, sign, kind == _REFLECTED)
-    return (dens @ gl_w) * (0.5 * half)
+    # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
+    return np.einsum('j,ji->i', gl_w, dens) * (0.5 * half)

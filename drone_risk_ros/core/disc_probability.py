@@ -139,7 +139,8 @@ def _trivial(mean, radius, a, b, c, big):
     """
     dist = np.hypot(mean[:, 0], mean[:, 1])
     sbig = np.sqrt(big)
-    s1 = sbig * np.sqrt(0.5 * (a + c) + np.hypot(0.5 * (a - c), b))
+    half_diff = 0.5 * (a - c)                      # |a|, |b|, |c| <= 1: no overflow
+    s1 = sbig * np.sqrt(0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b))
     with np.errstate(divide='ignore', invalid='ignore'):
         ux = np.where(dist > 0, mean[:, 0] / dist, 1.0)
         uy = np.where(dist > 0, mean[:, 1] / dist, 0.0)
@@ -182,11 +183,15 @@ def _line_probability(geo: Geometry) -> np.ndarray:
 def _quadrature(geo: Geometry) -> np.ndarray:
     """Gauss-Hermite where a bound proves it (step 4a), panels elsewhere (4b)."""
     rule = choose_rules(geo)
+    order = np.argsort(rule, kind='stable')      # each rule's cases contiguous: views
+    ranked = geo.take(order)
+    ends = np.searchsorted(rule[order], np.arange(-1, len(RULES) + 1))
     total = np.empty(len(geo))
-    for k in np.unique(rule[rule >= 0]):
-        sel = rule == k
-        total[sel] = hermite_integral(geo.take(sel), RULES[k])
-    panels = rule < 0
-    if np.any(panels):
-        total[panels] = panel_integral(geo.take(panels))
-    return finish(geo, total)
+    for k, (lo, hi) in enumerate(zip(ends[:-1], ends[1:]), start=-1):
+        if hi > lo:
+            part = ranked.take(slice(lo, hi))
+            total[lo:hi] = (panel_integral(part) if k < 0
+                            else hermite_integral(part, RULES[k]))
+    out = np.empty(len(geo))
+    out[order] = finish(ranked, total)
+    return out

@@ -5,7 +5,9 @@ The main reference integrates along the MAJOR principal axis (the module integra
 minor one, in another variable and with other panels) with mpmath at 30 digits and adaptive
 tanh-sinh quadrature; circular covariances are also checked against the noncentral
 chi-square CDF (Marcum Q) of scipy.  The parts of the method are checked on their own: the
-double-double arithmetic against exact rationals and the principal frame against mpmath.
+double-double arithmetic against exact rationals, the principal frame against mpmath, and
+the a-priori bound of the Gauss-Hermite path against functions with known expectation and
+known bounds in the complex plane, and at each rule's admission threshold against mpmath.
 
 mpmath is optional (a ROS workspace installed by rosdep may lack it): the tests that need
 the reference are then skipped, the others still run.
@@ -13,12 +15,15 @@ the reference are then skipped, the others still run.
 
 from fractions import Fraction
 import functools
+import math
 
 from drone_risk_ros.core import disc_geometry, disc_hermite, double_double as dd
+from drone_risk_ros.core.disc_panels import panel_integral
 from drone_risk_ros.core.disc_probability import disc_probability
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
+from scipy.special import erfc, erfcx
 from scipy.stats import ncx2
 
 TOL = 1e-10          # the hard guarantee: absolute error against a high-precision reference
@@ -496,7 +501,189 @@ def test_principal_frame_against_a_30_digit_eigen_decomposition():
     assert checked >= 20
 
 
-# ------------------------------------------------------------------ Gauss-Hermite path
+# ---------------------------------------------------------------- Gauss-Hermite bound
+def test_hermite_rule_errors_are_the_exact_moments():
+    """E[Z**2j] - Q_n[Z**2j]: (2j - 1)!! minus the truncated Jacobi matrix power, in integers."""
+    errors = disc_hermite._rule_errors()
+    for i, rule in enumerate(disc_hermite.RULES):
+        n = rule.n
+        v = [1] + [0] * (n - 1)           # e_0, multiplied by the monic Jacobi matrix of Q_n
+        for step in range(1, 2 * n + 21):
+            v = [(v[k - 1] if k else 0) + (k + 1) * (v[k + 1] if k + 1 < n else 0)
+                 for k in range(n)]
+            if step % 2 or step < 2 * n:
+                continue
+            j = step // 2
+            exact = math.prod(range(2 * j - 1, 0, -2)) - v[0]
+            assert errors[i, j] == pytest.approx(exact, rel=1e-14)
+            assert rule.w @ rule.x ** step == pytest.approx(v[0], rel=1e-12)   # the rule
+        assert errors[i, n] == pytest.approx(math.factorial(n), rel=1e-15)
+
+
+def _best_bound(i, log_sup, rho_max=np.inf):
+    """Return the bound of RULES[i] minimised over the grid rho < rho_max."""
+    rho = disc_hermite.grid_rho()
+    rho = rho[rho < rho_max]
+    return float(np.min(disc_hermite.error_bound(i, log_sup(rho), rho)))
+
+
+@pytest.mark.parametrize('i', range(len(disc_hermite.RULES)))
+def test_error_bound_holds_for_functions_with_known_expectation(i):
+    """
+    The bound against the true error of the rule on two analytic functions, |G| <= 1 on R.
+
+    cos(w z): entire, E = exp(-w**2/2), |G| <= cosh(w rho) on |z| <= rho; 1/(1 + z**2/a**2):
+    poles at +-ia like the branch points of the disc integrand, E = a sqrt(pi/2)
+    erfcx(a/sqrt 2), |G| <= 1/(1 - rho**2/a**2) for rho < a.  Errors below 1e-15 are not
+    measurable in double: there the bound is only asked to stay above rounding.
+    """
+    rule = disc_hermite.RULES[i]
+    checked = 0
+    for w in (0.25, 0.5, 1.0, 1.5):
+        err = abs(np.exp(-0.5 * w * w) - rule.w @ np.cos(w * rule.x))
+        bound = _best_bound(i, lambda rho: w * rho + np.log1p(np.exp(-2 * w * rho)) - np.log(2))
+        assert err <= bound + 1e-15
+        if err > 1e-13:
+            assert bound < 300 * err                  # and it is not vacuous
+            checked += 1
+    for a in (10.0, 12.0, 16.0, 24.0):
+        exact = a * np.sqrt(0.5 * np.pi) * erfcx(a / np.sqrt(2.0))
+        err = abs(exact - rule.w @ (1.0 / (1.0 + (rule.x / a) ** 2)))
+        bound = _best_bound(i, lambda rho: -np.log1p(-(rho / a) ** 2), a * (1 - 1e-9))
+        assert err <= bound + 1e-15
+        if err > 1e-13:
+            assert bound < 300 * err
+            checked += 1
+    assert checked >= (4 if rule.n <= 8 else 0)
+
+
+def _geometry(n, seed, d_range=(9.0, 40.0)):
+    """Random cases in their frame (r = 1) with the mean d minor sigmas from the edge."""
+    rng = np.random.default_rng(seed)
+    s1 = 10 ** rng.uniform(-3, 1, n)
+    s2 = s1 / np.where(rng.random(n) < 0.2, 1.0, 10 ** rng.uniform(0, 3, n))
+    m2 = 1.0 - rng.uniform(*d_range, n) * s2
+    keep = m2 >= 0
+    m1 = np.abs(rng.normal(0, 1, n)) * np.where(rng.random(n) < 0.5, 4 * s1, 1.0 + 6 * s1)
+    angle = rng.uniform(0, np.pi, n)
+    c, s = np.cos(angle), np.sin(angle)
+    mean = np.stack([m1 * c - m2 * s, m1 * s + m2 * c], -1)
+    cov = np.array([_cov(a, b, t) for a, b, t in zip(s1, s2, angle)])
+    return mean[keep], cov[keep], np.ones(int(keep.sum()))
+
+
+def test_sup_bound_holds_on_the_complex_disc():
+    """log_sup_inner_factor bounds |F(h(y))| sampled on the circle (maximum modulus)."""
+    geo = disc_geometry.principal_axes(*_geometry(400, 5, (9.5, 60.0)))
+    geo = geo.take(geo.d_top > 0)      # (nearly round cases may have their frame anywhere)
+    angles = np.exp(1j * np.linspace(0.0, np.pi, 2001))    # conjugate symmetry: half
+    slack = []
+    for fraction in (0.3, 0.7, 1.0):
+        delta = np.minimum(fraction * geo.d_top * (1 - 1e-12), 25 * geo.s2)
+        bound = disc_hermite.log_sup_inner_factor(geo, delta)
+        y = geo.m2[:, None] + delta[:, None] * angles
+        h = np.sqrt((geo.r[:, None] - y) * (geo.r[:, None] + y))
+        a = (h - geo.m1[:, None]) / geo.s1[:, None]
+        b = (-h - geo.m1[:, None]) / geo.s1[:, None]
+        with np.errstate(all='ignore'):
+            f = 0.5 * (erfc(-a / np.sqrt(2.0)) - erfc(-b / np.sqrt(2.0)))
+            sampled = np.log(np.max(np.abs(f), axis=1))
+        ok = np.isfinite(sampled) & np.isfinite(bound)
+        assert ok.sum() > 200
+        slack.append(bound[ok] - sampled[ok])
+    slack = np.concatenate(slack)
+    assert np.min(slack) >= 0.0
+    assert np.median(slack) < 5.0                          # within a factor e**5 typically
+
+
+def test_rule_choice_is_the_first_rule_whose_bound_holds():
+    """The table look-up agrees with the bound evaluated directly, up to its rounding."""
+    mean, cov, radius = _geometry(3000, 9, (5.0, 60.0))
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    delta = disc_hermite.disc_radius(geo)
+    log_m = disc_hermite.log_sup_inner_factor(geo, delta)
+    grid = disc_hermite.grid_index(delta / geo.s2)
+    rho = disc_hermite.grid_rho()[np.maximum(grid, 0)]
+    assert np.all(chosen[grid < 0] == -1)
+    counts = np.bincount(chosen + 1, minlength=len(disc_hermite.RULES) + 1)
+    assert counts[0] > 100 and np.sum(counts[1:] > 0) >= 6     # panels and most rules
+    for i in range(len(disc_hermite.RULES)):
+        mine = chosen == i
+        bound = disc_hermite.error_bound(i, log_m[mine], rho[mine])
+        assert np.all(bound <= disc_hermite.TOL * (1 + 1e-12))
+        cheaper = (chosen > i) | (chosen < 0) & (grid >= 0)
+        bound = disc_hermite.error_bound(i, log_m[cheaper] + 0.05, rho[cheaper])
+        assert np.all(bound > disc_hermite.TOL * (1 - 1e-12))
+
+
+def test_admission_grows_with_the_disc_radius():
+    """kappa_n decreases in rho: the rounding of rho down to the grid is safe."""
+    table = disc_hermite.admission_table()
+    finite = np.isfinite(table)
+    assert np.all(finite[1:] >= finite[:-1])
+    assert np.all(np.diff(np.where(finite, table, -1e9), axis=0) >= 0)
+
+
+@functools.lru_cache(maxsize=None)
+def _threshold_cases(per_side=3):
+    """Per rule (n <= 16), cases just admitted by it and just refused (log M within 0.5)."""
+    mean, cov, radius = _geometry(40000, 21)
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    delta = disc_hermite.disc_radius(geo)
+    grid = disc_hermite.grid_index(delta / geo.s2)
+    log_m = disc_hermite.log_sup_inner_factor(geo, delta)
+    table = disc_hermite.admission_table()
+    picked = []
+    for i in range(6):
+        margin = table[np.maximum(grid, 0), i] - log_m
+        for side, lo, hi in (('admitted', 0.0, 0.5), ('refused', -0.5, 0.0)):
+            where = np.flatnonzero((grid >= 0) & (margin >= lo) & (margin < hi))
+            picked += [(i, side, k) for k in where[:per_side]]
+    return mean, cov, radius, picked
+
+
+def test_gauss_hermite_at_each_rules_threshold_against_the_reference():
+    """On both sides of each rule's threshold: the rule where admitted, and P, to 1e-14."""
+    mean, cov, radius, picked = _threshold_cases()
+    assert len(picked) == 6 * 2 * 3
+    idx = np.array([k for _, _, k in picked])
+    ref = np.array([float(reference(mean[k], cov[k], radius[k])) for k in idx])
+    p = disc_probability(mean[idx], cov[idx], radius[idx])
+    assert np.max(np.abs(p - ref)) <= LEVEL
+    geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])
+    for j, (i, side, _) in enumerate(picked):
+        if side == 'admitted':
+            one, rule = geo.take([j]), disc_hermite.RULES[i]
+            q = disc_geometry.finish(one, disc_hermite.hermite_integral(one, rule))
+            assert abs(q[0] - ref[j]) <= LEVEL, (rule.n, ref[j])
+
+
+def test_refused_rules_would_be_wrong():
+    """Far on the refused side a rule does err: the bound refuses where errors appear."""
+    mean, cov, radius = _geometry(3000, 23)
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    geo = geo.take(chosen >= 2)                      # 8 nodes or more were needed
+    exact = disc_geometry.finish(geo, panel_integral(geo))   # independent quadrature
+    with np.errstate(all='ignore'):
+        for i in (0, 1):                             # 4 and 6 nodes
+            rule = disc_hermite.RULES[i]
+            p = disc_geometry.finish(geo, disc_hermite.hermite_integral(geo, rule))
+            assert np.nanmax(np.abs(p - exact)) > 1e3 * disc_hermite.TOL
+
+
+def test_gauss_hermite_region_boundary_against_the_reference():
+    """Chord ends 8.5 to 11 minor sigmas from the mean: either path, to 1e-14."""
+    mean, cov, radius = _geometry(400, 31, (8.5, 11.0))
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    idx = np.concatenate([np.flatnonzero(chosen >= 0)[:12], np.flatnonzero(chosen < 0)[:12]])
+    assert idx.size == 24
+    ref = np.array([float(reference(mean[k], cov[k], radius[k])) for k in idx])
+    assert np.max(np.abs(disc_probability(mean[idx], cov[idx], radius[idx]) - ref)) <= LEVEL
+
+
 def _hermite_path_cases(n=60, seed=7):
     """Cases with the mean 14 to 40 minor sigmas from the edge (r - m2 = 14..40 s2)."""
     rng = np.random.default_rng(seed)
@@ -518,7 +705,7 @@ def test_gauss_hermite_path_within_1e_14_of_the_reference():
     cov = np.array([c[1] for c in cases])
     radius = np.array([c[2] for c in cases])
     chosen = disc_hermite.choose_rules(disc_geometry.principal_axes(mean, cov, radius))
-    assert np.sum(chosen >= 0) >= 10                 # the path is exercised (20 of 60)
+    assert np.sum(chosen >= 0) >= 20                 # the path is exercised (25 of 60)
     ref = np.array([float(reference(*c)) for c in cases])
     err = np.abs(disc_probability(mean, cov, radius) - ref)
     assert err.max() <= LEVEL, (int(np.argmax(err)), err.max())

@@ -23,10 +23,13 @@ Method
 4.  Otherwise the integral along the minor axis of the density times the major-axis integral
     in closed form, F(h(y)) with h the half chord (or of 1 - F when the mean is inside, so
     that the small one of P and 1 - P is computed directly):
-    a.  Gauss-Hermite in z = (y - m2)/s2 (``disc_hermite``), with the fewest of 16, 20,
-        24, 32 nodes for which an a-priori bound proves the error below 1e-15: the Taylor
-        remainder of F(h(y(z))) on a disc where it is analytic, with a Cauchy bound of |F|
-        in the complex plane (typically r - m2 >= 14 s2).
+    a.  Gauss-Hermite in z = (y - m2)/s2 (``disc_hermite``), with the fewest of 4 ... 32
+        nodes for which an a-priori bound proves the error below 1e-15: the Taylor
+        remainder of F(h(y(z))) on a disc where it is analytic, with the rule's exact
+        errors on the monomials and a Cauchy bound of |F| in the complex plane.  This
+        takes the cases whose chord ends are at least about 9.5 minor sigmas from the
+        mean and whose inner factor is smooth at that scale: the realistic encounters
+        (4-8 nodes there).
     b.  Gauss-Legendre panels in y = r sin(theta) elsewhere (``disc_panels``): the
         substitution makes the integrand entire in theta; panels are broken where the
         outer and the inner normal arguments cross -8, 0, 8 and repeated until each part
@@ -37,16 +40,19 @@ Error bound
 Pruning: below 1e-17 (the bounds in 1.).  Rank 1: the line formula is also used when s2 <=
 1e-24 s1 min(s1/r, 1), where F is Lipschitz in h (0.8/s1) and h Hoelder-1/2 in y (``|dh|
 <= sqrt(2 r |dy|)``), so its error is below ``sqrt(r s2) / s1 <= 1e-12``.  Gauss-Hermite:
-the a-priori bound, below 1e-15 where used (1.3e-15 measured against mpmath on cases near
-its threshold).  Panels: the window |z| <= 8 loses the density mass 2 Phi(-8) = 1.2e-15;
-left-out panels 1e-18 each, outside the inner zone 2.6e-15 in all; the
-reflected term, left out where b < -8.5 throughout, Phi(-8.5) = 1e-17; the Gauss-Legendre
-rules integrate a Gaussian over 3, 5, 9 units to 7e-16, 1e-15, 1e-15 of its scale, and the
-panel criteria keep the products met here near that (measured against mpmath: 5e-14 worst
-over 2900 adversarial cases, 2e-15 over the set of the tests).  Rounding: about 1e-16 per
-panel, plus the conditioning of the problem itself: the normal arguments carry errors of eps
-r / s1 (at most 2e-14, with the quotient form of ``h - m1`` below s1 = 0.01 r).  The tests
-check 1e-10 absolute against an independent 30-digit mpmath reference.
+the a-priori bound, below 1e-15 where a rule is used.  Panels: the window |z| <= 8 loses
+the density mass 2 Phi(-8) = 1.2e-15; left-out panels 1e-18 each, outside the inner zone
+2.6e-15 in all; the reflected term, left out where b < -8.5 throughout, Phi(-8.5) = 1e-17;
+the Gauss-Legendre rules integrate a Gaussian over 3, 5, 9 units to 7e-16, 1e-15, 1e-15 of
+its scale, and the panel criteria keep the products met here near that.  Rounding: about
+1e-16 per panel or rule, plus the conditioning of the problem itself: the normal arguments
+carry errors of eps r / s1 (at most 2e-14, with the quotient form of ``h - m1`` below s1 =
+0.01 r).  Measured against a 30-digit mpmath reference: 1.0e-14 worst over 3000 adversarial
+cases (the generator of the tests' stress set; that worst one, integrated by Gauss-Hermite,
+is a mean on the edge along the major axis with s1 = 0.011 r, where eps r / s1 = 1e-14),
+2e-15 at the admission thresholds of the Gauss-Hermite rules (the rules just refused there
+err up to 3e-7), 4e-16 on 800 cases of the default scenario.  The tests check 1e-10
+absolute against the reference everywhere, 1e-14 on the fast paths.
 
 Input
 -----

@@ -184,6 +184,16 @@ def _named_cases():
         'near-circular, far': ([-0.0496, -0.078], _cov(0.0172, 0.0172 * (1 + 1e-15), 0.3),
                                0.0215),
         'large radius, m and sigma in km': ([2500.0, -1200.0], _cov(300.0, 5.0, 2.0), 600.0),
+        # The mean exactly on the circle along the minor axis: the panel window once ended
+        # at theta offset +pi instead of -pi (P = 0 for 8.3e-3, 2.0e-3 for 1.0e-7).
+        'nearly round, sigma/r 7.7, mean on the circle': (
+            [-568.7778958983281, -787.9786324104506],
+            [[56287937.20975923, -0.05342419438094829],
+             [-0.05342419438094829, 56287937.17430853]], 971.8120291486277),
+        'aspect 32, sigma/r 1e4, mean on the circle': (
+            [-0.1383991043526347, -0.5715224739320777],
+            [[51464847.74598326, -12449715.452147752],
+             [-12449715.452147752, 3068250.5596188796]], 0.5880410277311048),
     }
     return {k: (np.array(m, float), np.array(c, float), float(r))
             for k, (m, c, r) in cases.items()}

@@ -1,27 +1,39 @@
 """
 Benchmark of P_H: disc_probability against the paper's composite Simpson (Eq. 33-36).
 
-On an encounter-like set (sigma 5-300 m on each principal axis, any orientation, r
-100-600 m, |mean| 0-3 km in any direction):
+(a) The realistic workload: the P_H inputs of one assessment of the default scenario,
+    formed from the core as the assessment does (9 courses over the tolerances 0 .. r_min,
+    every output time where the CA is airborne and the vertical probability is not
+    negligible).  CPU time per case, the share of each path, the Gauss-Hermite nodes, and
+    the accuracy against the 30-digit mpmath reference of the tests on ``--ref-cases`` of
+    them.  ``--baseline DIR`` also times the disc_probability of another checkout (e.g.
+    the main branch) on the same inputs, in a process of its own.
+(b) An encounter-like set (sigma 5-300 m on each principal axis, any orientation, r
+    100-600 m, |mean| 0-3 km in any direction): accuracy against mpmath and CPU time,
+    split into pruned and integrated cases.
+(c) Simpson with w = 4 ... 16384 (2w steps) on that set: max error against
+    disc_probability and CPU time; the w Simpson needs for the accuracy of
+    disc_probability and for 1e-10, extrapolated from its measured convergence where it is
+    beyond the sweep.
 
-(a) accuracy of disc_probability against the 30-digit mpmath reference of the tests
-    (``--ref-cases`` cases), and its throughput, split into pruned and integrated cases,
-    and on the P_H cases of one ``assess`` of the default scenario;
-(b) Simpson with w = 4 ... 16384 (2w steps): max error against disc_probability and
-    throughput; the w Simpson needs for the accuracy of disc_probability and for 1e-10,
-    extrapolated from its measured convergence where it is beyond the sweep.
+    .venv/bin/python bench/bench_disc_probability.py [--baseline ../main]
+                                                      [--record docs/benchmarks.md]
 
-    .venv/bin/python bench/bench_disc_probability.py [--record docs/benchmarks.md]
-
-``--record`` replaces the section "## P_H (disc probability)" of that file (and only it).
+Times are CPU times (time.process_time), the least of several runs, one call for a whole
+set.  ``--record`` replaces the section "## P_H (disc probability)" of that file (and only
+it).
 """
 
 import argparse
+import os
 from pathlib import Path
+import subprocess
 import sys
+import tempfile
 import time
 
-from drone_risk_ros.core.disc_probability import disc_probability
+from drone_risk_ros.core import disc_geometry, disc_hermite
+from drone_risk_ros.core.disc_probability import _check_cov, _trivial, disc_probability
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -52,14 +64,50 @@ def encounter_set(n: int, seed: int = 1):
 
 
 def best_time(fn, repeats: int = 7) -> float:
-    """Least wall time of ``repeats`` calls (after one warm-up call)."""
+    """Least CPU time of ``repeats`` calls (after one warm-up call)."""
     fn()
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
+
+
+def scenario_workload(courses: int = 9):
+    """
+    Return the P_H inputs (mean, cov, radius) of one assessment of the default scenario.
+
+    The courses from the first sighting for ``courses`` tolerances over [0, r_min], and the
+    relative position of every course at every output time as the assessment forms it
+    (the CA's covariance plus the sighting's plus the drone's straight-leg noise), kept
+    where the CA is airborne and the vertical probability is above NEGLIGIBLE (the cases
+    collision_probability hands to disc_probability).
+    """
+    from drone_risk_ros.core import load_scenario, output_times
+    from drone_risk_ros.core.diffusion import noise_covariance, straight_leg_covariance
+    from drone_risk_ros.core.planner import CoursePlanner, DronePerformance
+    from drone_risk_ros.core.probability import NEGLIGIBLE, vertical_probability
+
+    s = load_scenario({})
+    sighting, drone, aircraft = s.drone.sightings[0], s.drone, s.aircraft
+    plan = aircraft.flight_plan
+    times = output_times(sighting.t, s.time_step, s.horizon)
+    planner = CoursePlanner(plan, sighting.t, sighting.position,
+                            DronePerformance(drone.speed, drone.max_climb_rate,
+                                             drone.max_descent_rate), s.horizon)
+    v = planner.plan_courses(np.linspace(0.0, s.min_collision_radius, courses)).velocities
+    tau = times - sighting.t
+    shared = (aircraft.initial_covariance + sighting.covariance
+              + noise_covariance(plan.trajectory, aircraft.uncertainty, 0.0, times))
+    mean = plan.position(times) - (sighting.position + v[:, None, :] * tau[None, :, None])
+    cov = shared + straight_leg_covariance(np.arctan2(v[:, 1], v[:, 0]),
+                                           np.linalg.norm(v, axis=1), drone.uncertainty, tau)
+    live = ((times >= 0.0)[None, :]
+            & (vertical_probability(mean[..., 2], cov[..., 2, 2], s.collision_zone.height)
+               > NEGLIGIBLE))
+    return (mean[live][:, :2], cov[live][:, :2, :2],
+            np.full(int(live.sum()), s.collision_zone.radius))
 
 
 def assess_cases():
@@ -90,6 +138,88 @@ def assess_cases():
     return mean, cov, radius, len(calls)
 
 
+def paths(mean, cov, radius):
+    """Return the cases per path (trivial, rank 1, per Gauss-Hermite rule, panels)."""
+    zero, one = _trivial(mean, radius, *_check_cov(cov))
+    idx = np.flatnonzero(~(zero | one))
+    geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])
+    rule = disc_hermite.choose_rules(geo.take(~geo.line))
+    counts = {'trivial': int(radius.size - idx.size), 'rank 1': int(geo.line.sum())}
+    for k, r in enumerate(disc_hermite.RULES):
+        if np.any(rule == k):
+            counts[f'Gauss-Hermite {r.n}'] = int(np.sum(rule == k))
+    counts['panels'] = int(np.sum(rule < 0))
+    return counts
+
+
+_BASELINE = """
+import sys, time
+import numpy as np
+import drone_risk_ros.core.disc_probability as module
+from drone_risk_ros.core.disc_probability import disc_probability
+print(module.__file__)
+z = np.load(sys.argv[1])
+args = (z['mean'], z['cov'], z['radius'])
+disc_probability(*args)
+best = float('inf')
+for _ in range(int(sys.argv[2])):
+    t0 = time.process_time()
+    disc_probability(*args)
+    best = min(best, time.process_time() - t0)
+print(best)
+"""
+
+
+def baseline_time(checkout: Path, mean, cov, radius, repeats: int = 15) -> float:
+    """Least CPU time of the disc_probability of another checkout on these inputs."""
+    checkout = checkout.resolve()
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / 'cases.npz'
+        np.savez(data, mean=mean, cov=cov, radius=radius)
+        out = subprocess.run([sys.executable, '-c', _BASELINE, str(data), str(repeats)],
+                             cwd=checkout, env=dict(os.environ, PYTHONPATH=str(checkout)),
+                             capture_output=True, text=True, check=True).stdout.split()
+    if not Path(out[0]).resolve().is_relative_to(checkout):
+        raise RuntimeError(f'baseline imported {out[0]}, not from {checkout}')
+    return float(out[-1])
+
+
+def realistic_section(args) -> list[str]:
+    """Part (a): the default scenario's P_H inputs, before (``--baseline``) and now."""
+    mean, cov, radius = scenario_workload()
+    counts = paths(mean, cov, radius)
+    integrated = radius.size - counts['trivial']
+    t_now = best_time(lambda: disc_probability(mean, cov, radius), 15)
+    p = disc_probability(mean, cov, radius)
+    k = np.flatnonzero(p > 0)
+    k = k[np.linspace(0, k.size - 1, min(args.ref_cases, k.size)).astype(int)]
+    ref = np.array([float(reference(mean[i], cov[i], radius[i])) for i in k])
+    err = float(np.max(np.abs(p[k] - ref)))
+    nodes = sum(r.n * counts.get(f'Gauss-Hermite {r.n}', 0) for r in disc_hermite.RULES)
+    gh = sum(v for name, v in counts.items() if name.startswith('Gauss'))
+    lines = [
+        f'(a) Realistic workload: the P_H inputs of one assessment of the default scenario '
+        f'({radius.size} cases: 9 courses over the tolerances 0 .. r_min, the airborne '
+        f'output times with P_V > 1e-16), {integrated} of them not trivial. Paths: '
+        + ', '.join(f'{name} {n}' for name, n in counts.items())
+        + (f' (Gauss-Hermite: {nodes / gh:.1f} nodes on average)' if gh else '')
+        + f'. Max abs error {err:.1e} against the 30-digit mpmath reference on {k.size} '
+        'cases with P > 0.',
+        '',
+        '| implementation | ms per call | us per case | us per non-trivial case |',
+        '|---|---:|---:|---:|',
+    ]
+    rows = [('this branch', t_now)]
+    if args.baseline:
+        rows.insert(0, (f'baseline ({args.baseline})',
+                        baseline_time(args.baseline, mean, cov, radius)))
+    lines += [f'| {name} | {t * 1e3:.2f} | {t * 1e6 / radius.size:.2f} | '
+              f'{t * 1e6 / integrated:.2f} |' for name, t in rows]
+    if args.baseline:
+        lines += ['', f'Speed-up on this workload: {rows[0][1] / rows[1][1]:.2f}x.']
+    return lines + ['']
+
+
 def main(argv=None) -> int:
     """Run the benchmark, print the tables, optionally record them."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -98,12 +228,15 @@ def main(argv=None) -> int:
                         help='cases checked against the mpmath reference')
     parser.add_argument('--simpson-cases', type=int, default=2000,
                         help='cases of the Simpson sweep')
+    parser.add_argument('--baseline', type=Path,
+                        help='checkout whose disc_probability is timed on the same workload')
     parser.add_argument('--record', type=Path, help='markdown file to update')
     args = parser.parse_args(argv)
     info = machine()
+    realistic = realistic_section(args)
     mean, cov, radius = encounter_set(args.cases)
 
-    # (a) accuracy against mpmath, throughput.
+    # (b) accuracy against mpmath, CPU time.
     p = disc_probability(mean, cov, radius)
     k = np.linspace(0, args.cases - 1, args.ref_cases).astype(int)
     ref = np.array([float(reference(mean[i], cov[i], radius[i])) for i in k])
@@ -125,15 +258,15 @@ def main(argv=None) -> int:
         rows.append((f'default scenario, all P_H of one assess ({ncalls} calls, here one)',
                      sr.size, t_series))
 
-    # (b) Simpson sweep on a subset, against disc_probability (checked in (a)).
+    # (c) Simpson sweep on a subset, against disc_probability (checked in (b)).
     ks = np.linspace(0, args.cases - 1, args.simpson_cases).astype(int)
     ms, cs, rs, ps = mean[ks], cov[ks], radius[ks], p[ks]
     t_dp = best_time(lambda: disc_probability(ms, cs, rs))
     sweep = []
     for w in SIMPSON_W:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         q = simpson_disc_probability(ms, cs, rs, w)
-        t = time.perf_counter() - t0
+        t = time.process_time() - t0
         sweep.append((w, float(np.max(np.abs(q - ps))), t))
     # Convergence order from the last points still well above disc_probability's error.
     pts = [(w, e) for w, e, _ in sweep if e > 1e3 * max(err_ref, 1e-16)][-4:]
@@ -156,12 +289,13 @@ def main(argv=None) -> int:
         '',
         f'`bench/bench_disc_probability.py` ({info["date"]}). Machine: {info["cpu"]}, '
         f'{info["cores"]} cores (shared; load average at start {info["load"]}), Python '
-        f'{info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}. Encounter-like '
-        f'set of {args.cases} cases: sigma 5-300 m on each principal axis, any orientation, '
-        'r 100-600 m, |mean| 0-3 km in any direction. Times: least of 7 runs, one call for '
-        'the whole set.',
+        f'{info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}. Times: least '
+        'CPU time of 7 runs (15 for (a)), one call for a whole set.',
         '',
-        f'(a) disc_probability: max abs error {err_ref:.1e} against the 30-digit mpmath '
+        *realistic,
+        f'(b) Encounter-like set of {args.cases} cases: sigma 5-300 m on each principal '
+        'axis, any orientation, r 100-600 m, |mean| 0-3 km in any direction. '
+        f'disc_probability: max abs error {err_ref:.1e} against the 30-digit mpmath '
         f'reference of the tests on {args.ref_cases} of the cases.',
         '',
         '| cases | n | ms | cases/s |',
@@ -170,7 +304,7 @@ def main(argv=None) -> int:
     lines += [f'| {name} | {n} | {t * 1e3:.2f} | {n / t:,.0f} |' for name, n, t in rows]
     lines += [
         '',
-        f'(b) Composite Simpson (paper Eq. 33-36, 2w steps over [a - r, a + r]) on '
+        f'(c) Composite Simpson (paper Eq. 33-36, 2w steps over [a - r, a + r]) on '
         f'{args.simpson_cases} of the cases; error against disc_probability.',
         '',
         '| method | max abs error | ms | cases/s |',
@@ -191,8 +325,8 @@ def main(argv=None) -> int:
         f'{t_eq / t_dp:,.0f}x disc_probability); for 1e-10, w = {w_10:,.0f} ({how_10}; '
         f'{t_10:.3g} s, {t_10 / t_dp:,.0f}x).',
         '',
-        'Notes: wall times on this shared machine vary with the other jobs (see the load '
-        'average). Simpson errors come from the square-root ends of the chord at '
+        'Notes: CPU times on this shared machine still vary somewhat with the other jobs '
+        '(see the load average). Simpson errors come from the square-root ends of the chord at '
         "x' = a +- r and from narrow Gaussians between the nodes; disc_probability is "
         'checked to 1e-10 over the whole geometry range by test/test_disc_probability.py.',
         '',

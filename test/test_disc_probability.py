@@ -4,30 +4,48 @@ P_H, the 2-D Gaussian mass of a disc: accuracy against independent references.
 The main reference integrates along the MAJOR principal axis (the module integrates along the
 minor one, in another variable and with other panels) with mpmath at 30 digits and adaptive
 tanh-sinh quadrature; circular covariances are also checked against the noncentral
-chi-square CDF (Marcum Q) of scipy.
+chi-square CDF (Marcum Q) of scipy.  The parts of the method are checked on their own: the
+double-double arithmetic against exact rationals, the principal frame against mpmath, and
+the a-priori bound of the Gauss-Hermite path against functions with known expectation and
+known bounds in the complex plane, and at each rule's admission threshold against mpmath.
+
+mpmath is optional (a ROS workspace installed by rosdep may lack it): the tests that need
+the reference are then skipped, the others still run.
 """
 
+from fractions import Fraction
 import functools
+import math
 
+from drone_risk_ros.core import disc_geometry, disc_hermite, double_double as dd
+from drone_risk_ros.core.disc_panels import panel_integral
 from drone_risk_ros.core.disc_probability import disc_probability
 from hypothesis import given, settings, strategies as st
-import mpmath as mp
 import numpy as np
 import pytest
+from scipy.special import erfc, erfcx
 from scipy.stats import ncx2
 
-TOL = 1e-10          # DESIGN 2.4 / 4: absolute error against a high-precision reference
+TOL = 1e-10          # the hard guarantee: absolute error against a high-precision reference
+LEVEL = 1e-14        # what the module documents and the tests of its fast paths ask for
 _CUT = 12            # |normal argument| beyond which Phi is 0 or 1 to 1e-33
+
+
+def _mp():
+    """Return mpmath, or skip the calling test."""
+    return pytest.importorskip('mpmath')
 
 
 # ------------------------------------------------------------------ 30-digit reference
 def _phi(x):
     """Return the normal CDF in mpmath (erfc: exact in the lower tail, quicker than ncdf)."""
+    mp = _mp()
     return mp.erfc(-x / mp.sqrt(2)) / 2
 
 
 def _phi_diff(u, v):
     """Phi(u) - Phi(v) (u >= v) in mpmath, the far tails short-circuited."""
+    mp = _mp()
     if u < -_CUT or v > _CUT:
         return mp.mpf(0)
     pu = mp.mpf(1) if u > _CUT else _phi(u)
@@ -43,6 +61,7 @@ def reference(mean, cov, radius):
     axis, h the half chord, with x = r sin(psi) and breakpoints at the ends of the 12-sigma
     window, at the mean and where the inner argument crosses 0.
     """
+    mp = _mp()
     with mp.workdps(30):
         mx, my = (mp.mpf(float(v)) for v in mean)
         a = mp.mpf(float(cov[0][0]))
@@ -135,7 +154,7 @@ def _stress_cases(n=200, seed=20240611):
 
 
 def _named_cases():
-    """Each degenerate or extreme geometry of DESIGN 2.4, by name."""
+    """Each degenerate or extreme geometry, by name."""
     eye = np.eye(2)
     diag = np.diag
     cases = {
@@ -165,6 +184,16 @@ def _named_cases():
         'near-circular, far': ([-0.0496, -0.078], _cov(0.0172, 0.0172 * (1 + 1e-15), 0.3),
                                0.0215),
         'large radius, m and sigma in km': ([2500.0, -1200.0], _cov(300.0, 5.0, 2.0), 600.0),
+        # The mean exactly on the circle along the minor axis: the panel window once ended
+        # at theta offset +pi instead of -pi (P = 0 for 8.3e-3, 2.0e-3 for 1.0e-7).
+        'nearly round, sigma/r 7.7, mean on the circle': (
+            [-568.7778958983281, -787.9786324104506],
+            [[56287937.20975923, -0.05342419438094829],
+             [-0.05342419438094829, 56287937.17430853]], 971.8120291486277),
+        'aspect 32, sigma/r 1e4, mean on the circle': (
+            [-0.1383991043526347, -0.5715224739320777],
+            [[51464847.74598326, -12449715.452147752],
+             [-12449715.452147752, 3068250.5596188796]], 0.5880410277311048),
     }
     return {k: (np.array(m, float), np.array(c, float), float(r))
             for k, (m, c, r) in cases.items()}
@@ -206,6 +235,26 @@ def test_named_cases_within_1e_10_of_the_reference(name):
     assert abs(float(p) - float(reference(mean, cov, radius))) <= TOL
 
 
+def test_huge_sigma_with_the_mean_on_the_circle():
+    """
+    A huge, nearly round Gaussian centred on the circle: P = r**2 / (2 sqrt(det C)).
+
+    (The density varies by 2 r**2 / sigma**2 = 1e-10 of itself over the disc.)  The mean is
+    exactly on the circle in floats and along the minor axis: the panels are anchored on
+    the edge, where the window end at y = -r once came out at theta offset +pi, not -pi.
+    """
+    mean = np.array([-846.0961725690631, 1471.8948509394047])
+    cov = np.array([[7.1135303124181416e16, 61470189.36627189],
+                    [61470189.36627189, 7.113530305258118e16]])
+    radius = 1697.749447197068
+    assert np.hypot(*mean) == radius
+    swap = np.array([[0.0, 1.0], [1.0, 0.0]])
+    for t in (np.eye(2), -np.eye(2), swap, np.diag([1.0, -1.0])):   # exact in floats
+        m, c = t @ mean, t @ cov @ t.T
+        expected = radius ** 2 / (2.0 * np.sqrt(np.linalg.det(c)))
+        assert abs(disc_probability(m, c, radius) - expected) <= 1e-20
+
+
 def test_degenerate_cases_exact():
     for name, expected in [('zero cov inside', 1.0), ('zero cov outside', 0.0),
                            ('zero cov on the circle (open disc: 0)', 0.0), ('radius 0', 0.0),
@@ -218,6 +267,7 @@ def test_rank_one_is_the_chord_formula():
     """A 1-D Gaussian along a line: Phi((h - m1)/s) - Phi((-h - m1)/s), h the half chord."""
     s, m1, m2, r = 0.3, 0.2, 0.6, 1.0
     h = np.sqrt(r * r - m2 * m2)
+    mp = _mp()
     with mp.workdps(30):
         exact = float(_phi((h - m1) / s) - _phi((-h - m1) / s))
     for angle in (0.0, 0.4, np.pi / 2, 2.0):
@@ -359,8 +409,293 @@ def test_rounding_level_negative_eigenvalue_is_accepted():
     assert 0.0 < p < 1.0
 
 
+# ------------------------------------------------------------- double-double arithmetic
+def _doubles(n, seed, exponents=200):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1.0, 1.0, n) * 2.0 ** rng.integers(-exponents, exponents, n)
+
+
+def _double_doubles(n, seed):
+    """Return normalised double-doubles (hi, lo), |lo| <= ulp(hi) / 2."""
+    hi = _doubles(n, seed)
+    lo = np.random.default_rng(seed + 1).uniform(-0.5, 0.5, n) * np.spacing(hi)
+    s = hi + lo
+    return s, lo - (s - hi)
+
+
+def test_error_free_transformations_are_exact():
+    """two_sum, two_prod and two_square return the rounding error exactly (rationals)."""
+    a = _doubles(400, 1)
+    b = _doubles(400, 2)
+    b[:100] = -a[:100] * (1.0 + 2.0 ** -40)             # cancellation
+    b[100:150] = a[100:150] * 2.0 ** -60                # far apart
+    s, e = dd.two_sum(a, b)
+    p, f = dd.two_prod(a, b)
+    q, g = dd.two_square(a)
+    for i in range(a.size):
+        x, y = Fraction(a[i]), Fraction(b[i])
+        assert Fraction(s[i]) + Fraction(e[i]) == x + y
+        assert Fraction(p[i]) + Fraction(f[i]) == x * y
+        assert Fraction(q[i]) + Fraction(g[i]) == x * x
+
+
+def test_double_double_operations_carry_twice_the_precision():
+    """Relative errors of about 2**-104 against exact rationals (sums: of |x| + |y|)."""
+    x = _double_doubles(300, 3)
+    y = _double_doubles(300, 5)
+    y[0][:80], y[1][:80] = -x[0][:80] * (1 + 2.0 ** -30), -x[1][:80]   # cancellation
+    b = _doubles(300, 7)
+    pos = (np.abs(x[0]), np.where(x[0] < 0, -x[1], x[1]))
+    results = {'add': dd.add(x, y), 'mul': dd.mul(x, y), 'mul_double': dd.mul_double(x, b),
+               'square': dd.square(x), 'div': dd.div(x, y), 'sqrt': dd.sqrt(pos)}
+    bound = Fraction(2) ** -100
+    for i in range(x[0].size):
+        fx = Fraction(x[0][i]) + Fraction(x[1][i])
+        fy = Fraction(y[0][i]) + Fraction(y[1][i])
+        fb = Fraction(b[i])
+        exact = {'add': (fx + fy, abs(fx) + abs(fy)), 'mul': (fx * fy, abs(fx * fy)),
+                 'mul_double': (fx * fb, abs(fx * fb)), 'square': (fx * fx, fx * fx),
+                 'div': (fx / fy, abs(fx / fy))}
+        for name, (value, scale) in exact.items():
+            got = Fraction(results[name][0][i]) + Fraction(results[name][1][i])
+            assert abs(got - value) <= bound * scale, name
+        root = Fraction(results['sqrt'][0][i]) + Fraction(results['sqrt'][1][i])
+        assert abs(root * root - abs(fx)) <= 2 * bound * abs(fx)    # relative 2**-100
+
+
+# ------------------------------------------------------------------- principal frame
+def _frame_cases(n=40, seed=11):
+    """Thin and round ellipses, rotated, with the mean a few minor sigmas from the edge."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        s1 = 10 ** rng.uniform(-3, 0)
+        exponent = rng.choice([0.0, 1e-9, rng.uniform(0.5, 3), rng.uniform(3, 9),
+                               rng.uniform(3, 9)])
+        s2 = s1 * 10 ** -exponent
+        angle = rng.uniform(0, np.pi)
+        m1 = rng.uniform(-2, 2) * s1
+        m2 = 1.0 - rng.uniform(-5, 5) * s2
+        c, s = np.cos(angle), np.sin(angle)
+        out.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), _cov(s1, s2, angle)))
+    return out
+
+
+def test_principal_frame_against_a_30_digit_eigen_decomposition():
+    """
+    Check that r - m2 is right at the scale of the minor sigma, even for s2/r = 1e-12.
+
+    Where s1 and s2 are close the axes themselves are ill-conditioned (and irrelevant: the
+    density hardly depends on them); there only the sigmas are compared.
+    """
+    mp = _mp()
+    cases = _frame_cases()
+    mean = np.array([c[0] for c in cases])
+    cov = np.array([c[1] for c in cases])
+    geo = disc_geometry.principal_axes(mean, cov, np.ones(len(cases)))
+    checked = 0
+    with mp.workdps(40):
+        for i, (m, c) in enumerate(cases):
+            a, b, cc = (mp.mpf(float(v)) for v in (c[0, 0], c[0, 1], c[1, 1]))
+            l1 = (a + cc) / 2 + mp.sqrt(((a - cc) / 2) ** 2 + b * b)
+            l2 = (a * cc - b * b) / l1
+            v = (b, l2 - a) if a >= cc else (l2 - cc, b)          # minor eigenvector
+            nv = mp.sqrt(v[0] ** 2 + v[1] ** 2)
+            m2 = abs(mp.mpf(float(m[0])) * v[0] + mp.mpf(float(m[1])) * v[1]) / nv
+            s2 = mp.sqrt(l2)
+            assert abs(geo.s2[i] - s2) <= 1e-15 * s2
+            assert abs(geo.s1[i] - mp.sqrt(l1)) <= 1e-15 * mp.sqrt(l1)
+            if l2 < l1 / 4:
+                assert abs(geo.d_top[i] - (1 - m2)) <= 1e-15 * s2 + 3e-16 * abs(1 - m2)
+                checked += 1
+    assert checked >= 20
+
+
+# ---------------------------------------------------------------- Gauss-Hermite bound
+def test_hermite_rule_errors_are_the_exact_moments():
+    """E[Z**2j] - Q_n[Z**2j]: (2j - 1)!! minus the truncated Jacobi matrix power, in integers."""
+    errors = disc_hermite._rule_errors()
+    for i, rule in enumerate(disc_hermite.RULES):
+        n = rule.n
+        v = [1] + [0] * (n - 1)           # e_0, multiplied by the monic Jacobi matrix of Q_n
+        for step in range(1, 2 * n + 21):
+            v = [(v[k - 1] if k else 0) + (k + 1) * (v[k + 1] if k + 1 < n else 0)
+                 for k in range(n)]
+            if step % 2 or step < 2 * n:
+                continue
+            j = step // 2
+            exact = math.prod(range(2 * j - 1, 0, -2)) - v[0]
+            assert errors[i, j] == pytest.approx(exact, rel=1e-14)
+            assert rule.w @ rule.x ** step == pytest.approx(v[0], rel=1e-12)   # the rule
+        assert errors[i, n] == pytest.approx(math.factorial(n), rel=1e-15)
+
+
+def _best_bound(i, log_sup, rho_max=np.inf):
+    """Return the bound of RULES[i] minimised over the grid rho < rho_max."""
+    rho = disc_hermite.grid_rho()
+    rho = rho[rho < rho_max]
+    return float(np.min(disc_hermite.error_bound(i, log_sup(rho), rho)))
+
+
+@pytest.mark.parametrize('i', range(len(disc_hermite.RULES)))
+def test_error_bound_holds_for_functions_with_known_expectation(i):
+    """
+    The bound against the true error of the rule on two analytic functions, |G| <= 1 on R.
+
+    cos(w z): entire, E = exp(-w**2/2), |G| <= cosh(w rho) on |z| <= rho; 1/(1 + z**2/a**2):
+    poles at +-ia like the branch points of the disc integrand, E = a sqrt(pi/2)
+    erfcx(a/sqrt 2), |G| <= 1/(1 - rho**2/a**2) for rho < a.  Errors below 1e-15 are not
+    measurable in double: there the bound is only asked to stay above rounding.
+    """
+    rule = disc_hermite.RULES[i]
+    checked = 0
+    for w in (0.25, 0.5, 1.0, 1.5):
+        err = abs(np.exp(-0.5 * w * w) - rule.w @ np.cos(w * rule.x))
+        bound = _best_bound(i, lambda rho: w * rho + np.log1p(np.exp(-2 * w * rho)) - np.log(2))
+        assert err <= bound + 1e-15
+        if err > 1e-13:
+            assert bound < 300 * err                  # and it is not vacuous
+            checked += 1
+    for a in (10.0, 12.0, 16.0, 24.0):
+        exact = a * np.sqrt(0.5 * np.pi) * erfcx(a / np.sqrt(2.0))
+        err = abs(exact - rule.w @ (1.0 / (1.0 + (rule.x / a) ** 2)))
+        bound = _best_bound(i, lambda rho: -np.log1p(-(rho / a) ** 2), a * (1 - 1e-9))
+        assert err <= bound + 1e-15
+        if err > 1e-13:
+            assert bound < 300 * err
+            checked += 1
+    assert checked >= (4 if rule.n <= 8 else 0)
+
+
+def _geometry(n, seed, d_range=(9.0, 40.0)):
+    """Random cases in their frame (r = 1) with the mean d minor sigmas from the edge."""
+    rng = np.random.default_rng(seed)
+    s1 = 10 ** rng.uniform(-3, 1, n)
+    s2 = s1 / np.where(rng.random(n) < 0.2, 1.0, 10 ** rng.uniform(0, 3, n))
+    m2 = 1.0 - rng.uniform(*d_range, n) * s2
+    keep = m2 >= 0
+    m1 = np.abs(rng.normal(0, 1, n)) * np.where(rng.random(n) < 0.5, 4 * s1, 1.0 + 6 * s1)
+    angle = rng.uniform(0, np.pi, n)
+    c, s = np.cos(angle), np.sin(angle)
+    mean = np.stack([m1 * c - m2 * s, m1 * s + m2 * c], -1)
+    cov = np.array([_cov(a, b, t) for a, b, t in zip(s1, s2, angle)])
+    return mean[keep], cov[keep], np.ones(int(keep.sum()))
+
+
+def test_sup_bound_holds_on_the_complex_disc():
+    """log_sup_inner_factor bounds |F(h(y))| sampled on the circle (maximum modulus)."""
+    geo = disc_geometry.principal_axes(*_geometry(400, 5, (9.5, 60.0)))
+    geo = geo.take(geo.d_top > 0)      # (nearly round cases may have their frame anywhere)
+    angles = np.exp(1j * np.linspace(0.0, np.pi, 2001))    # conjugate symmetry: half
+    slack = []
+    for fraction in (0.3, 0.7, 1.0):
+        delta = np.minimum(fraction * geo.d_top * (1 - 1e-12), 25 * geo.s2)
+        bound = disc_hermite.log_sup_inner_factor(geo, delta)
+        y = geo.m2[:, None] + delta[:, None] * angles
+        h = np.sqrt((geo.r[:, None] - y) * (geo.r[:, None] + y))
+        a = (h - geo.m1[:, None]) / geo.s1[:, None]
+        b = (-h - geo.m1[:, None]) / geo.s1[:, None]
+        with np.errstate(all='ignore'):
+            f = 0.5 * (erfc(-a / np.sqrt(2.0)) - erfc(-b / np.sqrt(2.0)))
+            sampled = np.log(np.max(np.abs(f), axis=1))
+        ok = np.isfinite(sampled) & np.isfinite(bound)
+        assert ok.sum() > 200
+        slack.append(bound[ok] - sampled[ok])
+    slack = np.concatenate(slack)
+    assert np.min(slack) >= 0.0
+    assert np.median(slack) < 5.0                          # within a factor e**5 typically
+
+
+def test_rule_choice_is_the_first_rule_whose_bound_holds():
+    """The table look-up agrees with the bound evaluated directly, up to its rounding."""
+    mean, cov, radius = _geometry(3000, 9, (5.0, 60.0))
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    delta = disc_hermite.disc_radius(geo)
+    log_m = disc_hermite.log_sup_inner_factor(geo, delta)
+    grid = disc_hermite.grid_index(delta / geo.s2)
+    rho = disc_hermite.grid_rho()[np.maximum(grid, 0)]
+    assert np.all(chosen[grid < 0] == -1)
+    counts = np.bincount(chosen + 1, minlength=len(disc_hermite.RULES) + 1)
+    assert counts[0] > 100 and np.sum(counts[1:] > 0) >= 6     # panels and most rules
+    for i in range(len(disc_hermite.RULES)):
+        mine = chosen == i
+        bound = disc_hermite.error_bound(i, log_m[mine], rho[mine])
+        assert np.all(bound <= disc_hermite.TOL * (1 + 1e-12))
+        cheaper = (chosen > i) | (chosen < 0) & (grid >= 0)
+        bound = disc_hermite.error_bound(i, log_m[cheaper] + 0.05, rho[cheaper])
+        assert np.all(bound > disc_hermite.TOL * (1 - 1e-12))
+
+
+def test_admission_grows_with_the_disc_radius():
+    """kappa_n decreases in rho: the rounding of rho down to the grid is safe."""
+    table = disc_hermite.admission_table()
+    finite = np.isfinite(table)
+    assert np.all(finite[1:] >= finite[:-1])
+    assert np.all(np.diff(np.where(finite, table, -1e9), axis=0) >= 0)
+
+
+@functools.lru_cache(maxsize=None)
+def _threshold_cases(per_side=3):
+    """Per rule (n <= 16), cases just admitted by it and just refused (log M within 0.5)."""
+    mean, cov, radius = _geometry(40000, 21)
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    delta = disc_hermite.disc_radius(geo)
+    grid = disc_hermite.grid_index(delta / geo.s2)
+    log_m = disc_hermite.log_sup_inner_factor(geo, delta)
+    table = disc_hermite.admission_table()
+    picked = []
+    for i in range(6):
+        margin = table[np.maximum(grid, 0), i] - log_m
+        for side, lo, hi in (('admitted', 0.0, 0.5), ('refused', -0.5, 0.0)):
+            where = np.flatnonzero((grid >= 0) & (margin >= lo) & (margin < hi))
+            picked += [(i, side, k) for k in where[:per_side]]
+    return mean, cov, radius, picked
+
+
+def test_gauss_hermite_at_each_rules_threshold_against_the_reference():
+    """On both sides of each rule's threshold: the rule where admitted, and P, to 1e-14."""
+    mean, cov, radius, picked = _threshold_cases()
+    assert len(picked) == 6 * 2 * 3
+    idx = np.array([k for _, _, k in picked])
+    ref = np.array([float(reference(mean[k], cov[k], radius[k])) for k in idx])
+    p = disc_probability(mean[idx], cov[idx], radius[idx])
+    assert np.max(np.abs(p - ref)) <= LEVEL
+    geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])
+    for j, (i, side, _) in enumerate(picked):
+        if side == 'admitted':
+            one, rule = geo.take([j]), disc_hermite.RULES[i]
+            q = disc_geometry.finish(one, disc_hermite.hermite_integral(one, rule))
+            assert abs(q[0] - ref[j]) <= LEVEL, (rule.n, ref[j])
+
+
+def test_refused_rules_would_be_wrong():
+    """Far on the refused side a rule does err: the bound refuses where errors appear."""
+    mean, cov, radius = _geometry(3000, 23)
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    geo = geo.take(chosen >= 2)                      # 8 nodes or more were needed
+    exact = disc_geometry.finish(geo, panel_integral(geo))   # independent quadrature
+    with np.errstate(all='ignore'):
+        for i in (0, 1):                             # 4 and 6 nodes
+            rule = disc_hermite.RULES[i]
+            p = disc_geometry.finish(geo, disc_hermite.hermite_integral(geo, rule))
+            assert np.nanmax(np.abs(p - exact)) > 1e3 * disc_hermite.TOL
+
+
+def test_gauss_hermite_region_boundary_against_the_reference():
+    """Chord ends 8.5 to 11 minor sigmas from the mean: either path, to 1e-14."""
+    mean, cov, radius = _geometry(400, 31, (8.5, 11.0))
+    geo = disc_geometry.principal_axes(mean, cov, radius)
+    chosen = disc_hermite.choose_rules(geo)
+    idx = np.concatenate([np.flatnonzero(chosen >= 0)[:12], np.flatnonzero(chosen < 0)[:12]])
+    assert idx.size == 24
+    ref = np.array([float(reference(mean[k], cov[k], radius[k])) for k in idx])
+    assert np.max(np.abs(disc_probability(mean[idx], cov[idx], radius[idx]) - ref)) <= LEVEL
+
+
 def _hermite_path_cases(n=60, seed=7):
-    """Cases near the acceptance threshold of the Gauss-Hermite path (r - m2 = 14..40 s2)."""
+    """Cases with the mean 14 to 40 minor sigmas from the edge (r - m2 = 14..40 s2)."""
     rng = np.random.default_rng(seed)
     cases = []
     for _ in range(n):
@@ -368,34 +703,19 @@ def _hermite_path_cases(n=60, seed=7):
         s2 = s1 / 10 ** rng.uniform(0, 2)
         th = rng.uniform(0, np.pi)
         c, s = np.cos(th), np.sin(th)
-        cov = np.array([[s1**2 * c * c + s2**2 * s * s, (s1**2 - s2**2) * c * s],
-                        [(s1**2 - s2**2) * c * s, s1**2 * s * s + s2**2 * c * c]])
         m2 = 1.0 - s2 * rng.uniform(14, 40)
         m1 = rng.normal() * s1 * rng.uniform(0, 10)
-        cases.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), cov, 1.0))
+        cases.append((np.array([m1 * c - m2 * s, m1 * s + m2 * c]), _cov(s1, s2, th), 1.0))
     return cases
 
 
-def test_gauss_hermite_path_within_1e_10_of_the_reference():
-    import drone_risk_ros.core.disc_probability as dp
+def test_gauss_hermite_path_within_1e_14_of_the_reference():
     cases = _hermite_path_cases()
     mean = np.array([c[0] for c in cases])
     cov = np.array([c[1] for c in cases])
     radius = np.array([c[2] for c in cases])
-    taken = []
-    choice = dp._hermite_choice
-
-    def spy(g):
-        use, n = choice(g)
-        taken.append(int(np.sum(use)))
-        return use, n
-    dp._hermite_choice = spy
-    try:
-        p = disc_probability(mean, cov, radius)
-    finally:
-        dp._hermite_choice = choice
-    assert sum(taken) >= 10                       # the path is exercised (20 of 60)
+    chosen = disc_hermite.choose_rules(disc_geometry.principal_axes(mean, cov, radius))
+    assert np.sum(chosen >= 0) >= 20                 # the path is exercised (25 of 60)
     ref = np.array([float(reference(*c)) for c in cases])
-    err = np.abs(p - ref)
-    assert err.max() <= TOL, (int(np.argmax(err)), err.max())
-    assert err.max() <= 1e-13                     # the a-priori bound asks for 1e-15
+    err = np.abs(disc_probability(mean, cov, radius) - ref)
+    assert err.max() <= LEVEL, (int(np.argmax(err)), err.max())

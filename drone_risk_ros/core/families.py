@@ -36,7 +36,7 @@ def course_planner(scenario: Scenario, sighting: Sighting) -> CoursePlanner:
     d = scenario.drone
     return CoursePlanner(scenario.aircraft.flight_plan, sighting.t, sighting.position,
                          DronePerformance(d.speed, d.max_climb_rate, d.max_descent_rate),
-                         scenario.horizon)
+                         scenario.horizon, scenario.min_collision_radius)
 
 
 def tolerance_levels(r_min: float, max_trajectories: int) -> list[np.ndarray]:

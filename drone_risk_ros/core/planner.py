@@ -42,7 +42,8 @@ ENVELOPE = 'envelope'
 CLOSEST_APPROACH = 'closest_approach'
 GIVEN = 'given'
 
-_GRID_POINTS = 4097
+_GRID_POINTS = 4097     # the finest passage grid: this many points over [t0, horizon]
+_COARSE = 4             # first sampled every _COARSE points, refined where it matters
 _ZOOM_ROUNDS = 4
 _ZOOM_POINTS = 129
 _MAX_ITERATIONS = 48   # regula falsi steps; it stops far earlier, at 1e-12 s or 1e-9 m
@@ -110,14 +111,15 @@ class CoursePlanner:
     """Plans courses from one sighting; what does not depend on L is computed once."""
 
     def __init__(self, plan: FlightPlan, t_s: float, x_d: np.ndarray,
-                 drone: DronePerformance, horizon: float):
+                 drone: DronePerformance, horizon: float, max_tolerance: float = np.inf):
         self.plan = plan
+        self.max_tolerance = float(max_tolerance)   # no tolerance asked for is larger
         self.t_s = float(t_s)
         self.t0 = max(self.t_s, 0.0)
         self.x_d = np.asarray(x_d, dtype=float)
         self.drone = drone
         self.horizon = max(float(horizon), self.t0)
-        self._even: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
 
@@ -144,13 +146,48 @@ class CoursePlanner:
         rel = self.plan.position(t) - self.x_d
         return _norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
 
-    def even_grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return the even grid over [t0, horizon]: times, CA offsets, both passages (cached)."""
-        if self._even is None:
-            t = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+    def passage_samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Return the times, CA offsets and both passages where they are sampled (cached).
+
+        Every _COARSE-th point of the finest grid first; then the finest grid in the cells
+        where, by the Lipschitz bound of the passages, a value at most ``max_tolerance``
+        could lie (or, for the envelope, a value at most its least one, for the closest
+        approach).  Elsewhere no passage can matter, so the rest is left out.
+        """
+        if self._samples is None:
+            fine = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+            t = fine[::_COARSE]
             rel = self.plan.position(t) - self.x_d
-            self._even = t, rel, self.passage_values(rel, t - self.t_s)
-        return self._even
+            values = self.passage_values(rel, t - self.t_s)
+            low = np.minimum(values[:, :-1], values[:, 1:]) - self._lipschitz() * (
+                0.5 * _COARSE * self.fine_step())
+            wanted = np.array([[max(self.max_tolerance, float(np.min(values[0])))],
+                               [self.max_tolerance]])
+            cells = np.flatnonzero((low <= wanted).any(axis=0))
+            extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
+            if len(extra):
+                rel_x = self.plan.position(extra) - self.x_d
+                order = np.argsort(np.concatenate((t, extra)), kind='stable')
+                t = np.concatenate((t, extra))[order]
+                rel = np.concatenate((rel, rel_x))[order]
+                values = np.concatenate(
+                    (values, self.passage_values(rel_x, extra - self.t_s)), axis=1)[:, order]
+            self._samples = t, rel, values
+        return self._samples
+
+    def fine_step(self) -> float:
+        """Return the spacing of the finest passage grid (s)."""
+        return (self.horizon - self.t0) / (_GRID_POINTS - 1)
+
+    def _lipschitz(self) -> float:
+        """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
+        traj = self.plan.trajectory
+        ends = np.append(np.diff(traj.start_times), 0.0)
+        end_speeds = _norm(traj.velocities + traj.accelerations * ends[:, None])
+        ca = max(float(np.max(_norm(traj.velocities))), float(np.max(end_speeds)))
+        d = self.drone
+        return ca + d.speed + max(d.max_climb_rate, d.max_descent_rate)
 
     def reach_grid(self) -> PassageGrid:
         """Return the envelope's passage function on the passage grid (cached)."""
@@ -170,7 +207,7 @@ class CoursePlanner:
 
         So a dip between two grid points is seen at its true depth.
         """
-        t, rel, values = self.even_grid()
+        t, rel, values = self.passage_samples()
         index = local_minima(values[k])
         zt, zv = zoom_minima(f, t, values[k], index)
         if not len(zt):
@@ -183,23 +220,17 @@ class CoursePlanner:
 
     def collision_margin(self) -> float:
         """
-        How far below the even grid's values the collision-course passage can dip between.
+        How far below the sampled values a passage can dip between samples, where it matters.
 
-        ``lipschitz * step / 2`` with |d/dt| <= the CA's largest speed + V.
+        ``lipschitz * step / 2`` on the finest grid: elsewhere the samples are coarser, but
+        there no value can reach ``max_tolerance`` (see :meth:`passage_samples`).
         """
-        traj = self.plan.trajectory
-        ends = np.append(np.diff(traj.start_times), 0.0)
-        end_speeds = _norm(traj.velocities + traj.accelerations * ends[:, None])
-        lipschitz = max(float(np.max(_norm(traj.velocities))),
-                        float(np.max(end_speeds))) + self.drone.speed
-        t = self.even_grid()[0]
-        step = float(t[1] - t[0]) if len(t) > 1 else 0.0
-        return 0.5 * lipschitz * step
+        return 0.5 * self._lipschitz() * self.fine_step()
 
     def _may_collide(self, tol: np.ndarray) -> np.ndarray:
         """Whether a collision course may exist for each tolerance (False: certainly none)."""
-        least = float(np.min(self.even_grid()[2][1]))
-        return tol >= least - self.collision_margin()
+        least = float(np.min(self.passage_samples()[2][1]))
+        return (tol >= least - self.collision_margin()) | (tol > self.max_tolerance)
 
     # --- courses ---------------------------------------------------------------------------
 
@@ -254,7 +285,8 @@ class CoursePlanner:
         inner = hit & (first > 0)
         if np.any(inner):
             k = first[inner]
-            times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k])
+            times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
+                                                dist[k - 1] - tol[inner], dist[k] - tol[inner])
         if not hit.all():
             times[~hit] = self.closest_time()
         tau = times - self.t_s
@@ -263,9 +295,15 @@ class CoursePlanner:
         safe = np.where(tau > 0, tau, 1.0)
         return times, np.where(tau[:, None] > 0, offset / safe[:, None], 0.0), ~hit
 
-    def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                        f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
         """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
-        return regula_falsi(lambda t: self.reach_distance(t) - tol, lo, hi)
+        def f(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            rel = self.plan.position(t) - self.x_d
+            value, rate = reach_distance_rate(rel, self.plan.velocity(t), t - self.t_s,
+                                              self.drone)
+            return value - tol, rate
+        return safe_newton(f, lo, hi, f_lo, f_hi)
 
     def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""
@@ -297,7 +335,31 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
 
 def _norm(rows: np.ndarray) -> np.ndarray:
     """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
-    return np.sqrt(np.einsum('...i,...i->...', rows, rows))
+    return np.sqrt((rows * rows).sum(axis=-1))
+
+
+def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
+                        drone: DronePerformance) -> tuple[np.ndarray, np.ndarray]:
+    """Return the signed reach distance and its rate of change (the CA at ``velocity``)."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    hn = np.hypot(rel[..., 0], rel[..., 1])
+    radial = hn - drone.speed * tau
+    radial_rate = (np.einsum('...i,...i->...', rel[..., :2], velocity[..., :2])
+                   / np.where(hn > 0, hn, 1.0) - drone.speed)
+    z, vz = rel[..., 2], velocity[..., 2]
+    above = z - drone.max_climb_rate * tau
+    below = -z - drone.max_descent_rate * tau
+    up = above >= below
+    vertical = np.where(up, above, below)
+    vertical_rate = np.where(up, vz - drone.max_climb_rate, -vz - drone.max_descent_rate)
+    r_out, v_out = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
+    outside = np.hypot(r_out, v_out)
+    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(outside > 0, outside,
+                                                                        1.0)
+    deeper = radial >= vertical
+    value = np.where(outside > 0, outside, np.where(deeper, radial, vertical))
+    rate = np.where(outside > 0, out_rate, np.where(deeper, radial_rate, vertical_rate))
+    return value, rate
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
@@ -357,6 +419,36 @@ def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.n
         a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
         last = np.where(inside, 1, np.where(outside, -1, last))
     return b
+
+
+def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np.ndarray,
+                hi: np.ndarray, f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
+    """
+    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi), from values and slopes.
+
+    ``f(t)`` returns the values and the derivatives.  Newton steps (quadratic where ``f``
+    is smooth) from a secant start; a step that would leave the bracket, which shrinks with
+    every evaluation, is replaced by its midpoint, so a kink cannot stall it.  It stops once
+    ``f`` is within 1e-9 of 0 (that point is returned) or the bracket is narrower than
+    1e-12 s (its inside end is returned).
+    """
+    a, b = np.asarray(lo, dtype=float).copy(), np.asarray(hi, dtype=float).copy()
+    fa, fb = np.asarray(f_lo, dtype=float), np.asarray(f_hi, dtype=float)
+    x = np.clip(b - fb * (b - a) / np.where(fb - fa < 0, fb - fa, -1.0), a, b)
+    found = np.zeros(a.shape, dtype=bool)
+    for _ in range(_MAX_ITERATIONS):
+        fx, dfx = f(x)
+        outside = fx > 0
+        a, fa = np.where(outside, x, a), np.where(outside, fx, fa)
+        b, fb = np.where(outside, b, x), np.where(outside, fb, fx)
+        found = np.abs(fx) <= 1e-9
+        if np.all(found | (b - a <= 1e-12)):
+            break
+        with np.errstate(divide='ignore', invalid='ignore'):
+            step = x - fx / dfx
+        inside = (step > a) & (step < b)
+        x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
+    return np.where(found, x, b)
 
 
 def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,

@@ -36,14 +36,20 @@ from .planner import (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Piece:
     """An interval of tolerances [lo, hi] on which the course's regime does not change."""
 
     lo: float
     hi: float
     constant: bool     # the course does not depend on L here (closest approach, t0)
-    middle: Courses    # the course planned at the middle of the piece
+    x: np.ndarray      # nodes in [-1, 1] (the middle, 0, among them) ...
+    courses: Courses   # ... and the courses planned there
+
+    @property
+    def middle(self) -> Courses:
+        """Return the course at the middle of the piece."""
+        return self.courses.subset(np.flatnonzero(self.x == 0.0))
 
 
 class Split(NamedTuple):
@@ -53,37 +59,60 @@ class Split(NamedTuple):
     ends: Courses
 
 
-def tolerance_pieces(planner: CoursePlanner, r_min: float) -> Split:
-    """Split [0, r_min] at every level where the course changes regime."""
+def tolerance_pieces(planner: CoursePlanner, r_min: float,
+                     nodes: np.ndarray = np.zeros(1)) -> Split:
+    """
+    Split [0, r_min] at every level where the course changes regime.
+
+    Each piece gets its courses planned at ``nodes`` (in [-1, 1], 0 among them; a piece
+    whose course does not depend on L keeps only the middle one), all in one call.
+    """
     use_cc = collision_courses_matter(planner, r_min)
+    levels = _levels(planner, r_min, use_cc)
+    half = 0.5 * np.diff(levels)[:, None]
+    wanted = (0.5 * (levels[:-1] + levels[1:]))[:, None] + half * nodes
+    planned = planner.plan_courses(np.concatenate((wanted.ravel(), [0.0, r_min])), use_cc)
+    n, middle = len(nodes), int(np.flatnonzero(nodes == 0.0)[0])
+    pieces: list[Piece] = []
+    for i in range(len(levels) - 1):
+        courses = planned.subset(np.arange(i * n, (i + 1) * n))
+        constant = (courses.modes[middle] == CLOSEST_APPROACH
+                    or bool(courses.target_times[middle] == planner.t0))
+        last = pieces[-1] if pieces else None
+        if (constant and last is not None and last.constant
+                and np.array_equal(last.courses.velocities[0], courses.velocities[middle])):
+            # The same course on both sides (closest approach below and at a jump level).
+            pieces[-1] = Piece(last.lo, float(levels[i + 1]), True, last.x, last.courses)
+            continue
+        if constant:
+            courses = courses.subset(np.array([middle]))
+        pieces.append(Piece(float(levels[i]), float(levels[i + 1]), constant,
+                            np.zeros(1) if constant else np.asarray(nodes, dtype=float),
+                            courses))
+    return Split(pieces, planned.subset(np.arange(len(planned.tolerances) - 2,
+                                                  len(planned.tolerances))))
+
+
+def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:
+    """
+    Return the levels that split [0, r_min], from 0 to r_min.
+
+    A level of one passage does not matter where the other passage plans on both sides:
+    the envelope's where both sides are collision courses, and the reverse; with both
+    passages, the modes of the pieces' middles decide which levels stay.
+    """
+    if not use_cc and float(np.min(planner.reach_grid().values)) > r_min:
+        return np.array([0.0, r_min])       # no intercept at all: closest approach for all L
     levels, source = _candidate_levels(planner, r_min, use_cc)
-    mid = 0.5 * (levels[:-1] + levels[1:])
-    planned = planner.plan_courses(np.concatenate((mid, [0.0, r_min])), use_cc)
-    courses = planned.subset(np.arange(len(mid)))
-    ends = planned.subset(np.arange(len(mid), len(mid) + 2))
-    # A level of one passage does not matter where the other passage plans on both sides:
-    # the envelope's where both sides are collision courses, and the reverse.
+    if not use_cc:
+        return levels
+    courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]), use_cc)
     cc = np.array([m == COLLISION_COURSE for m in courses.modes])
     both_cc, any_cc = cc[:-1] & cc[1:], cc[:-1] | cc[1:]
     inner = ((source[1:-1] & _REACH).astype(bool) & ~both_cc
              | (source[1:-1] & _SPHERE).astype(bool) & any_cc
              | (source[1:-1] & _END).astype(bool))
-    if not inner.all():
-        levels = levels[np.concatenate(([True], inner, [True]))]
-        courses = planner.plan_courses(0.5 * (levels[:-1] + levels[1:]), use_cc)
-    pieces: list[Piece] = []
-    for i in range(len(levels) - 1):
-        constant = (courses.modes[i] == CLOSEST_APPROACH
-                    or bool(courses.target_times[i] == planner.t0))
-        last = pieces[-1] if pieces else None
-        if (constant and last is not None and last.constant
-                and np.array_equal(last.middle.velocities[0], courses.velocities[i])):
-            # The same course on both sides (closest approach below and at a jump level).
-            pieces[-1] = Piece(last.lo, float(levels[i + 1]), True, last.middle)
-            continue
-        pieces.append(Piece(float(levels[i]), float(levels[i + 1]), constant,
-                            courses.subset(np.array([i]))))
-    return Split(pieces, ends)
+    return levels[np.concatenate(([True], inner, [True]))]
 
 
 # Where a level comes from (bits): the envelope's passage, the collision course's, the ends.
@@ -99,7 +128,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
     at every time it could intercept (its records at or below r_min; within the grid's
     resolution, as the levels themselves).  Then the collision-course solver is skipped.
     """
-    t, rel, values = planner.even_grid()
+    t, rel, values = planner.passage_samples()
     g = values[1]
     margin = planner.collision_margin()
     if np.min(g) - margin > r_min:

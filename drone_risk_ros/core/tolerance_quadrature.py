@@ -90,10 +90,10 @@ def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encount
         return Family(courses, np.ones(1),
                       encounter.straight_probability(courses.velocities)[0], True,
                       courses.subset(np.array([0, 0])))
-    split = tolerance_pieces(planner, r_min)
-    # The middle course of each piece was planned to find it: node x = 0 of every rule.
-    pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=np.zeros(1),
-                     courses=p.middle) for p in split.pieces]
+    # The pieces come with the courses of the first rule planned.
+    split = tolerance_pieces(planner, r_min, LEVELS[0][0].nodes)
+    pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=p.x,
+                     courses=p.courses) for p in split.pieces]
     todo, used = pieces, 0
     while True:
         used += _evaluate(todo, planner, encounter)

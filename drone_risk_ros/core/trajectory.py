@@ -32,7 +32,7 @@ class PiecewiseTrajectory:
 
     def segment_index(self, t: np.ndarray) -> np.ndarray:
         """Index of the segment that holds each time (``-1`` before the first)."""
-        return np.searchsorted(self.start_times, t, side='right') - 1
+        return self.start_times.searchsorted(t, side='right') - 1
 
     def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Segment index, time into it and the before-the-first-segment mask of ``t``."""
@@ -40,22 +40,22 @@ class PiecewiseTrajectory:
         k = self.segment_index(t)
         before = k < 0
         k = np.maximum(k, 0)
-        tau = np.where(before, 0.0, t - np.take(self.start_times, k))
+        tau = np.where(before, 0.0, t - self.start_times.take(k))
         return k, tau, before
+
+    # The row gathers use ndarray.take: several times quicker than fancy indexing here.
 
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
         k, tau, _ = self._local(t)
         tau = tau[..., None]
-        # np.take: several times quicker than fancy indexing for these row gathers.
-        return (np.take(self.positions, k, axis=0) + np.take(self.velocities, k, axis=0) * tau
-                + 0.5 * np.take(self.accelerations, k, axis=0) * tau ** 2)
+        return (self.positions.take(k, axis=0) + self.velocities.take(k, axis=0) * tau
+                + 0.5 * self.accelerations.take(k, axis=0) * tau ** 2)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
         k, tau, before = self._local(t)
-        v = (np.take(self.velocities, k, axis=0)
-             + np.take(self.accelerations, k, axis=0) * tau[..., None])
+        v = self.velocities.take(k, axis=0) + self.accelerations.take(k, axis=0) * tau[..., None]
         return np.where(before[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:

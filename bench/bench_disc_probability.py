@@ -25,6 +25,7 @@ it).
 """
 
 import argparse
+import json
 import os
 from pathlib import Path
 import subprocess
@@ -39,7 +40,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / 'test'))
-from bench_report import machine, replace_section  # noqa: E402, I100
+from bench_report import machine, replace_section, RESULTS  # noqa: E402, I100
 from simpson_baseline import simpson_disc_probability  # noqa: E402, I100
 from test_disc_probability import reference  # noqa: E402, I100
 
@@ -338,6 +339,11 @@ def main(argv=None) -> int:
     ]
     text = '\n'.join(lines)
     print(text)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / 'disc_probability.json').write_text(json.dumps({
+        'max_error': err_ref,
+        'reference': f'30-digit mpmath on {args.ref_cases} encounter-like cases; the tests '
+                     'check 1e-10 over adversarial geometries'}))
     if args.record:
         replace_section(args.record, SECTION, text)
     return 0

@@ -17,7 +17,6 @@ the figures also go to bench/results/assess.json for bench/bench_targets.py.
 import argparse
 import cProfile
 import dataclasses
-import json
 from pathlib import Path
 import pstats
 import resource
@@ -28,7 +27,7 @@ from drone_risk_ros.core import assess, load_scenario
 from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
 
-from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ on path
+from bench_report import machine, publish  # noqa: I100 - bench/ on path
 
 SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)
@@ -195,14 +194,9 @@ def main(argv=None) -> int:
     mc50 = next((r for r in rows if r[0] == 50_000), rows[-1])
     ratio = mc50[3] / (cases[0]['median_ms'] * 1e-3)
     text = report(info, args.runs, cases, shares, profiled, rows, ratio, mc50)
-    print(text)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / 'assess.json').write_text(json.dumps({
+    publish(SECTION, text, args.record, 'assess', {
         'machine': info, 'cases': cases[:TARGETED], 'target_ms': TARGET_MS,
-        'mc_samples': mc50[0], 'mc_seconds': mc50[3], 'ratio': ratio}, indent=1))
-    if args.record:
-        replace_section(args.record, SECTION, text)
-        print(f'recorded in {args.record}', file=sys.stderr)
+        'mc_samples': mc50[0], 'mc_seconds': mc50[3], 'ratio': ratio})
     return 0
 
 

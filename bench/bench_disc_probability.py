@@ -25,7 +25,6 @@ it).
 """
 
 import argparse
-import json
 import os
 from pathlib import Path
 import subprocess
@@ -40,7 +39,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / 'test'))
-from bench_report import machine, replace_section, RESULTS  # noqa: E402, I100
+from bench_report import machine, publish  # noqa: E402, I100
 from simpson_baseline import simpson_disc_probability  # noqa: E402, I100
 from test_disc_probability import reference  # noqa: E402, I100
 
@@ -337,15 +336,10 @@ def main(argv=None) -> int:
         *info['lscpu'],
         '```',
     ]
-    text = '\n'.join(lines)
-    print(text)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / 'disc_probability.json').write_text(json.dumps({
+    publish(SECTION, '\n'.join(lines), args.record, 'disc_probability', {
         'max_error': err_ref,
         'reference': f'30-digit mpmath on {args.ref_cases} encounter-like cases; the tests '
-                     'check 1e-10 over adversarial geometries'}))
-    if args.record:
-        replace_section(args.record, SECTION, text)
+                     'check 1e-10 over adversarial geometries'})
     return 0
 
 

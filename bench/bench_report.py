@@ -5,11 +5,14 @@ Not a benchmark itself (``make bench`` runs it and it only prints the machine).
 """
 
 import datetime
+import json
 import os
 from pathlib import Path
 import platform
 import re
 import subprocess
+import sys
+from typing import Optional
 
 import numpy as np
 import scipy
@@ -46,6 +49,23 @@ def replace_section(path: Path, heading: str, section: str) -> None:
     else:
         new = old.rstrip('\n') + '\n\n' + section
     path.write_text(new.rstrip('\n') + '\n', encoding='utf-8')
+
+
+def publish(section: str, text: str, record: Optional[Path], name: Optional[str] = None,
+            figures: Optional[dict] = None) -> None:
+    """
+    Print a benchmark's section; leave its figures for bench_targets.py; record it.
+
+    ``figures`` go to ``bench/results/<name>.json``; with ``record`` the section replaces
+    its namesake in that markdown file.
+    """
+    print(text)
+    if name is not None:
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / f'{name}.json').write_text(json.dumps(figures, indent=1))
+    if record is not None:
+        replace_section(record, section, text)
+        print(f'recorded in {record}', file=sys.stderr)
 
 
 if __name__ == '__main__':

@@ -16,7 +16,7 @@ from pathlib import Path
 import sys
 from typing import Any, Callable, Optional
 
-from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ on path
+from bench_report import machine, publish, RESULTS  # noqa: I100 - bench/ on path
 
 SECTION = '## Targets'
 Row = tuple[str, str, Optional[bool]]
@@ -99,11 +99,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--record', type=Path, help='markdown file to update')
     args = parser.parse_args(argv)
-    text = table(machine())
-    print(text)
-    if args.record:
-        replace_section(args.record, SECTION, text)
-        print(f'recorded in {args.record}', file=sys.stderr)
+    publish(SECTION, table(machine()), args.record)
     return 0
 
 

@@ -5,14 +5,17 @@ A stand-in for ``ros2 bag play`` where ros2cli is not installed (the PyPI wheels
 read with ``rosbags`` (sqlite3 or MCAP, format 8 or 9) and each message's CDR bytes are
 published as they are (rclpy raw publishing), at the recorded log times divided by
 ``--rate``. Each topic is published with the QoS profile the bag recorded for it (so a
-transient-local /flight_plan stays transient local), or reliable/volatile depth 10 when the
+transient-local flight plan stays transient local), or reliable/volatile depth 10 when the
 bag has none. The bag's own /clock messages drive ``use_sim_time`` nodes; with
 ``--clock HZ`` the tool publishes /clock itself from the bag time instead (as
 ``ros2 bag play --clock``), for bags recorded without it.
 
+rosbags is an optional dependency (pip only, no rosdep key): without it the tool says so and
+exits with status 2, as it does for a bag it cannot read.
+
 Example::
 
-    drone-risk-replay test/data/fig14c_two_updates --rate 2 --wait-subscribers 10
+    drone-risk-replay test/data/two_drones --rate 2 --wait-subscribers 10
 """
 
 import argparse
@@ -32,8 +35,6 @@ from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rclpy.utilities import remove_ros_args
-from rosbags.rosbag2 import Reader
-from rosbags.rosbag2 import ReaderError
 from rosgraph_msgs.msg import Clock
 
 from .ros_convert import NS_PER_S
@@ -42,6 +43,39 @@ from .ros_convert import RESULT_QOS
 
 #: For topics the bag recorded no QoS for: reliable, volatile, depth 10.
 DEFAULT_QOS = RESULT_QOS
+#: What the tools say when rosbags, their bag reader, is not installed.
+ROSBAGS_MISSING = ('reading a rosbag2 bag needs the Python package rosbags, which is not '
+                   'installed: pip install rosbags (it has no rosdep key; where ros2cli is '
+                   'installed, `ros2 bag play BAG` plays the bags without it)')
+
+
+class BagError(Exception):
+    """A bag that cannot be read, or a tool that cannot read bags (rosbags missing)."""
+
+
+def open_bag(path: Path) -> Any:
+    """
+    Open a rosbag2 bag (its directory, or its .mcap/.db3 file) with rosbags; return the reader.
+
+    Raises BagError naming what is wrong: rosbags not installed, no such bag, or a bag it
+    cannot read.
+    """
+    try:
+        from rosbags.rosbag2 import Reader
+        from rosbags.rosbag2 import ReaderError
+    except ModuleNotFoundError as exc:
+        if (exc.name or '').partition('.')[0] != 'rosbags':
+            raise
+        raise BagError(ROSBAGS_MISSING) from None
+    bag = path.parent if path.is_file() else path
+    if not bag.exists():
+        raise BagError(f'no bag at {path}')
+    try:
+        reader = Reader(bag)
+        reader.open()
+    except (ReaderError, OSError) as exc:
+        raise BagError(f'cannot read the bag {bag}: {exc}') from None
+    return reader
 
 
 def message_class(msgtype: str) -> Any:
@@ -75,23 +109,36 @@ def qos_from_bag(profiles: Sequence[Any]) -> QoSProfile:
                       durability=durability)
 
 
+def select_connections(reader: Any, topics: Optional[Sequence[str]] = None,
+                       own_clock: bool = False) -> List[Any]:
+    """
+    Return the bag's connections to play: all, or those of ``topics``.
+
+    With ``own_clock`` the bag's /clock is left out (the player publishes its own). Raises
+    BagError for a topic the bag does not have.
+    """
+    recorded = sorted({c.topic for c in reader.connections})
+    unknown = sorted(set(topics or ()) - set(recorded))
+    if unknown:
+        raise BagError(f'no topic {", ".join(unknown)} in the bag (it has '
+                       f'{", ".join(recorded) or "no topics"})')
+    return [c for c in reader.connections
+            if (not topics or c.topic in topics) and not (own_clock and c.topic == '/clock')]
+
+
 class BagPlayer:
     """Publishes a bag's messages on a node, timed against a monotonic clock."""
 
-    def __init__(self, node: Node, bag: Path, rate: float = 1.0,
+    def __init__(self, node: Node, reader: Any, rate: float = 1.0,
                  topics: Optional[Sequence[str]] = None, clock_hz: float = 0.0) -> None:
-        """Open the bag and create one publisher per topic (``topics``: only these)."""
-        if rate <= 0:
-            raise ValueError(f'--rate must be > 0 (got {rate})')
+        """Create one publisher per topic of an opened bag (``topics``: only these)."""
+        if not rate > 0:
+            raise ValueError(f'rate must be > 0 (got {rate})')
         self.node = node
         self.rate = rate
         self.clock_hz = clock_hz
-        self._reader = Reader(bag)
-        self._reader.open()
-        wanted = set(topics) if topics else None
-        self.connections = [c for c in self._reader.connections
-                            if (wanted is None or c.topic in wanted)
-                            and not (clock_hz > 0 and c.topic == '/clock')]
+        self._reader = reader
+        self.connections = select_connections(reader, topics, clock_hz > 0)
         self.publishers: Dict[str, Any] = {}
         for c in self.connections:
             if c.topic not in self.publishers:
@@ -164,64 +211,83 @@ class BagPlayer:
         self._reader.close()
 
 
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'must be > 0 (got {text})')
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0 (got {text})')
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the command line parser."""
     parser = argparse.ArgumentParser(
         prog='drone-risk-replay',
         description='Publish a rosbag2 bag (MCAP or sqlite3) with its timing and /clock.')
     parser.add_argument('bag', type=Path, help='bag directory (or its .mcap/.db3 file)')
-    parser.add_argument('--rate', type=float, default=1.0,
+    parser.add_argument('--rate', type=_positive, default=1.0,
                         help='playback speed factor (default 1)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
-    parser.add_argument('--clock', type=float, default=0.0, metavar='HZ',
+    parser.add_argument('--clock', type=_non_negative, default=0.0, metavar='HZ',
                         help="publish /clock at HZ from the bag time instead of the bag's own")
-    parser.add_argument('--delay', type=float, default=0.0, metavar='S',
+    parser.add_argument('--delay', type=_non_negative, default=0.0, metavar='S',
                         help='wait S seconds before playing (e.g. for discovery)')
-    parser.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
+    parser.add_argument('--wait-subscribers', type=_non_negative, default=0.0, metavar='S',
                         help='wait up to S seconds until every topic but /clock has a '
                              'subscriber')
-    parser.add_argument('--linger', type=float, default=1.0, metavar='S',
+    parser.add_argument('--linger', type=_non_negative, default=1.0, metavar='S',
                         help='after the last message, wait up to S seconds for reliable '
                              'subscribers to acknowledge (default 1)')
     parser.add_argument('--quiet', action='store_true', help='print nothing')
     return parser
 
 
-def _bag_path(path: Path) -> Path:
-    return path.parent if path.is_file() else path
+def _play(node: Node, reader: Any, opts: argparse.Namespace) -> int:
+    """Play the opened bag as the options say; return the number of messages published."""
+    player = BagPlayer(node, reader, opts.rate, opts.topics, opts.clock)
+    say = (lambda *_: None) if opts.quiet else (lambda text: print(text, flush=True))
+    say(f'replay {opts.bag}: {sum(c.msgcount for c in player.connections)} messages on '
+        f'{", ".join(sorted(player.publishers))}, {player.duration_s:.1f} s at rate '
+        f'{opts.rate:g}')
+    if opts.delay > 0:
+        time.sleep(opts.delay)
+    if opts.wait_subscribers > 0:
+        missing = player.wait_for_subscribers(opts.wait_subscribers)
+        if missing:
+            say(f'no subscriber on {", ".join(missing)}; playing anyway')
+    count = player.play()
+    player.wait_for_acks(opts.linger)
+    say(f'replay done: {count} messages')
+    return count
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    """Replay a bag; exit status 2 for a bag that cannot be read."""
+    """Replay a bag; exit status 2 for a bag that cannot be read (or no rosbags)."""
     argv = sys.argv if args is None else ['drone-risk-replay', *args]
     opts = build_parser().parse_args(remove_ros_args(argv)[1:])
+    try:
+        reader = open_bag(opts.bag)
+    except BagError as exc:
+        print(f'drone-risk-replay: {exc}', file=sys.stderr)
+        return 2
     rclpy.init(args=argv)
     node = Node('drone_risk_replay')
-    player = None
     code = 0
     try:
-        player = BagPlayer(node, _bag_path(opts.bag), opts.rate, opts.topics, opts.clock)
-        say = (lambda *_: None) if opts.quiet else (lambda text: print(text, flush=True))
-        say(f'replay {opts.bag}: {sum(c.msgcount for c in player.connections)} messages on '
-            f'{", ".join(sorted(player.publishers))}, {player.duration_s:.1f} s at rate '
-            f'{opts.rate:g}')
-        if opts.delay > 0:
-            time.sleep(opts.delay)
-        if opts.wait_subscribers > 0:
-            missing = player.wait_for_subscribers(opts.wait_subscribers)
-            if missing:
-                say(f'no subscriber on {", ".join(missing)}; playing anyway')
-        count = player.play()
-        player.wait_for_acks(opts.linger)
-        say(f'replay done: {count} messages')
+        _play(node, reader, opts)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ReaderError, ValueError, OSError) as exc:
+    except (BagError, ValueError, OSError) as exc:
         print(f'drone-risk-replay: {exc}', file=sys.stderr)
         code = 2
     finally:
-        if player is not None:
-            player.close()
+        reader.close()
         node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 1
+        depth: 10
         durability: volatile
         history: keep_last
         lifespan:
@@ -44,7 +44,7 @@ rosbag2_bagfile_information:
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 1
     topic_metadata:
-      name: /flight_plan
+      name: /flight_plan_phases
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -62,9 +62,9 @@ rosbag2_bagfile_information:
           sec: 0
         reliability: reliable
       serialization_format: cdr
-      type: nav_msgs/msg/Path
+      type: trajectory_msgs/msg/MultiDOFJointTrajectory
       type_description_hash: 
-        RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
+        RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
   - message_count: 3
     topic_metadata:
       name: /sightings
@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 1
+        depth: 10
         durability: volatile
         history: keep_last
         lifespan:

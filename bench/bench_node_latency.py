@@ -1,73 +1,118 @@
 #!/usr/bin/env python3
 """
-Benchmark drone_risk_node: sighting-to-series latency across processes, and memory.
+Benchmark drone_risk_node: fix-to-series latency across processes, with tracks, and memory.
 
-The node runs as its own process on the default configuration (wall clock, liftoff a few
-seconds before each run). A probe process (this one) publishes PointStamped sightings at a
-fixed rate and times each ``collision_probability`` series from the publication of the
-sighting it answers (matched by its first time, the sighting's time since liftoff) to its
-arrival. At rates above the node's computation rate the node coalesces (it answers the
-newest sighting only): the answered fraction says how many got their own series.
-For reference the same sightings are assessed in this process with ``core.assess``
-(the node's computation without ROS).
+The node runs as its own process (wall clock, packaged defaults but ``track_timeout`` 2 s, so
+that the tracks of one run are gone before the next). This process publishes track fixes
+(nav_msgs/Odometry on ``tracks``) and receives the node's outputs; a fix's latency runs from
+just before its ``publish()`` to the arrival here of the ``collision_probability`` series of
+the computation that answers it. The answer is found through ``track_status`` (the
+``answers_stamp`` of the fix's track; the k-th status belongs with the k-th series), never
+through the series' first time, which is the first sample at or after the newest fix.
 
-Memory: the node's RSS (/proc/<pid>/status) sampled during a long stream of sightings at
-10 Hz, with a new flight plan (a new departure) every 50 s.
+Runs (each ``--seconds`` long, after a departure of its own and a warm-up):
 
-    .venv/bin/python bench/bench_node_latency.py                 # ~3 min
-    .venv/bin/python bench/bench_node_latency.py --rss-seconds 900 --update-docs
+- one track at 10 Hz and at 100 Hz, the departure a 70-waypoint Path (the default take-off
+  every second) or the default scenario's phases; above the node's computation rate it
+  coalesces (each track's newest fix only), and "answered" is the fraction of fixes that got
+  a series of their own;
+- 1, 5 and 20 live tracks at 10 Hz each, on the phases;
+- memory: the node's RSS (/proc) over ``--rss-seconds`` of 5 tracks at 10 Hz, their ids
+  renewed every 20 s (the old ones time out) and a new departure every 50 s, Path and phases
+  in turn.
+
+"core" is the node's computation alone (``core.Assessor.update`` of a warm Assessor) for a
+sample of the same fixes, in this process. The figures go to bench/results/node_latency.json
+(for bench_targets.py) and, with ``--record FILE``, to that file's section "## Node latency".
+
+    .venv/bin/python bench/bench_node_latency.py                      # ~6 min
+    .venv/bin/python bench/bench_node_latency.py --record docs/benchmarks.md
 """
 
 import argparse
 import dataclasses
+import json
 import os
 from pathlib import Path
-import re
 import subprocess
 import sys
 import threading
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
+from diagnostic_msgs.msg import DiagnosticArray
 from drone_risk_ros import ros_convert
-from drone_risk_ros.core import assess
+from drone_risk_ros.core import Assessor
 from drone_risk_ros.core import load_scenario
 from drone_risk_ros.demo import stop_process
+from drone_risk_ros.input_guard import stamp_from_text
+from drone_risk_ros.input_guard import stamp_text
 from drone_risk_ros.ros_convert import LATCHED_QOS
 from drone_risk_ros.ros_convert import RESULT_QOS
-from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from bench_report import machine, replace_section  # noqa: I100 - bench/ is on sys.path
+from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 NS = 1_000_000_000
 SECTION = '## Node latency'
+PATH_PLAN, PHASES_PLAN = 'Path (70 waypoints)', 'phases (default)'
+TRACK_TIMEOUT_S = 2.0
+WARMUP_S = 1.5
+#: The fix positions of 20 drones at t = 0: the paper's intruder and others around the
+#: climb-out path, 1 to 3.5 km from the runway; each flies at 15 m/s towards the runway.
+STARTS = [(1800.0, 1500.0, 500.0)] + [
+    (r * np.cos(a), r * np.sin(a), 100.0 + 20.0 * k)
+    for k, (r, a) in enumerate(zip(np.linspace(1000.0, 3500.0, 19),
+                                   np.radians(np.linspace(10.0, 80.0, 19))))]
+
+
+def fix_position(track: int, i: int, rate_hz: float) -> Tuple[float, float, float]:
+    """Return fix ``i`` of drone ``track``: one every 1/rate_hz s, back at its start every 60 s."""
+    x, y, z = STARTS[track % len(STARTS)]
+    flown = 15.0 * ((i / rate_hz) % 60.0)
+    d = float(np.hypot(x, y))
+    return (x - flown * x / d, y - flown * y / d, z)
+
+
+@dataclasses.dataclass
+class Cycle:
+    """One computation as received: its series' arrival, and the fix each track answers."""
+
+    arrival: float
+    answers: Dict[str, int]
+    liftoff: str
 
 
 class Probe:
-    """Publishes sightings and plans, records series arrivals (own context, own thread)."""
+    """Publishes fixes and plans, records the node's series and statuses (own context)."""
 
     def __init__(self, domain: int) -> None:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.node = Node('bench_probe', context=self.context)
-        self.sight_pub = self.node.create_publisher(PointStamped, 'sightings', 10)
-        self.plan_pub = self.node.create_publisher(PathMsg, 'flight_plan', LATCHED_QOS)
-        self.arrivals: List[Tuple[float, float]] = []   # (perf_counter, series t[0])
-        self.sub = self.node.create_subscription(Float64MultiArray, 'collision_probability',
-                                                 self._on_series, RESULT_QOS)
-        self.params = AsyncParameterClient(self.node, '/drone_risk')
+        self.track_pub = self.node.create_publisher(Odometry, 'tracks', 100)
+        self.path_pub = self.node.create_publisher(PathMsg, 'flight_plan', LATCHED_QOS)
+        self.phases_pub = self.node.create_publisher(MultiDOFJointTrajectory,
+                                                     'flight_plan_phases', LATCHED_QOS)
+        self.series: List[Tuple[float, Float64MultiArray]] = []
+        self.statuses: List[DiagnosticArray] = []
+        self.series_sub = self.node.create_subscription(
+            Float64MultiArray, 'collision_probability',
+            lambda m: self.series.append((time.perf_counter(), m)), RESULT_QOS)
+        self.node.create_subscription(DiagnosticArray, 'track_status', self.statuses.append,
+                                      RESULT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._parsed: List[Cycle] = []
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
@@ -77,35 +122,36 @@ class Probe:
         except Exception:  # noqa: B902 - ends with the context
             pass
 
-    def _on_series(self, msg: Float64MultiArray) -> None:
-        now = time.perf_counter()
-        self.arrivals.append((now, float(msg.data[0]) if len(msg.data) else float('nan')))
-
-    def set_liftoff(self, liftoff_ns: int) -> None:
-        """Set the node's liftoff_time parameter (the default flight plan's liftoff)."""
-        future = self.params.set_parameters([Parameter('liftoff_time',
-                                                       value=liftoff_ns / NS)])
-        deadline = time.monotonic() + 30.0
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise RuntimeError('no answer to set_parameters')
-            time.sleep(0.01)
-        result = future.result().results[0]
-        if not result.successful:
-            raise RuntimeError(result.reason)
-
     def now_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds
 
     def wait_matched(self, timeout: float = 60.0) -> None:
         deadline = time.monotonic() + timeout
-        while (self.sight_pub.get_subscription_count() == 0
-               or self.plan_pub.get_subscription_count() == 0
-               or self.sub.get_publisher_count() == 0
-               or not self.params.services_are_ready()):
+        while (self.track_pub.get_subscription_count() == 0
+               or self.path_pub.get_subscription_count() == 0
+               or self.phases_pub.get_subscription_count() == 0
+               or self.series_sub.get_publisher_count() == 0):
             if time.monotonic() > deadline:
                 raise RuntimeError('the node was not discovered')
             time.sleep(0.05)
+
+    def fix(self, track_id: str, stamp_ns: int, position: Sequence[float]) -> None:
+        self.track_pub.publish(ros_convert.odometry_msg('map', stamp_ns, track_id, position))
+
+    def cycles(self) -> List[Cycle]:
+        """Return the computations received so far (the k-th status with the k-th series)."""
+        for k in range(len(self._parsed), min(len(self.series), len(self.statuses))):
+            arrival, series = self.series[k]
+            statuses = ros_convert.statuses_by_id(self.statuses[k])
+            combined = statuses.pop('')[2]
+            t0 = float(series.data[0]) if len(series.data) else float('nan')
+            if not (t0 == float(combined['series_start'])
+                    or np.isnan(t0) and combined['series_start'] == 'nan'):
+                raise RuntimeError(f'computation {k}: its series and status do not match')
+            answers = {name: stamp_from_text(v[2]['answers_stamp'])
+                       for name, v in statuses.items() if v[2].get('answers_stamp')}
+            self._parsed.append(Cycle(arrival, answers, combined['liftoff_stamp']))
+        return self._parsed
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -113,205 +159,300 @@ class Probe:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_node(domain: int, liftoff_s: float) -> subprocess.Popen:
-    """Start drone_risk_node (default configuration, wall clock)."""
+def start_node(domain: int) -> subprocess.Popen:
+    """Start drone_risk_node (packaged defaults, wall clock, short track timeout)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     return subprocess.Popen(
         [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', '-p',
-         f'liftoff_time:={liftoff_s!r}', '--log-level', 'error'],
+         f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'error'],
         cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def node_cpu_s(pid: int) -> float:
+    """Return the CPU time (user + system, s) the process has used."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def rss_mb(pid: int) -> float:
     """Return the resident set size of a process in MB."""
-    text = Path(f'/proc/{pid}/status').read_text()
-    return int(re.search(r'VmRSS:\s+(\d+) kB', text).group(1)) / 1024.0
+    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024.0
+    raise RuntimeError(f'no VmRSS for process {pid}')
 
 
-def sighting_position(i: int) -> Tuple[float, float, float]:
-    """Return fix ``i`` of a drone flying at 20 m/s from the paper's (1800, 1500, 500)."""
-    k = i % 600
-    return (1800.0 - 1.2 * k, 1500.0 - 1.0 * k, 500.0 - 0.2 * k)
+# --- departures --------------------------------------------------------------------------------
 
-
-@dataclasses.dataclass
-class LatencyResult:
-    plan: str
-    rate_hz: float
-    sent: int
-    answered: int
-    latency_ms: np.ndarray
-    core_ms: np.ndarray
-
-
-def default_plan_path(liftoff_ns: int) -> PathMsg:
-    """Build the default take-off as a Path, 1 s waypoints, lifting off at ``liftoff_ns``."""
+def path_plan(liftoff_ns: int) -> PathMsg:
+    """Build the default take-off as a Path of 70 waypoints, one a second from liftoff."""
     plan = load_scenario({}).aircraft.flight_plan
-    t = np.arange(0.0, plan.end_time, 1.0)
+    t = np.arange(70.0)
     return ros_convert.path_msg('map', [liftoff_ns + int(x) * NS for x in t], plan.position(t),
                                 plan.velocity(t))
 
 
-def measure_latency(probe: Probe, plan: str, rate_hz: float, seconds: float, warmup: int = 3
-                    ) -> 'LatencyResult':
-    """
-    Publish at ``rate_hz`` for ``seconds``; match series to the sightings they answer.
+def plan_scenario(plan: str) -> dict:
+    """Return the scenario file the node's departure amounts to (for the core reference)."""
+    if plan == PHASES_PLAN:
+        return {}
+    msg = path_plan(0)
+    _, waypoints = ros_convert.waypoints_from_path(*ros_convert.path_fields(msg)[2:])
+    return {'aircraft': {'waypoints': waypoints}}
 
-    ``plan``: 'default' (the scenario's 4 phases, liftoff set by parameter) or 'path' (a
-    flight_plan Path of the same take-off with 1 s waypoints).
-    """
-    # A departure that lifted off 2 s ago: the run stays well within its 70 s. Whole
-    # seconds, so that the liftoff_time parameter (a double) holds it exactly.
+
+def depart(probe: Probe, plan: str) -> int:
+    """Publish a departure that lifted off 2 s ago (whole seconds); return its liftoff."""
     liftoff_ns = (probe.now_ns() // NS - 2) * NS
-    waypoints = None
-    if plan == 'default':
-        probe.set_liftoff(liftoff_ns)
+    if plan == PATH_PLAN:
+        probe.path_pub.publish(path_plan(liftoff_ns))
     else:
-        path = default_plan_path(liftoff_ns)
-        probe.plan_pub.publish(path)
-        waypoints = ros_convert.waypoints_from_path(*ros_convert.path_fields(path)[2:])[1]
-    time.sleep(1.0)
-    sent: Dict[float, Tuple[float, Tuple[float, float, float]]] = {}
-    for i in range(warmup):   # first computations (imports, caches) are not measured
-        stamp = probe.now_ns()
-        probe.sight_pub.publish(ros_convert.point_stamped_msg('map', stamp, sighting_position(i)))
-        time.sleep(0.5)
-    probe.arrivals.clear()
-    count = int(rate_hz * seconds)
+        probe.phases_pub.publish(ros_convert.phases_msg(
+            'map', liftoff_ns, load_scenario({}).aircraft.flight_plan))
+    return liftoff_ns
+
+
+# --- one run -----------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class Run:
+    """What one run measured."""
+
+    plan: str
+    rate_hz: float
+    tracks: int
+    sent: int
+    latency_ms: np.ndarray
+    core_ms: np.ndarray
+    node_cpu: float        # node CPU time / wall time during the run
+
+    @property
+    def answered(self) -> float:
+        return self.latency_ms.size / self.sent if self.sent else float('nan')
+
+    def row(self) -> dict:
+        lat = self.latency_ms if self.latency_ms.size else np.array([np.nan])
+        return {'plan': self.plan, 'rate_hz': self.rate_hz, 'tracks': self.tracks,
+                'p50_ms': float(np.percentile(lat, 50)), 'p99_ms': float(np.percentile(lat, 99)),
+                'answered': self.answered}
+
+
+Sent = Dict[Tuple[str, int], Tuple[float, Tuple[float, float, float]]]
+
+
+def stream(probe: Probe, ids: Sequence[str], rate_hz: float, seconds: float) -> Sent:
+    """Publish fixes of every track at ``rate_hz``, staggered; return them with their times."""
+    schedule = sorted((i / rate_hz + k / (rate_hz * len(ids)), k, i)
+                      for k in range(len(ids)) for i in range(int(seconds * rate_hz)))
+    sent: Sent = {}
     start = time.perf_counter()
-    for i in range(count):
-        delay = start + i / rate_hz - time.perf_counter()
+    for at, k, i in schedule:
+        delay = start + at - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
-        stamp = probe.now_ns()
-        position = sighting_position(i)
-        t = round((stamp - liftoff_ns) / NS, 9)
-        sent[t] = (time.perf_counter(), position)
-        probe.sight_pub.publish(ros_convert.point_stamped_msg('map', stamp, position))
-    time.sleep(1.0)
-    latencies = []
-    for arrival, t0 in list(probe.arrivals):
-        key = round(t0, 9)
-        if key in sent:
-            latencies.append((arrival - sent[key][0]) * 1e3)
-    # The node's computation alone, in this process, for a sample of the same sightings.
-    aircraft = {'aircraft': {'waypoints': waypoints}} if waypoints else {}
-    core = []
-    for t, (_, position) in list(sent.items())[:: max(1, len(sent) // 30)]:
-        scenario = load_scenario(dict(aircraft, drone={
-            'sightings': [{'t': t, 'position': list(position)}]}))
+        stamp, position = probe.now_ns(), fix_position(k, i, rate_hz)
+        sent[ids[k], stamp] = (time.perf_counter(), position)
+        probe.fix(ids[k], stamp, position)
+    return sent
+
+
+def latencies(cycles: Sequence[Cycle], sent: Sent) -> np.ndarray:
+    """Return the latency (ms) of every sent fix that got a series of its own."""
+    seen: Dict[Tuple[str, int], float] = {}
+    for cycle in cycles:
+        for key in cycle.answers.items():
+            if key in sent and key not in seen:
+                seen[key] = (cycle.arrival - sent[key][0]) * 1e3
+    return np.array(list(seen.values()))
+
+
+def wait_answers(probe: Probe, last: Dict[str, int], timeout: float = 10.0) -> None:
+    """Wait (bounded) until the last fix of every track is answered."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        answered = {k: v for c in probe.cycles() for k, v in c.answers.items()}
+        if all(answered.get(k) == v for k, v in last.items()):
+            return
+        time.sleep(0.05)
+
+
+def core_reference(plan: str, liftoff_ns: int, sent: Sent, samples: int = 30) -> np.ndarray:
+    """Time the node's computation alone for a sample of the fixes: warm Assessor.update."""
+    scenario = load_scenario(plan_scenario(plan))
+    assessor = Assessor(scenario)
+    keys = list(sent)[:: max(1, len(sent) // samples)]
+    times = []
+    for n, key in enumerate(keys):
+        sighting = ros_convert.make_sighting((key[1] - liftoff_ns) / NS, sent[key][1], None,
+                                             scenario.drone.sighting_covariance)
         t0 = time.perf_counter()
-        assess(scenario)
-        core.append((time.perf_counter() - t0) * 1e3)
-    return LatencyResult(plan, rate_hz, count, len(latencies), np.array(latencies),
-                         np.array(core))
+        assessor.update(sighting)
+        if n:                       # the first builds the CA's grid: the node's warm-up
+            times.append((time.perf_counter() - t0) * 1e3)
+    return np.array(times)
 
 
-def measure_memory(probe: Probe, pid: int, seconds: float, rate_hz: float = 10.0,
-                   cycle_s: float = 50.0) -> List[Tuple[float, float, int]]:
-    """Stream sightings, a new departure every ``cycle_s``; sample (time, RSS MB, series)."""
-    samples = []
+def measure(probe: Probe, pid: int, plan: str, rate_hz: float, tracks: int, seconds: float,
+            tag: str) -> Run:
+    """One run: wait out the old tracks, depart, warm up, stream, collect."""
+    time.sleep(TRACK_TIMEOUT_S + 1.5)               # timeout + the node's 1 s timer
+    liftoff_ns = depart(probe, plan)
+    ids = [f'{tag}-{k}' for k in range(tracks)]
+    stream(probe, ids, min(rate_hz, 10.0), WARMUP_S)   # imports, caches, the plan's grid
+    time.sleep(0.5)
+    start, cpu0, wall0 = len(probe.cycles()), node_cpu_s(pid), time.perf_counter()
+    sent = stream(probe, ids, rate_hz, seconds)
+    wait_answers(probe, dict(sent.keys()))          # track id -> its last stamp
+    cpu = (node_cpu_s(pid) - cpu0) / (time.perf_counter() - wall0)
+    cycles = probe.cycles()[start:]
+    if any(c.liftoff != stamp_text(liftoff_ns) for c in cycles):
+        raise RuntimeError("a computation on another departure than this run's")
+    return Run(plan, rate_hz, tracks, len(sent), latencies(cycles, sent),
+               core_reference(plan, liftoff_ns, sent), cpu)
+
+
+# --- memory ------------------------------------------------------------------------------------
+
+def measure_memory(probe: Probe, pid: int, seconds: float, tracks: int = 5,
+                   rate_hz: float = 10.0) -> List[Tuple[float, float, int]]:
+    """Stream tracks, ids renewed every 20 s, a new departure every 50 s; sample the RSS."""
+    samples: List[Tuple[float, float, int]] = []
+    plans = [PHASES_PLAN, PATH_PLAN]
     start = time.perf_counter()
-    next_sample = start
     i = 0
-    cycle_start = -1e9
     while True:
-        now = time.perf_counter()
-        if now - start >= seconds:
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
             break
-        if now - cycle_start >= cycle_s:
-            cycle_start = now
-            liftoff_ns = probe.now_ns() - 2 * NS
-            probe.plan_pub.publish(default_plan_path(liftoff_ns))
-        if now >= next_sample:
-            samples.append((now - start, rss_mb(pid), len(probe.arrivals)))
-            next_sample += 5.0
-        probe.sight_pub.publish(ros_convert.point_stamped_msg('map', probe.now_ns(),
-                                                              sighting_position(i)))
+        if i % int(50 * rate_hz) == 0:
+            depart(probe, plans[(i // int(50 * rate_hz)) % 2])
+        if i % int(5 * rate_hz) == 0:
+            samples.append((elapsed, rss_mb(pid), len(probe.series)))
+        for k in range(tracks):
+            probe.fix(f'mem{int(elapsed // 20)}-{k}', probe.now_ns(), fix_position(k, i, rate_hz))
         i += 1
         delay = start + i / rate_hz - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
-    samples.append((time.perf_counter() - start, rss_mb(pid), len(probe.arrivals)))
+    samples.append((time.perf_counter() - start, rss_mb(pid), len(probe.series)))
     return samples
 
 
-def report(results: List[LatencyResult], memory: List[Tuple[float, float, int]],
-           machine_line: str) -> str:
+def memory_summary(samples: Sequence[Tuple[float, float, int]], computed: int) -> dict:
+    """Summarise the RSS samples: start, middle, end, trend; flat = at most 1 MB more."""
+    t = np.array([s[0] for s in samples])
+    rss = np.array([s[1] for s in samples])
+    mid = int(np.searchsorted(t, t[-1] / 2))
+    half = t >= t[mid]
+    slope = np.polyfit(t[half], rss[half], 1)[0] * 3600.0 if half.sum() >= 3 else float('nan')
+    growth = float(rss[-1] - rss[mid])
+    text = (f'{t[-1]:.0f} s of 5 tracks at 10 Hz (ids renewed every 20 s, a new departure '
+            f'every 50 s, {computed} computations): RSS {rss[0]:.1f} MB at the start, '
+            f'{rss[mid]:.1f} MB at {t[mid]:.0f} s, {rss[-1]:.1f} MB at the end (max '
+            f'{rss.max():.1f} MB); {growth:+.1f} MB over the second half, trend '
+            f'{slope:+.1f} MB/hour')
+    return {'text': text, 'flat': growth <= 1.0}
+
+
+# --- report ------------------------------------------------------------------------------------
+
+def _ms(values: np.ndarray, q: float) -> str:
+    return f'{np.percentile(values, q):.1f} ms' if values.size else '-'
+
+
+def table_row(run: Run) -> str:
+    """One markdown row of a run."""
+    lat = run.latency_ms
+    return (f'| {run.plan} | {run.rate_hz:g} Hz | {run.tracks} | {run.sent} '
+            f'| {run.answered:.0%} | {_ms(lat, 50)} | {_ms(lat, 99)} '
+            f'| {f"{lat.max():.1f} ms" if lat.size else "-"} | {_ms(run.core_ms, 50)} '
+            f'| {_ms(run.core_ms, 99)} | {run.node_cpu:.0%} |')
+
+
+INTRO = (
+    'Fix-to-series latency: from just before `publish()` of a track fix (nav_msgs/Odometry) '
+    'in the benchmark process to the arrival there of the `collision_probability` series of '
+    'the computation that answers it, through drone_risk_node in a process of its own '
+    '(wall clock; the packaged parameters, 0.1 s step to the end of the plan, but a 2 s '
+    'track_timeout, so that the tracks of one run are gone before the next). The answer '
+    'is found through `track_status` (`answers_stamp`). Departure: the default take-off as '
+    "a `flight_plan` Path of 70 waypoints (one a second) or as the scenario's phases on "
+    '`flight_plan_phases`, lifting off 2 s before the run. "answered": the fraction of '
+    'fixes that got a series of their own (above its computation rate the node computes '
+    "each track's newest fix only); latencies are those of the answered fixes. \"core\": "
+    '`Assessor.update` alone (warm) for a sample of the same fixes, in one process. '
+    '"node CPU": the CPU time of the node over the wall time of the run.')
+
+HEADER = ('| departure | rate per track | tracks | fixes | answered | p50 | p99 | max '
+          '| core p50 | core p99 | node CPU |\n|---|---|---|---|---|---|---|---|---|---|---|')
+
+
+def report(runs: Sequence[Run], memory: dict, machine_line: str) -> str:
     """Format the markdown section."""
-    lines = [SECTION, '',
-             f'`bench/bench_node_latency.py`, {time.strftime("%Y-%m-%d")}. Machine: '
-             f'{machine_line}.', '',
-             'Sighting-to-series latency: from `publish()` of a PointStamped in one process to '
-             'the arrival of the `collision_probability` series that answers it in the same '
-             'process, through drone_risk_node in another (default configuration: 70 s '
-             'horizon, 0.1 s step). Flight plan: the default 4 phases, or the same take-off '
-             'received as a `flight_plan` Path with 1 s waypoints (70 segments, like the '
-             'bags in test/data). "core" is `core.assess` alone for a sample of the same '
-             'sightings and plan, in one process: the part of the latency that is '
-             "computation. Above the node's computation rate the node coalesces: "
-             '"answered" counts the sightings that got a series of their own.', '',
-             '| flight plan | rate | sightings | answered | latency p50 | latency p99 | max '
-             '| core p50 | core p99 |',
-             '|---|---|---|---|---|---|---|---|---|']
-    names = {'default': 'default (4 phases)', 'path': 'Path, 1 s waypoints'}
-    for r in results:
-        lat = r.latency_ms if r.latency_ms.size else np.array([np.nan])
-        lines.append(
-            f'| {names[r.plan]} | {r.rate_hz:g} Hz | {r.sent} '
-            f'| {r.answered} ({100 * r.answered / r.sent:.0f} %) '
-            f'| {np.percentile(lat, 50):.1f} ms | {np.percentile(lat, 99):.1f} ms '
-            f'| {np.max(lat):.1f} ms | {np.percentile(r.core_ms, 50):.1f} ms '
-            f'| {np.percentile(r.core_ms, 99):.1f} ms |')
-    t = np.array([m[0] for m in memory])
-    rss = np.array([m[1] for m in memory])
-    settled = t >= min(60.0, t[-1] / 2)
-    slope = (np.polyfit(t[settled], rss[settled], 1)[0] * 3600.0
-             if settled.sum() >= 3 else float('nan'))
-    lines += ['', f'Node memory over a {t[-1]:.0f} s stream (10 Hz sightings, a new flight '
-              f'plan every 50 s, {memory[-1][2]} series published): RSS {rss[0]:.1f} MB at '
-              f'the start, {rss[settled][0]:.1f} MB after {t[settled][0]:.0f} s, '
-              f'{rss[-1]:.1f} MB at the end (max {rss.max():.1f} MB); trend after the first '
-              f'minute {slope:+.1f} MB/hour.', '']
-    return '\n'.join(lines)
+    return '\n'.join([SECTION, '', f'`bench/bench_node_latency.py`, {machine_line}.', '',
+                      INTRO, '', HEADER] + [table_row(r) for r in runs]
+                     + ['', f'Memory: {memory["text"]}; flat (at most 1 MB more over the '
+                        f'second half): {"yes" if memory["flat"] else "no"}.', ''])
+
+
+def machine_text(at_start: dict) -> str:
+    """Return the date, machine and load (at the start and now) of the run."""
+    now = machine()
+    return (f'{now["date"]}. Machine: {now["cpu"]}, {now["cores"]} logical CPUs (shared; load '
+            f'average {at_start["load"]} at the start, {now["load"]} at the end), Linux '
+            f'{now["linux"]}, Python {now["python"]}, numpy {now["numpy"]}, rclpy (Jazzy '
+            'wheels) with rmw_fastrtps_cpp')
+
+
+# --- main --------------------------------------------------------------------------------------
+
+RUNS = [(PATH_PLAN, 10.0, 1), (PATH_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 1),
+        (PHASES_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 5), (PHASES_PLAN, 10.0, 20)]
+
+
+def run_all(domain: int, seconds: float, rss_seconds: float) -> Tuple[List[Run], dict]:
+    """Start the node, do every run and the memory run, stop the node."""
+    probe = Probe(domain)
+    node = start_node(domain)
+    try:
+        probe.wait_matched()
+        runs = []
+        for n, (plan, rate, tracks) in enumerate(RUNS):
+            runs.append(measure(probe, node.pid, plan, rate, tracks, seconds, f'run{n}'))
+            r = runs[-1]
+            print(f'{plan}, {rate:g} Hz, {tracks} track(s): {r.answered:.0%} answered, p50 '
+                  f'{_ms(r.latency_ms, 50)}, p99 {_ms(r.latency_ms, 99)}', file=sys.stderr,
+                  flush=True)
+        before = len(probe.series)
+        samples = measure_memory(probe, node.pid, rss_seconds)
+        memory = memory_summary(samples, len(probe.series) - before)
+        print(memory['text'], file=sys.stderr, flush=True)
+    finally:
+        probe.close()
+        stop_process(node, 15.0)
+    return runs, memory
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    """Run the benchmark and print (or write) the markdown section."""
+    """Run the benchmark, print the section, leave the figures for bench_targets.py."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--seconds', type=float, default=20.0,
                         help='duration of each latency run (default 20)')
     parser.add_argument('--rss-seconds', type=float, default=120.0,
                         help='duration of the memory run (default 120)')
-    parser.add_argument('--update-docs', action='store_true',
-                        help='write the section into docs/benchmarks.md')
+    parser.add_argument('--record', type=Path, help='markdown file whose section to replace')
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
     args = parser.parse_args(argv)
-    info = machine()
-    machine_line = (f'{info["cpu"]}, {info["cores"]} logical CPUs (shared; load average '
-                    f'{info["load"]} at start), Linux {info["linux"]}, Python '
-                    f'{info["python"]}, rclpy (Jazzy wheels) with rmw_fastrtps_cpp')
-    liftoff_s = float(int(time.time()) - 5)
-    probe = Probe(args.domain)
-    node = start_node(args.domain, liftoff_s)
-    try:
-        probe.wait_matched()
-        results = []
-        for plan in ('default', 'path'):   # the default plan only until a Path arrives
-            for rate in (10.0, 100.0):
-                results.append(measure_latency(probe, plan, rate, args.seconds))
-                r = results[-1]
-                print(f'{plan} {rate:g} Hz: {r.answered}/{r.sent} answered, p50 '
-                      f'{np.percentile(r.latency_ms, 50) if r.answered else np.nan:.1f} ms',
-                      file=sys.stderr, flush=True)
-        memory = measure_memory(probe, node.pid, args.rss_seconds)
-    finally:
-        probe.close()
-        stop_process(node, 15.0)
-    section = report(results, memory, machine_line)
+    at_start = machine()
+    runs, memory = run_all(args.domain, args.seconds, args.rss_seconds)
+    section = report(runs, memory, machine_text(at_start))
     print(section)
-    if args.update_docs:
-        replace_section(ROOT / 'docs' / 'benchmarks.md', SECTION, section)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / 'node_latency.json').write_text(json.dumps(
+        {'rows': [r.row() for r in runs], 'memory': memory}, indent=1) + '\n')
+    if args.record:
+        replace_section(args.record, SECTION, section)
+        print(f'recorded in {args.record}', file=sys.stderr)
     return 0
 
 

@@ -47,6 +47,7 @@ from drone_risk_ros.core import load_scenario
 from drone_risk_ros.demo import stop_process
 from drone_risk_ros.input_guard import stamp_from_text
 from drone_risk_ros.input_guard import stamp_text
+from drone_risk_ros.monitor import Pairing
 from drone_risk_ros.ros_convert import LATCHED_QOS
 from drone_risk_ros.ros_convert import RESULT_QOS
 from nav_msgs.msg import Odometry
@@ -103,16 +104,22 @@ class Probe:
         self.path_pub = self.node.create_publisher(PathMsg, 'flight_plan', LATCHED_QOS)
         self.phases_pub = self.node.create_publisher(MultiDOFJointTrajectory,
                                                      'flight_plan_phases', LATCHED_QOS)
-        self.series: List[Tuple[float, Float64MultiArray]] = []
-        self.statuses: List[DiagnosticArray] = []
+        # Both topics' messages in the order they arrived, with the time (cheap callbacks:
+        # the parsing is done later, outside the timed path).
+        self.events: List[Tuple[float, bool, object]] = []
         self.series_sub = self.node.create_subscription(
             Float64MultiArray, 'collision_probability',
-            lambda m: self.series.append((time.perf_counter(), m)), RESULT_QOS)
-        self.node.create_subscription(DiagnosticArray, 'track_status', self.statuses.append,
-                                      RESULT_QOS)
+            lambda m: self.events.append((time.perf_counter(), True, m)), RESULT_QOS)
+        self.node.create_subscription(
+            DiagnosticArray, 'track_status',
+            lambda m: self.events.append((time.perf_counter(), False, m)), RESULT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._parsed: List[Cycle] = []
+        self._read = 0
+        self._pairing = Pairing()
+        self._arrival: Dict[int, float] = {}
+        self.unpaired = 0      # statuses whose series never came (lost or not yet here)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
@@ -139,19 +146,34 @@ class Probe:
         self.track_pub.publish(ros_convert.odometry_msg('map', stamp_ns, track_id, position))
 
     def cycles(self) -> List[Cycle]:
-        """Return the computations received so far (the k-th status with the k-th series)."""
-        for k in range(len(self._parsed), min(len(self.series), len(self.statuses))):
-            arrival, series = self.series[k]
-            statuses = ros_convert.statuses_by_id(self.statuses[k])
-            combined = statuses.pop('')[2]
-            t0 = float(series.data[0]) if len(series.data) else float('nan')
-            if not (t0 == float(combined['series_start'])
-                    or np.isnan(t0) and combined['series_start'] == 'nan'):
-                raise RuntimeError(f'computation {k}: its series and status do not match')
-            answers = {name: stamp_from_text(v[2]['answers_stamp'])
-                       for name, v in statuses.items() if v[2].get('answers_stamp')}
-            self._parsed.append(Cycle(arrival, answers, combined['liftoff_stamp']))
+        """
+        Return the computations received so far, in order.
+
+        A computation's status and series are paired by content (the monitor's Pairing), so
+        that a message lost on one topic (results are reliable but keep only the last 10)
+        cannot shift the pairs.
+        """
+        events, self._read = self.events[self._read:], len(self.events)
+        for arrival, is_series, msg in events:
+            if is_series:
+                series = ros_convert.series_from_msg(msg)
+                self._arrival[id(series)] = arrival
+                done = self._pairing.add_series(series)
+            else:
+                done = self._pairing.add_status(ros_convert.statuses_by_id(msg))
+            for statuses, paired in done:
+                self._add(statuses, paired)
         return self._parsed
+
+    def _add(self, statuses: dict, series: Optional[tuple]) -> None:
+        if series is None:
+            self.unpaired += 1
+            return
+        combined = statuses.pop('')[2]
+        answers = {name: stamp_from_text(v[2]['answers_stamp'])
+                   for name, v in statuses.items() if v[2].get('answers_stamp')}
+        self._parsed.append(Cycle(self._arrival.pop(id(series)), answers,
+                                  combined['liftoff_stamp']))
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -159,13 +181,14 @@ class Probe:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_node(domain: int) -> subprocess.Popen:
+def start_node(domain: int, log: Optional[Path] = None) -> subprocess.Popen:
     """Start drone_risk_node (packaged defaults, wall clock, short track timeout)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    out = open(log, 'w') if log else subprocess.DEVNULL   # noqa: SIM115 - the node's to close
     return subprocess.Popen(
         [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', '-p',
-         f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'error'],
-        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+         f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'warn' if log else 'error'],
+        cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
 
 
 def node_cpu_s(pid: int) -> float:
@@ -327,14 +350,14 @@ def measure_memory(probe: Probe, pid: int, seconds: float, tracks: int = 5,
         if i % int(50 * rate_hz) == 0:
             depart(probe, plans[(i // int(50 * rate_hz)) % 2])
         if i % int(5 * rate_hz) == 0:
-            samples.append((elapsed, rss_mb(pid), len(probe.series)))
+            samples.append((elapsed, rss_mb(pid), len(probe.cycles())))
         for k in range(tracks):
             probe.fix(f'mem{int(elapsed // 20)}-{k}', probe.now_ns(), fix_position(k, i, rate_hz))
         i += 1
         delay = start + i / rate_hz - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
-    samples.append((time.perf_counter() - start, rss_mb(pid), len(probe.series)))
+    samples.append((time.perf_counter() - start, rss_mb(pid), len(probe.cycles())))
     return samples
 
 
@@ -392,7 +415,10 @@ def report(runs: Sequence[Run], memory: dict, machine_line: str) -> str:
     return '\n'.join([SECTION, '', f'`bench/bench_node_latency.py`, {machine_line}.', '',
                       INTRO, '', HEADER] + [table_row(r) for r in runs]
                      + ['', f'Memory: {memory["text"]}; flat (at most 1 MB more over the '
-                        f'second half): {"yes" if memory["flat"] else "no"}.', ''])
+                        f'second half): {"yes" if memory["flat"] else "no"}.', '',
+                        f'Computations whose series this process did not receive (results are '
+                        f'reliable, but the node keeps only its last 10): {memory["unpaired"]} '
+                        f'in the whole benchmark.', ''])
 
 
 def machine_text(at_start: dict) -> str:
@@ -410,10 +436,16 @@ RUNS = [(PATH_PLAN, 10.0, 1), (PATH_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 1),
         (PHASES_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 5), (PHASES_PLAN, 10.0, 20)]
 
 
-def run_all(domain: int, seconds: float, rss_seconds: float) -> Tuple[List[Run], dict]:
-    """Start the node, do every run and the memory run, stop the node."""
+def run_all(domain: int, seconds: float, rss_seconds: float, log: Optional[Path] = None
+            ) -> Tuple[List[Run], dict]:
+    """
+    Start the node, do every run and the memory run, stop the node.
+
+    The memory summary says how many computations came without their series (none, unless
+    the benchmark process fell more than 10 messages behind the node).
+    """
     probe = Probe(domain)
-    node = start_node(domain)
+    node = start_node(domain, log)
     try:
         probe.wait_matched()
         runs = []
@@ -423,9 +455,10 @@ def run_all(domain: int, seconds: float, rss_seconds: float) -> Tuple[List[Run],
             print(f'{plan}, {rate:g} Hz, {tracks} track(s): {r.answered:.0%} answered, p50 '
                   f'{_ms(r.latency_ms, 50)}, p99 {_ms(r.latency_ms, 99)}', file=sys.stderr,
                   flush=True)
-        before = len(probe.series)
+        before = len(probe.cycles())
         samples = measure_memory(probe, node.pid, rss_seconds)
-        memory = memory_summary(samples, len(probe.series) - before)
+        memory = memory_summary(samples, len(probe.cycles()) - before)
+        memory['unpaired'] = probe.unpaired
         print(memory['text'], file=sys.stderr, flush=True)
     finally:
         probe.close()
@@ -442,9 +475,11 @@ def main(argv: Optional[List[str]] = None) -> int:
                         help='duration of the memory run (default 120)')
     parser.add_argument('--record', type=Path, help='markdown file whose section to replace')
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
+    parser.add_argument('--node-log', type=Path, metavar='FILE',
+                        help="write the node's warnings and errors to FILE")
     args = parser.parse_args(argv)
     at_start = machine()
-    runs, memory = run_all(args.domain, args.seconds, args.rss_seconds)
+    runs, memory = run_all(args.domain, args.seconds, args.rss_seconds, args.node_log)
     section = report(runs, memory, machine_text(at_start))
     print(section)
     RESULTS.mkdir(parents=True, exist_ok=True)

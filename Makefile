@@ -1,7 +1,7 @@
 # drone_risk_ros: development entry points.
 #
 #   make test    lint, then the whole suite through colcon build + colcon test (what CI runs)
-#   make demo    start the node and replay recorded sightings through it
+#   make demo    the node on two recorded drones (test/data/two_drones), the risk shown live
 #   make lint    ament_flake8 + ament_pep257 + package.xml validation
 #   make pytest  the whole suite with plain pytest, no colcon (quicker to start)
 #   make bench   run the benchmarks bench/bench_*.py, record them in docs/benchmarks.md

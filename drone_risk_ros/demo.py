@@ -24,6 +24,7 @@ from . import paths
 from .replay import BagError
 from .replay import message_class
 from .replay import open_bag
+from .replay import positive
 from .track_table import ANONYMOUS_TRACK
 
 DEFAULT_BAG = 'two_drones'
@@ -75,8 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      description=__doc__.strip().split('\n')[0])
     parser.add_argument('--bag', type=Path,
                         help=f'bag directory (default: test/data/{DEFAULT_BAG})')
-    parser.add_argument('--rate', type=float, default=2.0, help='replay speed (default 2)')
-    parser.add_argument('--timeout', type=float, default=120.0,
+    parser.add_argument('--rate', type=positive, default=2.0, help='replay speed (default 2)')
+    parser.add_argument('--timeout', type=positive, default=120.0,
                         help='give up after this many seconds (default 120)')
     parser.add_argument('--width', type=int, default=50,
                         help='sparkline width (characters, default 50)')
@@ -124,6 +125,8 @@ def _run(bag: Path, opts: argparse.Namespace, expected: Dict[str, int]) -> List[
     replay = None
     try:
         replay = _watch(monitor, bag, opts, expected, node)
+        if node.poll() is not None:
+            print(f'demo: drone_risk_node exited with status {node.returncode}', flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -211,14 +211,16 @@ class BagPlayer:
         self._reader.close()
 
 
-def _positive(text: str) -> float:
+def positive(text: str) -> float:
+    """Parse a command line number that must be > 0 (an argparse type)."""
     value = float(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f'must be > 0 (got {text})')
     return value
 
 
-def _non_negative(text: str) -> float:
+def non_negative(text: str) -> float:
+    """Parse a command line number that must be >= 0 (an argparse type)."""
     value = float(text)
     if not value >= 0:
         raise argparse.ArgumentTypeError(f'must be >= 0 (got {text})')
@@ -231,17 +233,17 @@ def build_parser() -> argparse.ArgumentParser:
         prog='drone-risk-replay',
         description='Publish a rosbag2 bag (MCAP or sqlite3) with its timing and /clock.')
     parser.add_argument('bag', type=Path, help='bag directory (or its .mcap/.db3 file)')
-    parser.add_argument('--rate', type=_positive, default=1.0,
+    parser.add_argument('--rate', type=positive, default=1.0,
                         help='playback speed factor (default 1)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
-    parser.add_argument('--clock', type=_non_negative, default=0.0, metavar='HZ',
+    parser.add_argument('--clock', type=non_negative, default=0.0, metavar='HZ',
                         help="publish /clock at HZ from the bag time instead of the bag's own")
-    parser.add_argument('--delay', type=_non_negative, default=0.0, metavar='S',
+    parser.add_argument('--delay', type=non_negative, default=0.0, metavar='S',
                         help='wait S seconds before playing (e.g. for discovery)')
-    parser.add_argument('--wait-subscribers', type=_non_negative, default=0.0, metavar='S',
+    parser.add_argument('--wait-subscribers', type=non_negative, default=0.0, metavar='S',
                         help='wait up to S seconds until every topic but /clock has a '
                              'subscriber')
-    parser.add_argument('--linger', type=_non_negative, default=1.0, metavar='S',
+    parser.add_argument('--linger', type=non_negative, default=1.0, metavar='S',
                         help='after the last message, wait up to S seconds for reliable '
                              'subscribers to acknowledge (default 1)')
     parser.add_argument('--quiet', action='store_true', help='print nothing')

@@ -184,11 +184,13 @@ class Probe:
 def start_node(domain: int, log: Optional[Path] = None) -> subprocess.Popen:
     """Start drone_risk_node (packaged defaults, wall clock, short track timeout)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    out = open(log, 'w') if log else subprocess.DEVNULL   # noqa: SIM115 - the node's to close
-    return subprocess.Popen(
-        [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', '-p',
-         f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'warn' if log else 'error'],
-        cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
+    args = [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', '-p',
+            f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'warn' if log else 'error']
+    if log is None:
+        return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    with open(log, 'w') as out:          # the node writes to its own copy of the file
+        return subprocess.Popen(args, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
 
 
 def node_cpu_s(pid: int) -> float:

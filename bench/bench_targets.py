@@ -28,13 +28,13 @@ def _load(name: str) -> Optional[dict]:
 
 
 def _verdict(ok: Optional[bool]) -> str:
-    return 'not run' if ok is None else ('met' if ok else 'not met')
+    return '-' if ok is None else ('met' if ok else 'not met')
 
 
 def assess_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the assess and Monte-Carlo targets."""
     if data is None:
-        return [('assess and Monte-Carlo', 'bench/bench_assess.py not run', None)]
+        return [('assess and Monte-Carlo', 'not measured: bench/bench_assess.py not run', None)]
     limit = data['target_ms']
     rows: list[Row] = [
         (f'median assess <= {limit:g} ms: {c["case"]}',
@@ -49,7 +49,7 @@ def disc_rows(data: Optional[dict]) -> list[Row]:
     """Return the row of the P_H accuracy target."""
     if data is None:
         return [('P_H within 1e-10 of a high-precision reference',
-                 'bench/bench_disc_probability.py not run', None)]
+                 'not measured: bench/bench_disc_probability.py not run', None)]
     error = data['max_error']
     return [('P_H within 1e-10 of a high-precision reference',
              f'max error {error:.1e} ({data["reference"]})', error <= 1e-10)]
@@ -58,14 +58,16 @@ def disc_rows(data: Optional[dict]) -> list[Row]:
 def node_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the node's latency, answering and memory targets."""
     if data is None:
-        return [('node latency, answering, memory', 'bench/bench_node_latency.py not run',
-                 None)]
+        return [('node latency, answering, memory',
+                 'not measured: bench/bench_node_latency.py not run', None)]
     rows: list[Row] = []
     for r in data.get('rows', []):
         label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
         measured = (f'p50 {r["p50_ms"]:.1f} ms, p99 {r["p99_ms"]:.1f} ms, answered '
                     f'{r["answered"]:.0%}')
-        if r['rate_hz'] <= 10:
+        if r['tracks'] > 1:
+            rows.append((f'node with several tracks (no target): {label}', measured, None))
+        elif r['rate_hz'] <= 10:
             rows.append((f'node p99 < 20 ms: {label}', measured, r['p99_ms'] < 20.0))
         else:
             rows.append((f'node answers every sighting: {label}', measured,

@@ -553,7 +553,8 @@ class DroneRiskNode(Node):
                 f'alert {"ON" if alert.active else "off"}: combined peak {p or 0.0:.3g}'
                 + (f' at t = {peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
                    if alert.active else ''))
-        self._publish_markers(model.scenario, drawn, gone, peak['t'], alert.active, now_ns)
+        if self._markers_pub.get_subscription_count():
+            self._publish_markers(model.scenario, drawn, gone, peak['t'], alert.active, now_ns)
 
     def _publish_series(self, model: _Model, report: diagnostics.NodeReport,
                         assessed: List[Track], combined: Any, now_ns: int) -> None:
@@ -563,8 +564,11 @@ class DroneRiskNode(Node):
         else:
             t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
         self._series_pub.publish(ros_convert.series_msg(t, probability))
-        self._risk_pub.publish(self._risk_messages.build(
-            self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
+        # One point per sample and track: a few ms to build and serialize, so only for
+        # someone listening (as the markers).
+        if self._risk_pub.get_subscription_count():
+            self._risk_pub.publish(self._risk_messages.build(
+                self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
         newest = max((tr.result_fix.stamp_ns for tr in assessed), default=None)
         name = self.get_name()
         statuses = [ros_convert.diagnostic_status(

@@ -211,13 +211,14 @@ def summary(name: str, scenario: Scenario, assessment: Assessment) -> str:
                  f'(step {scenario.time_step:g} s)')
     peak = assessment.peak
     lines.append(f'peak P = {_fmt_p(peak["probability"])} at t = {peak["t"]:.2f} s')
-    lines.append(f'updates ({len(assessment.updates)}):')
-    lines.append(f'  {"t [s]":>9}  {"mode":<16}  {"M":>4}  {"collision angle [deg]":<22}  '
-                 'first collision')
+    lines.append(f'updates ({len(assessment.updates)}; planning: '
+                 f'{scenario.planning.method}):')
+    lines.append(f'  {"t [s]":>9}  {"mode":<16}  {"courses":>7}  {"collision angle [deg]":<22}'
+                 '  first collision')
     for u in assessment.updates:
         angle = u.collision_angle_deg
         angle_text = '-' if angle is None else f'{angle[0]:.2f} .. {angle[1]:.2f}'
-        lines.append(f'  {u.sighting.t:9.2f}  {u.mode:<16}  {u.trajectories:4d}  '
+        lines.append(f'  {u.sighting.t:9.2f}  {u.mode:<16}  {u.trajectories:7d}  '
                      f'{angle_text:<22}  {_first_collision(u.courses)}')
     return '\n'.join(lines)
 

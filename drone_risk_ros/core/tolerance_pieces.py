@@ -32,8 +32,9 @@ import numpy as np
 
 from .planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
-    PassageGrid, regula_falsi,
+    PassageGrid,
 )
+from .root_finding import regula_falsi
 
 
 @dataclass(frozen=True, eq=False)

@@ -62,9 +62,10 @@ class _Piece:
                     np.array([share]))
         fine, coarse = LEVELS[self.level]
         weights = 0.5 * share * fine.weights
-        value = weights @ self.series
+        # einsum, not @: a BLAS product may wake idle threads that spin on the CPU.
+        value = np.einsum('i,ij->j', weights, self.series)
         within = np.searchsorted(fine.nodes, coarse.nodes)   # the coarse nodes among them
-        rough = (0.5 * share * coarse.weights) @ self.series[within]
+        rough = np.einsum('i,ij->j', 0.5 * share * coarse.weights, self.series[within])
         return value, np.abs(value - rough), weights
 
     def refined(self) -> list['_Piece']:

@@ -1,0 +1,83 @@
+"""
+What the intruding drone can reach: its performance, the reachable cylinder and distances.
+
+In ``tau`` seconds the drone can reach a vertical cylinder around its sighting: horizontal
+speed up to ``speed``, vertical speed within its climb and descent limits.  The CA's signed
+distance to it (negative inside) and that distance's rate of change drive the envelope
+intercept; the nearest reachable point gives its course.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DronePerformance:
+    """What the intruder can do: speed (m/s), climb and descent rates (m/s, positive)."""
+
+    speed: float
+    max_climb_rate: float
+    max_descent_rate: float
+
+
+def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance
+                          ) -> np.ndarray:
+    """
+    Signed distance from ``rel`` to the cylinder reachable after ``tau`` (< 0: inside).
+
+    With the radial excess ``e_r = |rel_xy| - V tau`` and the vertical excess ``e_z``
+    (above the climb or below the descent limit): outside it is the Euclidean distance
+    ``hypot(max(e_r, 0), max(e_z, 0))`` to the nearest reachable point; inside, minus the
+    depth ``max(e_r, e_z)`` (the distance to the nearest face).  It is continuous, so the
+    first passage below a level L >= 0 (L = 0 included) has a sign change to refine.
+    """
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    radial = np.hypot(rel[..., 0], rel[..., 1])
+    radial -= drone.speed * tau
+    z = rel[..., 2]
+    vertical = np.maximum(z - drone.max_climb_rate * tau, -z - drone.max_descent_rate * tau)
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    return np.where(outside > 0, outside, np.maximum(radial, vertical))
+
+
+def norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
+    return np.sqrt((rows * rows).sum(axis=-1))
+
+
+def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
+                        drone: DronePerformance) -> tuple[np.ndarray, np.ndarray]:
+    """Return the signed reach distance and its rate of change (the CA at ``velocity``)."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    hn = np.hypot(rel[..., 0], rel[..., 1])
+    radial = hn - drone.speed * tau
+    radial_rate = (np.einsum('...i,...i->...', rel[..., :2], velocity[..., :2])
+                   / np.where(hn > 0, hn, 1.0) - drone.speed)
+    z, vz = rel[..., 2], velocity[..., 2]
+    above = z - drone.max_climb_rate * tau
+    below = -z - drone.max_descent_rate * tau
+    up = above >= below
+    vertical = np.where(up, above, below)
+    vertical_rate = np.where(up, vz - drone.max_climb_rate, -vz - drone.max_descent_rate)
+    r_out, v_out = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
+    outside = np.hypot(r_out, v_out)
+    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(outside > 0, outside,
+                                                                        1.0)
+    deeper = radial >= vertical
+    value = np.where(outside > 0, outside, np.where(deeper, radial, vertical))
+    rate = np.where(outside > 0, out_rate, np.where(deeper, radial_rate, vertical_rate))
+    return value, rate
+
+
+def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:
+    """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    h = rel[..., :2]
+    hn = np.linalg.norm(h, axis=-1, keepdims=True)
+    reach = np.minimum(hn, drone.speed * tau[..., None])
+    hor = np.divide(h * reach, hn, out=np.zeros_like(h), where=hn > 0)
+    vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
+    return np.concatenate((hor, vert[..., None]), axis=-1)

@@ -1,0 +1,138 @@
+"""
+One-dimensional numerics of the planner, vectorised over many problems at once.
+
+First passages below levels on a sampled function, its local minima refined by zooming in,
+and roots in brackets by Illinois regula falsi or by safeguarded Newton steps.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+ZOOM_ROUNDS = 4
+ZOOM_POINTS = 129
+MAX_ITERATIONS = 48   # root-finding steps; they stop far earlier, at 1e-12 s or 1e-9 m
+
+
+def first_passage(values: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """Index of the first grid value <= each level (len(values): none)."""
+    running = np.minimum.accumulate(values)
+    return np.searchsorted(-running, -np.asarray(levels, dtype=float), side='left')
+
+
+def local_minima(values: np.ndarray) -> np.ndarray:
+    """Interior indices where the grid values have a (discrete) local minimum."""
+    v = values
+    inner = (v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & ((v[1:-1] < v[:-2]) | (v[1:-1] < v[2:]))
+    return np.flatnonzero(inner) + 1
+
+
+def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray
+                 ) -> np.ndarray:
+    """
+    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi); returns the inside end.
+
+    Illinois-type regula falsi, vectorised over the brackets: superlinear where ``f`` is
+    smooth, never leaving the bracket where it has a kink; it stops once every bracket is
+    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.
+    """
+    a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    fa, fb = f(a), f(b)
+    true_fb = fb
+    last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
+    for _ in range(MAX_ITERATIONS):
+        done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
+        if np.all(done):
+            break
+        c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
+        fc = f(c)
+        inside = (fc <= 0) & ~done
+        outside = (fc > 0) & ~done
+        # Illinois: when the same end is kept twice, halve its value.
+        fa = np.where(inside & (last == 1), 0.5 * fa, fa)
+        fb = np.where(outside & (last == -1), 0.5 * fb, fb)
+        b, fb, true_fb = (np.where(inside, c, b), np.where(inside, fc, fb),
+                          np.where(inside, fc, true_fb))
+        a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
+        last = np.where(inside, 1, np.where(outside, -1, last))
+    return b
+
+
+def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np.ndarray,
+                hi: np.ndarray, f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
+    """
+    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi), from values and slopes.
+
+    ``f(t)`` returns the values and the derivatives.  Newton steps (quadratic where ``f``
+    is smooth) from a secant start; a step that would leave the bracket, which shrinks with
+    every evaluation, is replaced by its midpoint, so a kink cannot stall it.  It stops once
+    ``f`` is within 1e-9 of 0 (that point is returned) or the bracket is narrower than
+    1e-12 s (its inside end is returned).
+    """
+    a, b = np.asarray(lo, dtype=float).copy(), np.asarray(hi, dtype=float).copy()
+    fa, fb = np.asarray(f_lo, dtype=float), np.asarray(f_hi, dtype=float)
+    x = np.clip(b - fb * (b - a) / np.where(fb - fa < 0, fb - fa, -1.0), a, b)
+    found = np.zeros(a.shape, dtype=bool)
+    for _ in range(MAX_ITERATIONS):
+        fx, dfx = f(x)
+        outside = fx > 0
+        a, fa = np.where(outside, x, a), np.where(outside, fx, fa)
+        b, fb = np.where(outside, b, x), np.where(outside, fb, fx)
+        found = np.abs(fx) <= 1e-9
+        if np.all(found | (b - a <= 1e-12)):
+            break
+        with np.errstate(divide='ignore', invalid='ignore'):
+            step = x - fx / dfx
+        inside = (step > a) & (step < b)
+        x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
+    return np.where(found, x, b)
+
+
+def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                  values: np.ndarray, i: int | None = None) -> tuple[float, float]:
+    """
+    Return ``(t, f(t))`` at the least value of ``f`` near grid point ``i`` (default: least).
+
+    Each round evaluates 65 points across the bracket around the best point so far and
+    keeps the two sub-steps beside the new best: the bracket shrinks 32-fold per round, from
+    two grid steps to 1e-7 of one in five vectorised calls of ``f``.
+    """
+    if i is None:
+        i = int(np.argmin(values))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    best_t, best_v = float(grid[i]), float(values[i])
+    for _ in range(ZOOM_ROUNDS):
+        t = np.linspace(a, b, 65)
+        v = f(t)
+        k = int(np.argmin(v))
+        if v[k] <= best_v:
+            best_t, best_v = float(t[k]), float(v[k])
+        a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+    return best_t, best_v
+
+
+def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values: np.ndarray,
+                index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Refine the local minima of ``values`` at grid points ``index``, all at once.
+
+    Each round evaluates 129 points across every bracket and keeps the two sub-steps beside
+    its best point: the brackets shrink 64-fold per round, from two grid steps to 1e-7 of
+    one in four rounds.
+    """
+    last = len(grid) - 1
+    a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
+    best_t, best_v = grid[index].astype(float), values[index].astype(float)
+    rows = np.arange(len(index))
+    u = np.linspace(0.0, 1.0, ZOOM_POINTS)
+    for _ in range(ZOOM_ROUNDS if len(index) else 0):
+        t = a[:, None] + (b - a)[:, None] * u
+        v = f(t)
+        k = np.argmin(v, axis=1)
+        better = v[rows, k] <= best_v
+        best_t = np.where(better, t[rows, k], best_t)
+        best_v = np.where(better, v[rows, k], best_v)
+        a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, ZOOM_POINTS - 1)]
+    return best_t, best_v

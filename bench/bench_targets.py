@@ -64,7 +64,7 @@ def node_rows(data: Optional[dict]) -> list[Row]:
     for r in data.get('rows', []):
         label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
         measured = (f'p50 {r["p50_ms"]:.1f} ms, p99 {r["p99_ms"]:.1f} ms, answered '
-                    f'{r["answered"]:.0%}')
+                    f'{r["answered"]:.1%}')
         if r['tracks'] > 1:
             rows.append((f'node with several tracks (no target): {label}', measured, None))
         elif r['rate_hz'] <= 10:

@@ -190,8 +190,10 @@ class Probe:
         n.create_subscription(Float64, 'peak', self._keep(self.peaks), RESULT_QOS)
         n.create_subscription(Bool, 'alert', self._keep(self.alerts), LATCHED_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, RESULT_QOS)
-        n.create_subscription(MarkerArray, 'markers', self._keep(self.markers), RESULT_QOS)
-        n.create_subscription(JointTrajectory, 'track_risk', self._keep(self.risks), RESULT_QOS)
+        self.markers_sub = n.create_subscription(MarkerArray, 'markers',
+                                                 self._keep(self.markers), RESULT_QOS)
+        self.risk_sub = n.create_subscription(JointTrajectory, 'track_risk',
+                                              self._keep(self.risks), RESULT_QOS)
         n.create_subscription(DiagnosticArray, 'track_status', self._keep(self.statuses),
                               RESULT_QOS)
         self.point_pub = n.create_publisher(PointStamped, 'sightings', 10)
@@ -249,6 +251,10 @@ class Probe:
                           and self.track_pub.get_subscription_count() > 0
                           and self.phases_pub.get_subscription_count() > 0
                           and self.series_sub.get_publisher_count() > 0
+                          # The node builds these two only for a subscriber: the pairing
+                          # of its outputs by order needs every one of them.
+                          and self.risk_sub.get_publisher_count() > 0
+                          and self.markers_sub.get_publisher_count() > 0
                           and self.params.services_are_ready()),
                  what=f'{self.node_name} to be discovered')
         wait_for(lambda: self.alerts, what='the initial (transient-local) alert')

@@ -13,6 +13,7 @@ import time
 
 from drone_risk_ros import ros_convert
 from drone_risk_ros.core import load_scenario
+from drone_risk_ros.input_guard import stamp_from_text
 from drone_risk_ros.input_guard import stamp_text
 from drone_risk_ros.track_table import ANONYMOUS_TRACK
 from node_harness import domain_id
@@ -179,21 +180,27 @@ def test_fixes_long_before_liftoff_are_bounded(session):
     future = float(int(time.time()) + 3_600_000)
     result = session.probe.set_parameters([Parameter('liftoff_time', value=future)])[0]
     assert result.successful, result.reason
-    stamp = session.now()
     start = len(session.probe.series)
-    session.probe.point(stamp, POSITION)
+    sent = []       # (stamp, when): a fix is sent again, newer, if the first one was lost
 
     def too_much():
+        if not sent or time.monotonic() - sent[-1][1] > 3.0:
+            sent.append((session.now(), time.monotonic()))
+            session.probe.point(sent[-1][0], POSITION)
+        stamps = {stamp_text(stamp) for stamp, _ in sent}
         for k in range(start, len(session.probe.statuses)):
             values = session.probe.cycle(k).tracks.get(ANONYMOUS_TRACK, (0, '', {}))[2]
-            if values.get('fix_stamp') == stamp_text(stamp) \
-                    and values.get('state') == 'too_much_work':
+            if values.get('fix_stamp') in stamps and values.get('state') == 'too_much_work':
                 return values
         return None
     values = wait_for(too_much, what='the state of the fix long before liftoff')
     assert 'samples' in values['detail']
     assert session.node.rss_mb() < session.rss + MEMORY_GROWTH_MB
     # Back to the departure of the module: the same fix is assessed, as the core says.
+    time.sleep(0.5)     # a fix sent again and still on its way has arrived by now
+    latest = session.probe.cycle(len(session.probe.statuses) - 1)
+    stamp = stamp_from_text(latest.tracks[ANONYMOUS_TRACK][2]['fix_stamp'])
+    assert stamp in [s for s, _ in sent]
     start = len(session.probe.series)
     result = session.probe.set_parameters([Parameter('liftoff_time',
                                                      value=session.liftoff_ns / NS)])[0]

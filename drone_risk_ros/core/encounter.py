@@ -15,7 +15,7 @@ import numpy as np
 from .diffusion import noise_covariance, straight_leg_covariance
 from .probability import collision_probability
 from .scenario import Scenario, Sighting
-from .time_grid import sample_range
+from .time_grid import output_times, sample_range, sample_times
 from .trajectory import PiecewiseTrajectory
 
 # (course, time) cases evaluated per block: bounds the temporaries of the covariances and
@@ -29,8 +29,7 @@ class AircraftGrid:
     def __init__(self, scenario: Scenario):
         aircraft = scenario.aircraft
         plan = aircraft.flight_plan
-        _, last = sample_range(0.0, scenario.time_step, scenario.horizon)
-        self.times = scenario.time_step * np.arange(max(last + 1, 0), dtype=float)
+        self.times = output_times(0.0, scenario.time_step, scenario.horizon)
         self.mean = plan.position(self.times)
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
@@ -49,7 +48,7 @@ class Encounter:
         self.sighting = sighting
         first, last = sample_range(sighting.t, scenario.time_step, scenario.horizon)
         self.first_sample = first
-        self.times = scenario.time_step * np.arange(first, max(last + 1, first), dtype=float)
+        self.times = sample_times(first, last, scenario.time_step)
         # Samples before liftoff have P = 0; only the airborne ones are evaluated.
         self.ground = min(max(-first, 0), len(self.times))
         rows = slice(max(first, 0), last + 1)

@@ -24,7 +24,11 @@ def sample_range(start: float, time_step: float, horizon: float) -> tuple[int, i
     return first, last
 
 
+def sample_times(first: int, last: int, time_step: float) -> np.ndarray:
+    """Return the sample times ``k * time_step`` for k = first .. last (none if last < first)."""
+    return time_step * np.arange(first, max(last + 1, first), dtype=float)
+
+
 def output_times(start: float, time_step: float, horizon: float) -> np.ndarray:
     """Return the sample times ``k * time_step`` from ``start`` to the horizon."""
-    first, last = sample_range(start, time_step, horizon)
-    return time_step * np.arange(first, max(last + 1, first), dtype=float)
+    return sample_times(*sample_range(start, time_step, horizon), time_step)

@@ -10,12 +10,12 @@ is its airborne samples times the number of courses planned, at most
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 from .limits import (MAX_COURSE_SAMPLES, MAX_SAMPLES, MAX_TOTAL_COURSE_SAMPLES,
                      MAX_TOTAL_COURSES, MAX_TOTAL_SAMPLES)
 from .scenario_checks import ScenarioError
+from .time_grid import sample_range
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -30,11 +30,10 @@ def sample_count(start: float, time_step: float, horizon: float) -> float:
     A float: for a tiny time step the count can be far beyond any integer worth holding
     (even inf), and is then computed without rounding to the grid.
     """
-    last = horizon / time_step + 1e-9
-    first = start / time_step - 1e-9
-    if abs(last) >= _EXACT or abs(first) >= _EXACT:
+    if abs(horizon / time_step) >= _EXACT or abs(start / time_step) >= _EXACT:
         return max((horizon - start) / time_step, 0.0)
-    return float(max(math.floor(last) - math.ceil(first) + 1, 0))
+    first, last = sample_range(start, time_step, horizon)
+    return float(max(last - first + 1, 0))
 
 
 def _count(x: float) -> str:

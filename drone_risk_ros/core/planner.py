@@ -111,6 +111,7 @@ class CoursePlanner:
         self.x_d = np.asarray(x_d, dtype=float)
         self.drone = drone
         self.horizon = max(float(horizon), self.t0)
+        self._rate_bound = _rate_bound(plan, drone)
         self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
@@ -152,7 +153,7 @@ class CoursePlanner:
             t = fine[::_COARSE]
             rel = self.plan.position(t) - self.x_d
             values = self.passage_values(rel, t - self.t_s)
-            low = np.minimum(values[:, :-1], values[:, 1:]) - self._lipschitz() * (
+            low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
                 0.5 * _COARSE * self.fine_step())
             wanted = np.array([[max(self.max_tolerance, float(np.min(values[0])))],
                                [self.max_tolerance]])
@@ -160,26 +161,16 @@ class CoursePlanner:
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
                 rel_x = self.plan.position(extra) - self.x_d
-                order = np.argsort(np.concatenate((t, extra)), kind='stable')
-                t = np.concatenate((t, extra))[order]
-                rel = np.concatenate((rel, rel_x))[order]
-                values = np.concatenate(
-                    (values, self.passage_values(rel_x, extra - self.t_s)), axis=1)[:, order]
+                t, rel, values = _inserted(
+                    t, extra, (rel, rel_x),
+                    (values.T, self.passage_values(rel_x, extra - self.t_s).T))
+                values = values.T
             self._samples = t, rel, values
         return self._samples
 
     def fine_step(self) -> float:
         """Return the spacing of the finest passage grid (s)."""
         return (self.horizon - self.t0) / (_GRID_POINTS - 1)
-
-    def _lipschitz(self) -> float:
-        """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
-        traj = self.plan.trajectory
-        ends = np.append(np.diff(traj.start_times), 0.0)
-        end_speeds = norm(traj.velocities + traj.accelerations * ends[:, None])
-        ca = max(float(np.max(norm(traj.velocities))), float(np.max(end_speeds)))
-        d = self.drone
-        return ca + d.speed + max(d.max_climb_rate, d.max_descent_rate)
 
     def reach_grid(self) -> PassageGrid:
         """Return the envelope's passage function on the passage grid (cached)."""
@@ -195,20 +186,16 @@ class CoursePlanner:
 
     def _refined(self, k: int, f: Callable[[np.ndarray], np.ndarray]) -> PassageGrid:
         """
-        Passage ``k`` on the even grid with the refined points of its local minima inserted.
+        Passage ``k`` on the samples with the refined points of its local minima inserted.
 
-        So a dip between two grid points is seen at its true depth.
+        So a dip between two samples is seen at its true depth.
         """
         t, rel, values = self.passage_samples()
-        index = local_minima(values[k])
-        zt, zv = zoom_minima(f, t, values[k], index)
+        zt, zv = zoom_minima(f, t, values[k], local_minima(values[k]))
         if not len(zt):
             return PassageGrid(t, values[k], rel)
-        order = np.argsort(np.concatenate((t, zt)), kind='stable')
-        rel_extra = self.plan.position(zt) - self.x_d
-        return PassageGrid(np.concatenate((t, zt))[order],
-                           np.concatenate((values[k], zv))[order],
-                           np.concatenate((rel, rel_extra))[order])
+        return PassageGrid(*_inserted(t, zt, (values[k], zv),
+                                      (rel, self.plan.position(zt) - self.x_d)))
 
     def collision_margin(self) -> float:
         """
@@ -217,7 +204,7 @@ class CoursePlanner:
         ``lipschitz * step / 2`` on the finest grid: elsewhere the samples are coarser, but
         there no value can reach ``max_tolerance`` (see :meth:`passage_samples`).
         """
-        return 0.5 * self._lipschitz() * self.fine_step()
+        return 0.5 * self._rate_bound * self.fine_step()
 
     def _may_collide(self, tol: np.ndarray) -> np.ndarray:
         """Whether a collision course may exist for each tolerance (False: certainly none)."""
@@ -305,6 +292,28 @@ class CoursePlanner:
         return self._closest
 
 
+def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
+    """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
+    traj = plan.trajectory
+    ends = np.append(np.diff(traj.start_times), 0.0)
+    end_speeds = norm(traj.velocities + traj.accelerations * ends[:, None])
+    ca = max(float(np.max(norm(traj.velocities))), float(np.max(end_speeds)))
+    return ca + drone.speed + max(drone.max_climb_rate, drone.max_descent_rate)
+
+
+def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.ndarray]
+              ) -> tuple[np.ndarray, ...]:
+    """
+    Insert points into time-ordered samples: the merged times, then each merged column.
+
+    ``columns`` are (old, new) pairs of arrays whose first axis runs over the samples at
+    ``t`` and at ``t_new``.  Equal times keep the old point first.
+    """
+    order = np.argsort(np.concatenate((t, t_new)), kind='stable')
+    return (np.concatenate((t, t_new))[order],
+            *(np.concatenate((old, new))[order] for old, new in columns))
+
+
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
     """
     Velocity of the straight course from the sighting towards ``offset`` reached at ``tau``.
@@ -312,11 +321,11 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
     (an intercept at t0 with time to spare: the drone arrives exactly at t0).
     """
-    norm = np.linalg.norm(offset, axis=1, keepdims=True)
+    length = np.linalg.norm(offset, axis=1, keepdims=True)
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
-    wanted = np.where(norm <= reach, norm / np.where(tau > 0, tau, 1.0), speed)
-    unit = np.divide(offset, norm, out=np.zeros_like(offset), where=norm > 0)
+    wanted = np.where(length <= reach, length / np.where(tau > 0, tau, 1.0), speed)
+    unit = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
     return unit * np.where(tau > 0, wanted, speed)
 
 

@@ -22,6 +22,11 @@ def first_passage(values: np.ndarray, levels: np.ndarray) -> np.ndarray:
     return np.searchsorted(-running, -np.asarray(levels, dtype=float), side='left')
 
 
+def records(values: np.ndarray) -> np.ndarray:
+    """Mask of the samples on the first passage: at or below every earlier one."""
+    return values <= np.concatenate(([np.inf], np.minimum.accumulate(values)[:-1]))
+
+
 def local_minima(values: np.ndarray) -> np.ndarray:
     """Interior indices where the grid values have a (discrete) local minimum."""
     v = values

@@ -34,7 +34,7 @@ from .planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
     PassageGrid,
 )
-from .root_finding import regula_falsi
+from .root_finding import records, regula_falsi
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,7 +136,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
         return False
     if g[0] <= r_min + margin:      # within reach at t0: slower than V, checked per course
         return True
-    record = g <= np.concatenate(([np.inf], np.minimum.accumulate(g)[:-1]))
+    record = records(g)
     window = record & (g <= r_min + margin)
     beyond = switch_values(planner.drone, rel[window], t[window] - planner.t_s)[3:] > 0
     return bool(np.any(~beyond.any(axis=0)))
@@ -225,7 +225,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
                  ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
     """Read the levels off passage ``k``'s grid; return them and the switch brackets left."""
     t, values = grid.t, grid.values
-    record = values <= np.concatenate(([np.inf], np.minimum.accumulate(values)[:-1]))
+    record = records(values)
     # At t0, the least value, and records followed by a rise then a lower record (jumps).
     idx = np.flatnonzero(record)
     levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]

@@ -5,15 +5,14 @@ The plain mean of Eq. 19 over an even grid of tolerances converges to the integr
 ``(1 / r_min) * integral of P(t; L) dL`` only as 1/M: it weighs its two end courses as
 much as the inner ones (the trapezoidal rule plus an O(1/M) term), and where the course
 changes regime inside [0, r_min] even the trapezoidal part is first order.  Here the
-integral is computed directly: [0, r_min] is split where the
-course changes regime (:mod:`.tolerance_pieces`); a piece on which the course does not
-depend on L costs one course; every other piece is integrated with the nested pair (G1,
-G3), then (G3, K7) (:mod:`.gauss_kronrod`; the finer rule reuses the coarser one's
-courses), then halved, until the error bounds of all pieces together (the difference of
-each pair, the finer rule's value being kept) stay below ``planning.epsilon`` times the
-series' peak at every output time, or the number of courses would pass
-``planning.max_trajectories``.  Every course carries its weight; the series is the
-weighted sum and the weights sum to 1.
+integral is computed directly: [0, r_min] is split where the course changes regime
+(:mod:`.tolerance_pieces`); a piece on which the course does not depend on L costs one
+course; every other piece is integrated with the nested pair (G1, G3), then (G3, K7)
+(:mod:`.gauss_kronrod`; the finer rule reuses the coarser one's courses), then halved,
+until the error bounds of all pieces together (the difference of each pair, the finer
+rule's value being kept) stay below ``planning.epsilon`` times the series' peak at every
+output time, or the number of courses would pass ``planning.max_trajectories``.  Every
+course carries its weight; the series is the weighted sum and the weights sum to 1.
 """
 
 from __future__ import annotations
@@ -54,19 +53,22 @@ class _Piece:
         """Map rule nodes to tolerances."""
         return 0.5 * (self.lo + self.hi) + 0.5 * (self.hi - self.lo) * x
 
-    def estimate(self, r_min: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Its share of the mean (N,), the error bound of that share (N,), node weights."""
+    def weights(self, r_min: float) -> np.ndarray:
+        """Return the weights of its courses in the mean over [0, r_min]."""
         share = (self.hi - self.lo) / r_min
-        if self.constant:
-            return (share * self.series[0], np.zeros(self.series.shape[1]),
-                    np.array([share]))
-        fine, coarse = LEVELS[self.level]
-        weights = 0.5 * share * fine.weights
+        return np.array([share]) if self.constant else 0.5 * share * LEVELS[self.level][0].weights
+
+    def estimate(self, r_min: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return its share of the mean (N,) and the error bound of that share (N,)."""
         # einsum, not @: a BLAS product may wake idle threads that spin on the CPU.
-        value = np.einsum('i,ij->j', weights, self.series)
+        value = np.einsum('i,ij->j', self.weights(r_min), self.series)
+        if self.constant:
+            return value, np.zeros_like(value)
+        fine, coarse = LEVELS[self.level]
         within = np.searchsorted(fine.nodes, coarse.nodes)   # the coarse nodes among them
-        rough = np.einsum('i,ij->j', 0.5 * share * coarse.weights, self.series[within])
-        return value, np.abs(value - rough), weights
+        rough = np.einsum('i,ij->j', 0.5 * (self.hi - self.lo) / r_min * coarse.weights,
+                          self.series[within])
+        return value, np.abs(value - rough)
 
     def refined(self) -> list['_Piece']:
         """Return the piece one step finer: the next rule (what is known kept), or halves."""
@@ -98,7 +100,7 @@ def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encount
     todo, used = pieces, 0
     while True:
         used += _evaluate(todo, planner, encounter)
-        values, errors, _ = zip(*(p.estimate(r_min) for p in pieces))
+        values, errors = zip(*(p.estimate(r_min) for p in pieces))
         total, error = np.sum(values, axis=0), np.sum(errors, axis=0)
         allowed = scenario.planning.epsilon * float(np.max(total, initial=0.0))
         if np.max(error, initial=0.0) <= allowed:
@@ -172,6 +174,6 @@ def _family(pieces: list[_Piece], r_min: float, total: np.ndarray, converged: bo
             ends: Courses) -> Family:
     """Gather the pieces' courses and weights, in order of tolerance."""
     pieces = sorted(pieces, key=lambda p: p.lo)
-    weights = np.concatenate([p.estimate(r_min)[2] for p in pieces])
+    weights = np.concatenate([p.weights(r_min) for p in pieces])
     courses = Courses.concatenate([p.courses for p in pieces])
     return Family(courses, weights, total, converged, ends)

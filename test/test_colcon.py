@@ -18,11 +18,8 @@ import xml.etree.ElementTree as ET
 
 from optional_deps import OPTIONAL_MODULES
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
-PKG = 'drone_risk_ros'
-SOURCE_ITEMS = ['setup.py', 'setup.cfg', 'package.xml', 'README.md', 'resource', 'config',
-                'launch', 'examples', PKG]
+from source_copy import copy_source
+from source_copy import PKG
 CONSOLE_SCRIPTS = ['drone-risk', 'drone_risk_node', 'drone-risk-replay', 'drone-risk-monitor']
 
 # The scratch package's tests: one that checks where it imports the package from, one failing.
@@ -56,14 +53,7 @@ def workspace(tmp_path_factory):
     colcon = _colcon()
     ws = tmp_path_factory.mktemp('colcon_ws')
     src = ws / 'src' / PKG
-    src.mkdir(parents=True)
-    ignore = shutil.ignore_patterns('__pycache__', '*.pyc', '*.egg-info')
-    for item in SOURCE_ITEMS:
-        path = ROOT / item
-        if path.is_dir():
-            shutil.copytree(path, src / item, ignore=ignore)
-        else:
-            shutil.copy2(path, src / item)
+    copy_source(src)
     (src / 'test').mkdir()
     (src / 'test' / 'test_passing.py').write_text(PASSING_TEST)
     # Run by `colcon test` itself (as `make test` does), this test inherits the PYTEST_ADDOPTS

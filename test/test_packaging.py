@@ -12,7 +12,6 @@ from email.parser import Parser
 import glob
 import os
 from pathlib import Path
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -20,9 +19,9 @@ import zipfile
 
 from drone_risk_ros import paths
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
-PKG = 'drone_risk_ros'
+from source_copy import copy_source
+from source_copy import PKG
+from source_copy import ROOT
 VERSION = '0.1.0'
 CONSOLE_SCRIPTS = {
     'drone-risk': 'drone_risk_ros.cli:main',
@@ -40,8 +39,6 @@ DATA_FILES = [
 ]
 # Copied into the scratch build tree (building in the repository would leave build/ and
 # *.egg-info there, and build/lib/*.py would then be linted).
-SOURCE_ITEMS = ['setup.py', 'setup.cfg', 'package.xml', 'README.md', 'resource', 'config',
-                'launch', 'examples', PKG]
 
 
 # Variables through which the environment running the tests would reach into the subprocesses'
@@ -64,14 +61,7 @@ def wheel(tmp_path_factory):
     """Build a wheel of the project (pip wheel --no-deps) from a scratch copy of the tree."""
     tmp = tmp_path_factory.mktemp('wheel')
     src = tmp / 'src'
-    src.mkdir()
-    ignore = shutil.ignore_patterns('__pycache__', '*.pyc', '*.egg-info', 'build')
-    for item in SOURCE_ITEMS:
-        path = ROOT / item
-        if path.is_dir():
-            shutil.copytree(path, src / item, ignore=ignore)
-        elif path.is_file():
-            shutil.copy2(path, src / item)
+    copy_source(src)
     out = tmp / 'dist'
     proc = subprocess.run(
         [sys.executable, '-m', 'pip', 'wheel', '--no-deps', '--disable-pip-version-check',

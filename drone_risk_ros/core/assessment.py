@@ -22,7 +22,7 @@ from .limits import PAPER
 from .planner import Courses, given_courses
 from .scenario import Scenario, Sighting
 from .time_grid import output_times, SNAP
-from .tolerance_quadrature import quadrature_family
+from .tolerance_quadrature import quadrature_steps, run_together
 
 __all__ = ['Assessment', 'Assessor', 'assess', 'assess_sighting', 'output_times', 'Update']
 
@@ -147,19 +147,32 @@ class Assessor:
 
     def update(self, sighting: Sighting) -> Update:
         """Plan from one sighting and evaluate P(t) from it to the horizon."""
+        return self.updates([sighting])[0]
+
+    def updates(self, sightings: Sequence[Sighting]) -> list[Update]:
+        """
+        Plan from each sighting and evaluate P(t) from it to the horizon.
+
+        The quadrature's probabilities are evaluated for all sightings in shared batches.
+        """
         scenario = self.scenario
-        encounter = Encounter(scenario, sighting, self.aircraft)
-        drone = scenario.drone
-        if drone.trajectory is not None:
-            path = drone.trajectory.path_from(sighting)
-            courses = given_courses(scenario.aircraft.flight_plan, path, scenario.horizon)
-            return Update(sighting, courses, np.ones(1), encounter.times,
-                          encounter.given_probability(path), encounter.first_sample)
-        family = (paper_family if scenario.planning.method == PAPER else quadrature_family)(
-            scenario, sighting, encounter)
-        return Update(sighting, family.courses, family.weights, encounter.times,
-                      family.probability, encounter.first_sample, family.converged,
-                      family.ends)
+        encounters = [Encounter(scenario, s, self.aircraft) for s in sightings]
+        if scenario.drone.trajectory is not None:
+            return [self._given(e) for e in encounters]
+        if scenario.planning.method == PAPER:
+            families = [paper_family(scenario, e.sighting, e) for e in encounters]
+        else:
+            families = run_together([quadrature_steps(scenario, e.sighting) for e in encounters],
+                                    encounters)
+        return [Update(e.sighting, f.courses, f.weights, e.times, f.probability, e.first_sample,
+                       f.converged, f.ends) for e, f in zip(encounters, families)]
+
+    def _given(self, encounter: Encounter) -> Update:
+        """Return the update of a drone flying a given path from the sighting."""
+        path = self.scenario.drone.trajectory.path_from(encounter.sighting)
+        courses = given_courses(self.scenario.aircraft.flight_plan, path, self.scenario.horizon)
+        return Update(encounter.sighting, courses, np.ones(1), encounter.times,
+                      encounter.given_probability(path), encounter.first_sample)
 
     def assess(self, sightings: Sequence[Sighting] | None = None) -> Assessment:
         """
@@ -173,7 +186,7 @@ class Assessor:
             sightings = self.scenario.drone.sightings
         if not sightings:
             return Assessment(np.empty(0), np.empty(0), [])
-        updates = [self.update(s) for s in sightings]
+        updates = self.updates(sightings)
         t = updates[0].t
         probability = np.zeros_like(t)
         starts = [s.t for s in sightings]

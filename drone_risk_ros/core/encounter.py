@@ -100,3 +100,8 @@ class Encounter:
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
                 path.position(t), cov, rows)
         return out
+
+
+def straight_probabilities(requests: list[tuple[Encounter, np.ndarray]]) -> list[np.ndarray]:
+    """Return P_m(t) (M, N) of straight courses for several ``(encounter, v)`` pairs."""
+    return [encounter.straight_probability(v) for encounter, v in requests]

@@ -18,10 +18,11 @@ course carries its weight; the series is the weighted sum and the weights sum to
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Generator
 
 import numpy as np
 
-from .encounter import Encounter
+from .encounter import Encounter, straight_probabilities
 from .families import course_planner, Family
 from .gauss_kronrod import LEVELS
 from .planner import COLLISION_COURSE, CoursePlanner, Courses
@@ -83,23 +84,54 @@ class _Piece:
         return int(np.count_nonzero(~np.isin(self.x, self.series_x)))
 
 
-def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encounter) -> Family:
-    """Integrate P(t; L) over the tolerance, piece by piece, to ``planning.epsilon``."""
+#: What an integration yields: the velocities (K, 3) of the straight courses whose P(t) it
+#: needs next; it is sent their series (K, N) back, and it returns the family at the end.
+Steps = Generator[np.ndarray, np.ndarray, Family]
+
+
+def run_together(steps: list[Steps], encounters: list[Encounter]) -> list[Family]:
+    """
+    Drive several integrations in step, each round's requests evaluated in one batch.
+
+    ``encounters[i]`` is where the series of ``steps[i]`` are evaluated.  One batch per
+    round instead of one call per sighting saves P's fixed cost per call.
+    """
+    families: list[Family | None] = [None] * len(steps)
+    asked = {i: next(s) for i, s in enumerate(steps)}      # each asks at least once
+    while asked:
+        series = straight_probabilities([(encounters[i], v) for i, v in asked.items()])
+        for i, p in zip(list(asked), series):
+            try:
+                asked[i] = steps[i].send(p)
+            except StopIteration as done:
+                families[i] = done.value
+                del asked[i]
+    return families
+
+
+def quadrature_steps(scenario: Scenario, sighting: Sighting) -> Steps:
+    """
+    Integrate P(t; L) over the tolerance, asking for the series it needs as it goes.
+
+    The probabilities are left to the caller, so that it can evaluate several sightings'
+    requests in one batch (see :class:`Steps`).
+    """
     planner = course_planner(scenario, sighting)
     r_min = scenario.min_collision_radius
     cap = scenario.planning.max_trajectories
     if r_min == 0 or cap == 1:
         courses = planner.plan_courses(np.zeros(1))
-        return Family(courses, np.ones(1),
-                      encounter.straight_probability(courses.velocities)[0], True,
-                      courses.subset(np.array([0, 0])))
+        series = yield courses.velocities
+        return Family(courses, np.ones(1), series[0], True, courses.subset(np.array([0, 0])))
     # The pieces come with the courses of the first rule planned.
     split = tolerance_pieces(planner, r_min, LEVELS[0][0].nodes)
     pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=p.x,
                      courses=p.courses) for p in split.pieces]
     todo, used = pieces, 0
     while True:
-        used += _evaluate(todo, planner, encounter)
+        new = _plan_missing(todo, planner)
+        series = yield np.concatenate([p.courses.velocities[n] for p, n in zip(todo, new)])
+        used += _take_series(todo, new, series)
         values, errors = zip(*(p.estimate(r_min) for p in pieces))
         total, error = np.sum(values, axis=0), np.sum(errors, axis=0)
         allowed = scenario.planning.epsilon * float(np.max(total, initial=0.0))
@@ -115,13 +147,15 @@ def quadrature_family(scenario: Scenario, sighting: Sighting, encounter: Encount
     return _family(pieces, r_min, total, converged, split.ends)
 
 
-def _evaluate(pieces: list[_Piece], planner: CoursePlanner, encounter: Encounter) -> int:
-    """Plan and evaluate what the pieces' rules still lack, in one batch; return the count."""
+def _plan_missing(pieces: list[_Piece], planner: CoursePlanner) -> list[np.ndarray]:
+    """Plan what the pieces' rules lack; return, per piece, the mask of its unevaluated nodes."""
     for cc in (True, False):
         _plan([p for p in pieces if (p.mode == COLLISION_COURSE) == cc], planner, cc)
-    new = [~np.isin(p.x, p.series_x) for p in pieces]
-    velocities = [p.courses.velocities[n] for p, n in zip(pieces, new)]
-    series = encounter.straight_probability(np.concatenate(velocities))
+    return [~np.isin(p.x, p.series_x) for p in pieces]
+
+
+def _take_series(pieces: list[_Piece], new: list[np.ndarray], series: np.ndarray) -> int:
+    """Give each piece its new nodes' series (in the order asked for); return their count."""
     start = 0
     for p, n in zip(pieces, new):
         out = np.empty((len(p.x), series.shape[1]))

@@ -78,3 +78,7 @@ class FlightPlan:
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at ``t`` (s since liftoff)."""
         return self.trajectory.velocity(t)
+
+    def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Nominal position and velocity at ``t`` (s since liftoff), in one evaluation."""
+        return self.trajectory.state(t)

@@ -278,8 +278,8 @@ class CoursePlanner:
                         f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
         """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
         def f(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            rel = self.plan.position(t) - self.x_d
-            value, rate = reach_distance_rate(rel, self.plan.velocity(t), t - self.t_s,
+            position, velocity = self.plan.state(t)
+            value, rate = reach_distance_rate(position - self.x_d, velocity, t - self.t_s,
                                               self.drone)
             return value - tol, rate
         return safe_newton(f, lo, hi, f_lo, f_hi)

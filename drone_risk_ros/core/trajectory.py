@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -45,17 +46,37 @@ class PiecewiseTrajectory:
 
     # The row gathers use ndarray.take: several times quicker than fancy indexing here.
 
+    @cached_property
+    def _coefficients(self) -> np.ndarray:
+        """Each segment's position, velocity, half acceleration, acceleration: (K, 12)."""
+        return np.concatenate((self.positions, self.velocities, 0.5 * self.accelerations,
+                               self.accelerations), axis=1)
+
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
         k, tau, _ = self._local(t)
-        tau = tau[..., None]
-        return (self.positions.take(k, axis=0) + self.velocities.take(k, axis=0) * tau
-                + 0.5 * self.accelerations.take(k, axis=0) * tau ** 2)
+        return self._position_at(self._coefficients.take(k, axis=0), tau[..., None])
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
         k, tau, before = self._local(t)
-        v = self.velocities.take(k, axis=0) + self.accelerations.take(k, axis=0) * tau[..., None]
+        return self._velocity_at(self._coefficients.take(k, axis=0), tau[..., None], before)
+
+    def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the nominal position and velocity at ``t``, from one segment look-up."""
+        k, tau, before = self._local(t)
+        rows, tau = self._coefficients.take(k, axis=0), tau[..., None]
+        return self._position_at(rows, tau), self._velocity_at(rows, tau, before)
+
+    @staticmethod
+    def _position_at(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Position from gathered segment coefficients and the time into the segment."""
+        return rows[..., 0:3] + rows[..., 3:6] * tau + rows[..., 6:9] * tau ** 2
+
+    @staticmethod
+    def _velocity_at(rows: np.ndarray, tau: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """Velocity from gathered segment coefficients; zero where ``before``."""
+        v = rows[..., 3:6] + rows[..., 9:12] * tau
         return np.where(before[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:
@@ -72,14 +93,19 @@ class PiecewiseTrajectory:
         d = np.where(use_a[:, None], a, v)
         return np.arctan2(d[:, 1], d[:, 0])
 
-    def distance_flown(self, t: np.ndarray | float) -> np.ndarray:
-        """Path length flown from the first segment's start to ``t`` (0 before it)."""
+    @cached_property
+    def _flown(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path length flown by each segment's start, its start speed and along-track rate."""
         speed0 = np.linalg.norm(self.velocities, axis=1)
         direction = unit_rows(self.velocities, self.accelerations)
         along = np.einsum('ki,ki->k', self.accelerations, direction)
         durations = np.diff(self.start_times)
         lengths = speed0[:-1] * durations + 0.5 * along[:-1] * durations ** 2
-        cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
+        return np.concatenate(([0.0], np.cumsum(lengths))), speed0, along
+
+    def distance_flown(self, t: np.ndarray | float) -> np.ndarray:
+        """Path length flown from the first segment's start to ``t`` (0 before it)."""
+        cumulative, speed0, along = self._flown
         k, tau, _ = self._local(t)
         return cumulative[k] + speed0[k] * tau + 0.5 * along[k] * tau ** 2
 

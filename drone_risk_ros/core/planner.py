@@ -126,8 +126,10 @@ class CoursePlanner:
         ``|X_CA - X_D| - V tau``, the collision-course equation's left side.
         """
         tau = np.asarray(tau, dtype=float)
-        return np.stack((signed_reach_distance(rel, tau, self.drone),
-                         norm(rel) - self.drone.speed * tau))
+        out = np.empty((2,) + rel.shape[:-1])   # row by row: np.stack costs more on small arrays
+        out[0] = signed_reach_distance(rel, tau, self.drone)
+        np.subtract(norm(rel), self.drone.speed * tau, out=out[1])
+        return out
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""

@@ -34,17 +34,20 @@ def local_minima(values: np.ndarray) -> np.ndarray:
     return np.flatnonzero(inner) + 1
 
 
-def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray
+def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray,
+                 f_lo: np.ndarray | None = None, f_hi: np.ndarray | None = None
                  ) -> np.ndarray:
     """
     Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi); returns the inside end.
 
     Illinois-type regula falsi, vectorised over the brackets: superlinear where ``f`` is
     smooth, never leaving the bracket where it has a kink; it stops once every bracket is
-    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.
+    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.  ``f_lo`` and
+    ``f_hi``, when the caller has them, are ``f`` at the ends (not evaluated again).
     """
     a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    fa, fb = f(a), f(b)
+    fa = f(a) if f_lo is None else np.asarray(f_lo, dtype=float)
+    fb = f(b) if f_hi is None else np.asarray(f_hi, dtype=float)
     true_fb = fb
     last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
     for _ in range(MAX_ITERATIONS):

@@ -177,13 +177,16 @@ def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray) -> 
     (envelope); the collision course climbs, descends faster than the drone can.
     """
     tau = np.asarray(tau, dtype=float)
+    z = rel[..., 2]
     norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
-    rate = drone.speed * rel[..., 2] / np.where(norm > 0, norm, 1.0)
-    return np.stack((np.hypot(rel[..., 0], rel[..., 1]) - drone.speed * tau,
-                     rel[..., 2] - drone.max_climb_rate * tau,
-                     -rel[..., 2] - drone.max_descent_rate * tau,
-                     rate - drone.max_climb_rate,
-                     -rate - drone.max_descent_rate))
+    rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
+    out = np.empty((5,) + z.shape)     # filled row by row: np.stack costs more on small arrays
+    np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[0])
+    np.subtract(z, drone.max_climb_rate * tau, out=out[1])
+    np.subtract(-z, drone.max_descent_rate * tau, out=out[2])
+    np.subtract(rate, drone.max_climb_rate, out=out[3])
+    np.subtract(-rate, drone.max_descent_rate, out=out[4])
+    return out
 
 
 def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
@@ -241,18 +244,24 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
     ends = np.concatenate((i, i + 1))
-    state = switch_values(planner.drone, grid.rel[ends], t[ends] - planner.t_s) > 0
-    before, after = state[SWITCH_ROWS[k]][:, :len(i)], state[SWITCH_ROWS[k]][:, len(i):]
+    switch = switch_values(planner.drone, grid.rel[ends], t[ends] - planner.t_s)[SWITCH_ROWS[k]]
+    state = switch > 0
+    before, after = state[:, :len(i)], state[:, len(i):]
     pending = []
     for j in np.flatnonzero((before != after).any(axis=1)):
-        f = i[before[j] != after[j]]
+        flips = before[j] != after[j]
+        f = i[flips]
+        sign = np.where(before[j][flips], 1.0, -1.0)
+        # The signed switch values at both ends start the bracket's regula falsi.
         pending.append((np.full(len(f), k), np.full(len(f), SWITCH_ROWS[k][j]), t[f],
-                        t[f + 1], np.where(before[j][before[j] != after[j]], 1.0, -1.0)))
+                        t[f + 1], sign, sign * switch[j, :len(i)][flips],
+                        sign * switch[j, len(i):][flips]))
     return np.concatenate(levels), pending
 
 
 def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
-                   lo: np.ndarray, hi: np.ndarray, sign: np.ndarray) -> np.ndarray:
+                   lo: np.ndarray, hi: np.ndarray, sign: np.ndarray, f_lo: np.ndarray,
+                   f_hi: np.ndarray) -> np.ndarray:
     """Refine every switch bracket at once; return its passage's level at each switch."""
     n = np.arange(len(lo))
 
@@ -260,6 +269,6 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
         rel = planner.plan.position(times) - planner.x_d
         return sign * switch_values(planner.drone, rel, times - planner.t_s)[row, n]
 
-    t = regula_falsi(signed, lo, hi)
+    t = regula_falsi(signed, lo, hi, f_lo, f_hi)
     values = planner.passage_values(planner.plan.position(t) - planner.x_d, t - planner.t_s)
     return values[passage, n]

@@ -115,6 +115,7 @@ class CoursePlanner:
         self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
+        self._lines: tuple[np.ndarray, np.ndarray] | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
 
@@ -222,28 +223,34 @@ class CoursePlanner:
         ``collision_course=False`` skips the collision course where the caller knows that
         none is feasible for these tolerances (they get the envelope planning directly).
         """
-        plan, drone, x_d, t_s = self.plan, self.drone, self.x_d, self.t_s
+        drone, x_d, t_s = self.drone, self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
         t_c = self.collision_times(tol) if collision_course else np.full(tol.shape, np.nan)
         found = np.isfinite(t_c)
-        offset = plan.position(np.where(found, t_c, self.t0)) - x_d
-        vel = course_velocity(offset, np.where(found, t_c, self.t0) - t_s, drone.speed)
+        target_t = np.where(found, t_c, self.t0)
+        segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
+        vel = course_velocity(ca_at - x_d, target_t - t_s, drone.speed)
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        target_t = np.where(ok, t_c, np.nan)
         if not np.all(ok):
-            env_t, env_v, closest = self._envelope_courses(tol[~ok])
-            vel[~ok] = env_v
-            target_t[~ok] = env_t
+            env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
+            vel[~ok], target_t[~ok] = env_v, env_t
+            segment[~ok], ca_at[~ok] = env_segment, env_at
             t_c[~ok] = np.where(closest, np.nan, env_t)
             sub = modes[~ok]
             sub[closest] = CLOSEST_APPROACH
             modes[~ok] = sub
         drone_at = x_d + vel * (target_t - t_s)[:, None]
-        miss = np.linalg.norm(plan.position(target_t) - drone_at, axis=1)
-        angles = collision_angles(plan, x_d, vel, target_t)
+        miss = norm(ca_at - drone_at)
+        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
         return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+
+    def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
+        if self._lines is None:
+            self._lines = phase_lines(self.plan.trajectory, self.x_d)
+        return self._lines
 
     def collision_times(self, tol: np.ndarray) -> np.ndarray:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
@@ -256,9 +263,13 @@ class CoursePlanner:
         at_start = self.sphere_distance(np.array([self.t0]))[0] <= tol
         return np.where(at_start, self.t0, t_c)
 
-    def _envelope_courses(self, tol: np.ndarray
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Earliest envelope intercepts (or closest approach): times, velocities, flags."""
+    def _envelope_courses(self, tol: np.ndarray) -> tuple[np.ndarray, ...]:
+        """
+        Earliest envelope intercepts (or closest approach).
+
+        Return their times, velocities, closest-approach flags, and the CA's segments and
+        positions at those times.
+        """
         grid, dist, _ = self.reach_grid()
         first = first_passage(dist, tol)
         hit = first < len(grid)
@@ -271,10 +282,11 @@ class CoursePlanner:
         if not hit.all():
             times[~hit] = self.closest_time()
         tau = times - self.t_s
-        rel = self.plan.position(times) - self.x_d
-        offset = reach_offset(rel, tau, self.drone)
+        segment, ca_at = self.plan.trajectory.segment_and_position(times)
+        offset = reach_offset(ca_at - self.x_d, tau, self.drone)
         safe = np.where(tau > 0, tau, 1.0)
-        return times, np.where(tau[:, None] > 0, offset / safe[:, None], 0.0), ~hit
+        velocities = np.where(tau[:, None] > 0, offset / safe[:, None], 0.0)
+        return times, velocities, ~hit, segment, ca_at
 
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                         f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
@@ -367,11 +379,24 @@ def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
     """
     traj = plan.trajectory
     k = np.maximum(traj.segment_index(times), 0)
-    u = unit_rows(traj.velocities[k], traj.accelerations[k])
-    foot = traj.positions[k] + u * np.einsum('mi,mi->m', x_d - traj.positions[k], u)[:, None]
+    return _angles(velocities, *(rows.take(k, axis=0) for rows in phase_lines(traj, x_d)))
+
+
+def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Each segment's phase line seen from ``x_d``: its unit direction, the unit perpendicular.
+
+    Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
+    """
+    u = unit_rows(traj.velocities, traj.accelerations)
+    foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
-    perp = np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+    return u, np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+
+
+def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
+    """Collision angles (deg) of courses against their phase lines' :func:`phase_lines`."""
     vn = np.linalg.norm(velocities, axis=1, keepdims=True)
     c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)

@@ -54,8 +54,12 @@ class PiecewiseTrajectory:
 
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
+        return self.segment_and_position(t)[1]
+
+    def segment_and_position(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the segment that holds each time (0 before the first) and the position."""
         k, tau, _ = self._local(t)
-        return self._position_at(self._coefficients.take(k, axis=0), tau[..., None])
+        return k, self._position_at(self._coefficients.take(k, axis=0), tau[..., None])
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""

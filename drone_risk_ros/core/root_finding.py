@@ -86,13 +86,13 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
     for _ in range(MAX_ITERATIONS):
         fx, dfx = f(x)
         outside = fx > 0
-        a, fa = np.where(outside, x, a), np.where(outside, fx, fa)
-        b, fb = np.where(outside, b, x), np.where(outside, fb, fx)
+        a, b = np.where(outside, x, a), np.where(outside, b, x)
         found = np.abs(fx) <= 1e-9
         if np.all(found | (b - a <= 1e-12)):
             break
-        with np.errstate(divide='ignore', invalid='ignore'):
-            step = x - fx / dfx
+        # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
+        ratio = np.divide(fx, dfx, out=np.full_like(fx, np.inf), where=dfx != 0)
+        step = x - ratio
         inside = (step > a) & (step < b)
         x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
     return np.where(found, x, b)

@@ -35,14 +35,13 @@ class PiecewiseTrajectory:
         """Index of the segment that holds each time (``-1`` before the first)."""
         return self.start_times.searchsorted(t, side='right') - 1
 
-    def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Segment index, time into it and the before-the-first-segment mask of ``t``."""
+    def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index of ``t`` and the time into it, both 0 before the first segment."""
         t = np.asarray(t, dtype=float)
-        k = self.segment_index(t)
-        before = k < 0
-        k = np.maximum(k, 0)
-        tau = np.where(before, 0.0, t - self.start_times.take(k))
-        return k, tau, before
+        # Searching the later starts gives the index already clamped at 0, and a time held
+        # at the first start has 0 time into it: no correction of either is needed.
+        k = self.start_times[1:].searchsorted(t, side='right')
+        return k, np.maximum(t, self.start_times[0]) - self.start_times.take(k)
 
     # The row gathers use ndarray.take: several times quicker than fancy indexing here.
 
@@ -58,19 +57,24 @@ class PiecewiseTrajectory:
 
     def segment_and_position(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Return the segment that holds each time (0 before the first) and the position."""
-        k, tau, _ = self._local(t)
+        k, tau = self._local(t)
         return k, self._position_at(self._coefficients.take(k, axis=0), tau[..., None])
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
-        k, tau, before = self._local(t)
-        return self._velocity_at(self._coefficients.take(k, axis=0), tau[..., None], before)
+        k, tau = self._local(t)
+        return self._velocity_at(self._coefficients.take(k, axis=0), tau[..., None],
+                                 self._before(t))
 
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Return the nominal position and velocity at ``t``, from one segment look-up."""
-        k, tau, before = self._local(t)
+        k, tau = self._local(t)
         rows, tau = self._coefficients.take(k, axis=0), tau[..., None]
-        return self._position_at(rows, tau), self._velocity_at(rows, tau, before)
+        return self._position_at(rows, tau), self._velocity_at(rows, tau, self._before(t))
+
+    def _before(self, t: np.ndarray | float) -> np.ndarray:
+        """Whether each time lies before the first segment (the vehicle stands still)."""
+        return np.asarray(t, dtype=float) < self.start_times[0]
 
     @staticmethod
     def _position_at(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -110,7 +114,7 @@ class PiecewiseTrajectory:
     def distance_flown(self, t: np.ndarray | float) -> np.ndarray:
         """Path length flown from the first segment's start to ``t`` (0 before it)."""
         cumulative, speed0, along = self._flown
-        k, tau, _ = self._local(t)
+        k, tau = self._local(t)
         return cumulative[k] + speed0[k] * tau + 0.5 * along[k] * tau ** 2
 
 

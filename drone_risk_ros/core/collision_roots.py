@@ -70,13 +70,14 @@ def _real_roots(coeffs: np.ndarray) -> np.ndarray:
     scale = np.max(np.abs(coeffs), axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     c = coeffs / scale
-    eps = 1e-14
+    # The degree of each row: its first coefficient above eps leads (none: no root).
+    significant = np.abs(c) > 1e-14
+    lead = np.where(significant.any(axis=1), significant.argmax(axis=1), 4)
     for degree in (4, 3, 2, 1):
-        lead = 4 - degree
-        rows = (np.abs(c[:, lead]) > eps) & np.all(np.abs(c[:, :lead]) <= eps, axis=1)
-        if not np.any(rows):
+        rows = lead == 4 - degree
+        if not rows.any():
             continue
-        p = c[rows, lead:]
+        p = c[rows, 4 - degree:]
         p = p / p[:, :1]
         comp = np.zeros((p.shape[0], degree, degree))
         comp[:, 0, :] = -p[:, 1:]
@@ -84,14 +85,18 @@ def _real_roots(coeffs: np.ndarray) -> np.ndarray:
             comp[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
         z = np.linalg.eigvals(comp)
         real = np.abs(z.imag) <= 1e-6 * (1.0 + np.abs(z.real))
-        r = z.real
-        for _ in range(3):
-            val = np.zeros_like(r)
-            der = np.zeros_like(r)
-            for j in range(degree + 1):
-                der = der * r + val
-                val = val * r + p[:, j:j + 1]
-            step = np.divide(val, der, out=np.zeros_like(val), where=der != 0)
-            r = r - step
-        out[rows, :degree] = np.where(real, r, np.nan)
+        out[rows, :degree] = np.where(real, _polished(p, z.real), np.nan)
     return out
+
+
+def _polished(p: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Three Newton steps on each root ``r[m]`` of the monic polynomial ``p[m]``."""
+    for _ in range(3):
+        # Horner's scheme for the value and the derivative, from the leading 1.
+        val, der = p[:, :1], 0.0
+        for j in range(1, p.shape[1]):
+            der = der * r + val
+            val = val * r + p[:, j:j + 1]
+        step = np.divide(val, der, out=np.zeros_like(val), where=der != 0)
+        r = r - step
+    return r

@@ -323,9 +323,11 @@ def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.n
     ``columns`` are (old, new) pairs of arrays whose first axis runs over the samples at
     ``t`` and at ``t_new``.  Equal times keep the old point first.
     """
-    order = np.argsort(np.concatenate((t, t_new)), kind='stable')
-    return (np.concatenate((t, t_new))[order],
-            *(np.concatenate((old, new))[order] for old, new in columns))
+    times = np.concatenate((t, t_new))
+    order = np.argsort(times, kind='stable')
+    # take, not fancy indexing: it copies whole rows at once, several times quicker.
+    return (times.take(order),
+            *(np.concatenate((old, new)).take(order, axis=0) for old, new in columns))
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:

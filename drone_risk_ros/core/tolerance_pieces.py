@@ -138,7 +138,8 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
         return True
     record = records(g)
     window = record & (g <= r_min + margin)
-    beyond = switch_values(planner.drone, rel[window], t[window] - planner.t_s)[3:] > 0
+    beyond = switch_values(planner.drone, rel.compress(window, axis=0),
+                           t[window] - planner.t_s)[3:] > 0
     return bool(np.any(~beyond.any(axis=0)))
 
 
@@ -244,7 +245,8 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
     ends = np.concatenate((i, i + 1))
-    switch = switch_values(planner.drone, grid.rel[ends], t[ends] - planner.t_s)[SWITCH_ROWS[k]]
+    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s
+                           )[SWITCH_ROWS[k]]
     state = switch > 0
     before, after = state[:, :len(i)], state[:, len(i):]
     pending = []

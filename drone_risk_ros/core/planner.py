@@ -28,7 +28,7 @@ drone paths, since the cylinder is what any path within the envelope can reach).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -177,28 +177,47 @@ class CoursePlanner:
 
     def reach_grid(self) -> PassageGrid:
         """Return the envelope's passage function on the passage grid (cached)."""
-        if self._grids[0] is None:
-            self._grids[0] = self._refined(0, self.reach_distance)
-        return self._grids[0]
+        return self.passage_grids(False)[0]
 
     def sphere_grid(self) -> PassageGrid:
         """Return the collision course's passage function on the passage grid (cached)."""
-        if self._grids[1] is None:
-            self._grids[1] = self._refined(1, self.sphere_distance)
+        self._refine((1,))
         return self._grids[1]
 
-    def _refined(self, k: int, f: Callable[[np.ndarray], np.ndarray]) -> PassageGrid:
-        """
-        Passage ``k`` on the samples with the refined points of its local minima inserted.
+    def passage_grids(self, collision_course: bool = True) -> list[PassageGrid]:
+        """Return the envelope's passage grid, and the collision course's if asked (cached)."""
+        wanted = (0, 1) if collision_course else (0,)
+        self._refine(wanted)
+        return [self._grids[k] for k in wanted]
 
-        So a dip between two samples is seen at its true depth.
+    def _refine(self, passages: tuple[int, ...]) -> None:
         """
+        Cache each passage's samples with the refined points of its local minima inserted.
+
+        So a dip between two samples is seen at its true depth.  The minima of all the
+        passages not cached yet are refined in one zoom.
+        """
+        todo = [k for k in passages if self._grids[k] is None]
+        if not todo:
+            return
         t, rel, values = self.passage_samples()
-        zt, zv = zoom_minima(f, t, values[k], local_minima(values[k]))
-        if not len(zt):
-            return PassageGrid(t, values[k], rel)
-        return PassageGrid(*_inserted(t, zt, (values[k], zv),
-                                      (rel, self.plan.position(zt) - self.x_d)))
+        minima = [local_minima(values[k]) for k in todo]
+        passage = np.repeat(todo, [len(m) for m in minima])
+        index = np.concatenate(minima)
+        if len(todo) == 1:
+            f = (self.reach_distance, self.sphere_distance)[todo[0]]
+        else:
+            def f(times: np.ndarray) -> np.ndarray:
+                both = self.passage_values(self.plan.position(times) - self.x_d,
+                                           times - self.t_s)
+                return np.where(passage[:, None] == 1, both[1], both[0])
+        zt, zv = zoom_minima(f, t, index, values[passage, index])
+        rel_z = self.plan.position(zt) - self.x_d
+        for k in todo:
+            mine = passage == k
+            self._grids[k] = (PassageGrid(*_inserted(t, zt[mine], (values[k], zv[mine]),
+                                                     (rel, rel_z.compress(mine, axis=0))))
+                              if mine.any() else PassageGrid(t, values[k], rel))
 
     def collision_margin(self) -> float:
         """

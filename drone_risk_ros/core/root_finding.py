@@ -121,10 +121,10 @@ def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
     return best_t, best_v
 
 
-def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values: np.ndarray,
-                index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, index: np.ndarray,
+                start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    Refine the local minima of ``values`` at grid points ``index``, all at once.
+    Refine local minima at grid points ``index`` (values ``start`` there), all at once.
 
     Each round evaluates 129 points across every bracket and keeps the two sub-steps beside
     its best point: the brackets shrink 64-fold per round, from two grid steps to 1e-7 of
@@ -132,15 +132,16 @@ def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values:
     """
     last = len(grid) - 1
     a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
-    best_t, best_v = grid[index].astype(float), values[index].astype(float)
+    best_t, best_v = grid[index].astype(float), start.astype(float)
     rows = np.arange(len(index))
     u = np.linspace(0.0, 1.0, ZOOM_POINTS)
     for _ in range(ZOOM_ROUNDS if len(index) else 0):
         t = a[:, None] + (b - a)[:, None] * u
         v = f(t)
         k = np.argmin(v, axis=1)
-        better = v[rows, k] <= best_v
-        best_t = np.where(better, t[rows, k], best_t)
-        best_v = np.where(better, v[rows, k], best_v)
+        t_k, v_k = t[rows, k], v[rows, k]
+        better = v_k <= best_v
+        best_t = np.where(better, t_k, best_t)
+        best_v = np.where(better, v_k, best_v)
         a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, ZOOM_POINTS - 1)]
     return best_t, best_v

@@ -212,8 +212,7 @@ def passage_levels(planner: CoursePlanner, collision_course: bool = True
     ``collision_course`` is False).
     """
     levels, passages, brackets = [], [], []
-    grids = [planner.reach_grid()] + ([planner.sphere_grid()] if collision_course else [])
-    for k, grid in enumerate(grids):
+    for k, grid in enumerate(planner.passage_grids(collision_course)):
         found, pending = _grid_levels(planner, grid, k)
         levels.append(found)
         passages.append(np.full(len(found), k))

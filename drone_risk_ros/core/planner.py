@@ -278,8 +278,9 @@ class CoursePlanner:
         if np.any(may):
             t_c[may] = first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed,
                                    tol[may], self.horizon)
-        # Within reach at t0 already (a sighting before liftoff): intercept at t0.
-        at_start = self.sphere_distance(np.array([self.t0]))[0] <= tol
+        # Within reach at t0 already (a sighting before liftoff): intercept at t0.  The
+        # first passage sample is at t0.
+        at_start = self.passage_samples()[2][1][0] <= tol
         return np.where(at_start, self.t0, t_c)
 
     def _envelope_courses(self, tol: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -356,7 +357,7 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
     (an intercept at t0 with time to spare: the drone arrives exactly at t0).
     """
-    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    length = norm(offset)[:, None]
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
     wanted = np.where(length <= reach, length / np.where(tau > 0, tau, 1.0), speed)
@@ -418,7 +419,7 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
 
 def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
     """Collision angles (deg) of courses against their phase lines' :func:`phase_lines`."""
-    vn = np.linalg.norm(velocities, axis=1, keepdims=True)
+    vn = norm(velocities)[:, None]
     c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)

@@ -52,9 +52,10 @@ def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.n
     last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
     for _ in range(MAX_ITERATIONS):
         done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
-        if np.all(done):
+        if done.all():
             break
-        c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
+        # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+        c = np.minimum(np.maximum(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a), b)
         fc = f(c)
         inside = (fc <= 0) & ~done
         outside = (fc > 0) & ~done
@@ -88,7 +89,7 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
         outside = fx > 0
         a, b = np.where(outside, x, a), np.where(outside, b, x)
         found = np.abs(fx) <= 1e-9
-        if np.all(found | (b - a <= 1e-12)):
+        if (found | (b - a <= 1e-12)).all():
             break
         # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
         ratio = np.divide(fx, dfx, out=np.full_like(fx, np.inf), where=dfx != 0)

@@ -28,7 +28,7 @@ drone paths, since the cylinder is what any path within the envelope can reach).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -115,6 +115,7 @@ class CoursePlanner:
         self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
+        self._lines: tuple[np.ndarray, np.ndarray] | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
 
@@ -126,8 +127,10 @@ class CoursePlanner:
         ``|X_CA - X_D| - V tau``, the collision-course equation's left side.
         """
         tau = np.asarray(tau, dtype=float)
-        return np.stack((signed_reach_distance(rel, tau, self.drone),
-                         norm(rel) - self.drone.speed * tau))
+        out = np.empty((2,) + rel.shape[:-1])   # row by row: np.stack costs more on small arrays
+        out[0] = signed_reach_distance(rel, tau, self.drone)
+        np.subtract(norm(rel), self.drone.speed * tau, out=out[1])
+        return out
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
@@ -174,28 +177,47 @@ class CoursePlanner:
 
     def reach_grid(self) -> PassageGrid:
         """Return the envelope's passage function on the passage grid (cached)."""
-        if self._grids[0] is None:
-            self._grids[0] = self._refined(0, self.reach_distance)
-        return self._grids[0]
+        return self.passage_grids(False)[0]
 
     def sphere_grid(self) -> PassageGrid:
         """Return the collision course's passage function on the passage grid (cached)."""
-        if self._grids[1] is None:
-            self._grids[1] = self._refined(1, self.sphere_distance)
+        self._refine((1,))
         return self._grids[1]
 
-    def _refined(self, k: int, f: Callable[[np.ndarray], np.ndarray]) -> PassageGrid:
-        """
-        Passage ``k`` on the samples with the refined points of its local minima inserted.
+    def passage_grids(self, collision_course: bool = True) -> list[PassageGrid]:
+        """Return the envelope's passage grid, and the collision course's if asked (cached)."""
+        wanted = (0, 1) if collision_course else (0,)
+        self._refine(wanted)
+        return [self._grids[k] for k in wanted]
 
-        So a dip between two samples is seen at its true depth.
+    def _refine(self, passages: tuple[int, ...]) -> None:
         """
+        Cache each passage's samples with the refined points of its local minima inserted.
+
+        So a dip between two samples is seen at its true depth.  The minima of all the
+        passages not cached yet are refined in one zoom.
+        """
+        todo = [k for k in passages if self._grids[k] is None]
+        if not todo:
+            return
         t, rel, values = self.passage_samples()
-        zt, zv = zoom_minima(f, t, values[k], local_minima(values[k]))
-        if not len(zt):
-            return PassageGrid(t, values[k], rel)
-        return PassageGrid(*_inserted(t, zt, (values[k], zv),
-                                      (rel, self.plan.position(zt) - self.x_d)))
+        minima = [local_minima(values[k]) for k in todo]
+        passage = np.repeat(todo, [len(m) for m in minima])
+        index = np.concatenate(minima)
+        if len(todo) == 1:
+            f = (self.reach_distance, self.sphere_distance)[todo[0]]
+        else:
+            def f(times: np.ndarray) -> np.ndarray:
+                both = self.passage_values(self.plan.position(times) - self.x_d,
+                                           times - self.t_s)
+                return np.where(passage[:, None] == 1, both[1], both[0])
+        zt, zv = zoom_minima(f, t, index, values[passage, index])
+        rel_z = self.plan.position(zt) - self.x_d
+        for k in todo:
+            mine = passage == k
+            self._grids[k] = (PassageGrid(*_inserted(t, zt[mine], (values[k], zv[mine]),
+                                                     (rel, rel_z.compress(mine, axis=0))))
+                              if mine.any() else PassageGrid(t, values[k], rel))
 
     def collision_margin(self) -> float:
         """
@@ -220,28 +242,34 @@ class CoursePlanner:
         ``collision_course=False`` skips the collision course where the caller knows that
         none is feasible for these tolerances (they get the envelope planning directly).
         """
-        plan, drone, x_d, t_s = self.plan, self.drone, self.x_d, self.t_s
+        drone, x_d, t_s = self.drone, self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
         t_c = self.collision_times(tol) if collision_course else np.full(tol.shape, np.nan)
         found = np.isfinite(t_c)
-        offset = plan.position(np.where(found, t_c, self.t0)) - x_d
-        vel = course_velocity(offset, np.where(found, t_c, self.t0) - t_s, drone.speed)
+        target_t = np.where(found, t_c, self.t0)
+        segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
+        vel = course_velocity(ca_at - x_d, target_t - t_s, drone.speed)
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        target_t = np.where(ok, t_c, np.nan)
         if not np.all(ok):
-            env_t, env_v, closest = self._envelope_courses(tol[~ok])
-            vel[~ok] = env_v
-            target_t[~ok] = env_t
+            env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
+            vel[~ok], target_t[~ok] = env_v, env_t
+            segment[~ok], ca_at[~ok] = env_segment, env_at
             t_c[~ok] = np.where(closest, np.nan, env_t)
             sub = modes[~ok]
             sub[closest] = CLOSEST_APPROACH
             modes[~ok] = sub
         drone_at = x_d + vel * (target_t - t_s)[:, None]
-        miss = np.linalg.norm(plan.position(target_t) - drone_at, axis=1)
-        angles = collision_angles(plan, x_d, vel, target_t)
+        miss = norm(ca_at - drone_at)
+        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
         return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+
+    def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
+        if self._lines is None:
+            self._lines = phase_lines(self.plan.trajectory, self.x_d)
+        return self._lines
 
     def collision_times(self, tol: np.ndarray) -> np.ndarray:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
@@ -250,13 +278,18 @@ class CoursePlanner:
         if np.any(may):
             t_c[may] = first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed,
                                    tol[may], self.horizon)
-        # Within reach at t0 already (a sighting before liftoff): intercept at t0.
-        at_start = self.sphere_distance(np.array([self.t0]))[0] <= tol
+        # Within reach at t0 already (a sighting before liftoff): intercept at t0.  The
+        # first passage sample is at t0.
+        at_start = self.passage_samples()[2][1][0] <= tol
         return np.where(at_start, self.t0, t_c)
 
-    def _envelope_courses(self, tol: np.ndarray
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Earliest envelope intercepts (or closest approach): times, velocities, flags."""
+    def _envelope_courses(self, tol: np.ndarray) -> tuple[np.ndarray, ...]:
+        """
+        Earliest envelope intercepts (or closest approach).
+
+        Return their times, velocities, closest-approach flags, and the CA's segments and
+        positions at those times.
+        """
         grid, dist, _ = self.reach_grid()
         first = first_passage(dist, tol)
         hit = first < len(grid)
@@ -269,17 +302,18 @@ class CoursePlanner:
         if not hit.all():
             times[~hit] = self.closest_time()
         tau = times - self.t_s
-        rel = self.plan.position(times) - self.x_d
-        offset = reach_offset(rel, tau, self.drone)
+        segment, ca_at = self.plan.trajectory.segment_and_position(times)
+        offset = reach_offset(ca_at - self.x_d, tau, self.drone)
         safe = np.where(tau > 0, tau, 1.0)
-        return times, np.where(tau[:, None] > 0, offset / safe[:, None], 0.0), ~hit
+        velocities = np.where(tau[:, None] > 0, offset / safe[:, None], 0.0)
+        return times, velocities, ~hit, segment, ca_at
 
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                         f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
         """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
         def f(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            rel = self.plan.position(t) - self.x_d
-            value, rate = reach_distance_rate(rel, self.plan.velocity(t), t - self.t_s,
+            position, velocity = self.plan.state(t)
+            value, rate = reach_distance_rate(position - self.x_d, velocity, t - self.t_s,
                                               self.drone)
             return value - tol, rate
         return safe_newton(f, lo, hi, f_lo, f_hi)
@@ -309,9 +343,11 @@ def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.n
     ``columns`` are (old, new) pairs of arrays whose first axis runs over the samples at
     ``t`` and at ``t_new``.  Equal times keep the old point first.
     """
-    order = np.argsort(np.concatenate((t, t_new)), kind='stable')
-    return (np.concatenate((t, t_new))[order],
-            *(np.concatenate((old, new))[order] for old, new in columns))
+    times = np.concatenate((t, t_new))
+    order = np.argsort(times, kind='stable')
+    # take, not fancy indexing: it copies whole rows at once, several times quicker.
+    return (times.take(order),
+            *(np.concatenate((old, new)).take(order, axis=0) for old, new in columns))
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
@@ -321,7 +357,7 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
     (an intercept at t0 with time to spare: the drone arrives exactly at t0).
     """
-    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    length = norm(offset)[:, None]
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
     wanted = np.where(length <= reach, length / np.where(tau > 0, tau, 1.0), speed)
@@ -365,12 +401,25 @@ def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
     """
     traj = plan.trajectory
     k = np.maximum(traj.segment_index(times), 0)
-    u = unit_rows(traj.velocities[k], traj.accelerations[k])
-    foot = traj.positions[k] + u * np.einsum('mi,mi->m', x_d - traj.positions[k], u)[:, None]
+    return _angles(velocities, *(rows.take(k, axis=0) for rows in phase_lines(traj, x_d)))
+
+
+def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Each segment's phase line seen from ``x_d``: its unit direction, the unit perpendicular.
+
+    Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
+    """
+    u = unit_rows(traj.velocities, traj.accelerations)
+    foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
-    perp = np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
-    vn = np.linalg.norm(velocities, axis=1, keepdims=True)
+    return u, np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+
+
+def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
+    """Collision angles (deg) of courses against their phase lines' :func:`phase_lines`."""
+    vn = norm(velocities)[:, None]
     c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)

@@ -34,24 +34,28 @@ def local_minima(values: np.ndarray) -> np.ndarray:
     return np.flatnonzero(inner) + 1
 
 
-def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray
+def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray,
+                 f_lo: np.ndarray | None = None, f_hi: np.ndarray | None = None
                  ) -> np.ndarray:
     """
     Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi); returns the inside end.
 
     Illinois-type regula falsi, vectorised over the brackets: superlinear where ``f`` is
     smooth, never leaving the bracket where it has a kink; it stops once every bracket is
-    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.
+    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.  ``f_lo`` and
+    ``f_hi``, when the caller has them, are ``f`` at the ends (not evaluated again).
     """
     a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    fa, fb = f(a), f(b)
+    fa = f(a) if f_lo is None else np.asarray(f_lo, dtype=float)
+    fb = f(b) if f_hi is None else np.asarray(f_hi, dtype=float)
     true_fb = fb
     last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
     for _ in range(MAX_ITERATIONS):
         done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
-        if np.all(done):
+        if done.all():
             break
-        c = np.clip(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a, b)
+        # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+        c = np.minimum(np.maximum(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a), b)
         fc = f(c)
         inside = (fc <= 0) & ~done
         outside = (fc > 0) & ~done
@@ -83,13 +87,13 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
     for _ in range(MAX_ITERATIONS):
         fx, dfx = f(x)
         outside = fx > 0
-        a, fa = np.where(outside, x, a), np.where(outside, fx, fa)
-        b, fb = np.where(outside, b, x), np.where(outside, fb, fx)
+        a, b = np.where(outside, x, a), np.where(outside, b, x)
         found = np.abs(fx) <= 1e-9
-        if np.all(found | (b - a <= 1e-12)):
+        if (found | (b - a <= 1e-12)).all():
             break
-        with np.errstate(divide='ignore', invalid='ignore'):
-            step = x - fx / dfx
+        # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
+        ratio = np.divide(fx, dfx, out=np.full_like(fx, np.inf), where=dfx != 0)
+        step = x - ratio
         inside = (step > a) & (step < b)
         x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
     return np.where(found, x, b)
@@ -118,10 +122,10 @@ def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
     return best_t, best_v
 
 
-def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values: np.ndarray,
-                index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, index: np.ndarray,
+                start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    Refine the local minima of ``values`` at grid points ``index``, all at once.
+    Refine local minima at grid points ``index`` (values ``start`` there), all at once.
 
     Each round evaluates 129 points across every bracket and keeps the two sub-steps beside
     its best point: the brackets shrink 64-fold per round, from two grid steps to 1e-7 of
@@ -129,15 +133,16 @@ def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, values:
     """
     last = len(grid) - 1
     a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
-    best_t, best_v = grid[index].astype(float), values[index].astype(float)
+    best_t, best_v = grid[index].astype(float), start.astype(float)
     rows = np.arange(len(index))
     u = np.linspace(0.0, 1.0, ZOOM_POINTS)
     for _ in range(ZOOM_ROUNDS if len(index) else 0):
         t = a[:, None] + (b - a)[:, None] * u
         v = f(t)
         k = np.argmin(v, axis=1)
-        better = v[rows, k] <= best_v
-        best_t = np.where(better, t[rows, k], best_t)
-        best_v = np.where(better, v[rows, k], best_v)
+        t_k, v_k = t[rows, k], v[rows, k]
+        better = v_k <= best_v
+        best_t = np.where(better, t_k, best_t)
+        best_v = np.where(better, v_k, best_v)
         a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, ZOOM_POINTS - 1)]
     return best_t, best_v

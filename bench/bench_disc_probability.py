@@ -118,29 +118,28 @@ def assess_cases():
     except ImportError:
         return None
     calls = []
-    original = probability.disc_probability
+    original = probability.disc_probability_of_planes
 
     def spy(mean, cov, radius):
         calls.append((np.asarray(mean), np.asarray(cov), radius))
         return original(mean, cov, radius)
 
-    probability.disc_probability = spy
+    probability.disc_probability_of_planes = spy
     try:
         assess(load_scenario({}))
     finally:
-        probability.disc_probability = original
+        probability.disc_probability_of_planes = original
     if not calls:
         return None
-    mean = np.concatenate([c[0].reshape(-1, 2) for c in calls])
-    cov = np.concatenate([c[1].reshape(-1, 2, 2) for c in calls])
-    radius = np.concatenate([np.broadcast_to(c[2], c[0].shape[:-1]).reshape(-1)
-                             for c in calls])
+    mean = np.concatenate([c[0].T for c in calls])                # planes to (m, 2)
+    cov = np.concatenate([c[1].T.reshape(-1, 2, 2) for c in calls])
+    radius = np.concatenate([np.broadcast_to(c[2], c[0].shape[1:]) for c in calls])
     return mean, cov, radius, len(calls)
 
 
 def paths(mean, cov, radius):
     """Return the cases per path (trivial, rank 1, per Gauss-Hermite rule, panels)."""
-    zero, one = _trivial(mean, radius, *_check_cov(cov))
+    zero, one = _trivial(mean.T, radius, *_check_cov(cov.reshape(-1, 4).T))
     idx = np.flatnonzero(~(zero | one))
     geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])
     rule = disc_hermite.choose_rules(geo.take(~geo.line))

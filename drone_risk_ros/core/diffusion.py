@@ -108,19 +108,42 @@ def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Dif
     returns (M, N, 3, 3).  The one-segment case of :func:`noise_covariance`, for many legs
     at once.
     """
+    return planes_to_matrices(straight_leg_planes(headings, speeds, model, tau))
+
+
+def straight_leg_planes(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,
+                        tau: np.ndarray) -> np.ndarray:
+    """
+    Return :func:`straight_leg_covariance` as the planes of its entries, shape (5, M, N).
+
+    The planes are xx, xy, yx, yy, zz (the other entries are 0): one contiguous array per
+    entry, which is what the probability needs, without the 3x3 blocks.
+    """
     tau = np.asarray(tau, dtype=float)
     distance = np.asarray(speeds, dtype=float)[:, None] * tau[None, :]
     variance = model.body_variance(np.broadcast_to(tau, distance.shape), distance)
-    return rotated_diagonal(np.asarray(headings, dtype=float)[:, None], variance)
+    return rotated_diagonal_planes(np.asarray(headings, dtype=float)[:, None], variance)
 
 
 def rotated_diagonal(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
     """``R(heading) diag(variance) R^T`` written out; shapes broadcast, (..., 3, 3) out."""
+    return planes_to_matrices(rotated_diagonal_planes(headings, variance))
+
+
+def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
+    """Return the entries xx, xy, yx, yy, zz of ``rotated_diagonal``, shape (5, ...)."""
     c, s = np.cos(headings), np.sin(headings)
     va, vc, vv = variance[..., 0], variance[..., 1], variance[..., 2]
-    out = np.zeros(variance.shape[:-1] + (3, 3))
-    out[..., 0, 0] = va * c * c + vc * s * s
-    out[..., 1, 1] = va * s * s + vc * c * c
-    out[..., 0, 1] = out[..., 1, 0] = (va - vc) * s * c
-    out[..., 2, 2] = vv
+    out = np.empty((5,) + np.broadcast_shapes(np.shape(c), va.shape))
+    out[0] = va * c * c + vc * s * s
+    out[1] = out[2] = (va - vc) * s * c
+    out[3] = va * s * s + vc * c * c
+    out[4] = vv
+    return out
+
+
+def planes_to_matrices(planes: np.ndarray) -> np.ndarray:
+    """Return the 3x3 matrices (..., 3, 3) of the planes xx, xy, yx, yy, zz (5, ...)."""
+    out = np.zeros(planes.shape[1:] + (3, 3))
+    out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1], out[..., 2, 2] = planes
     return out

@@ -24,8 +24,8 @@ from scipy.special import erfc, ndtr
 
 from . import double_double as dd
 
-__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'QUOTIENT_SIGMA',
-           'twice_inner_factor']
+__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'principal_axes_of_planes',
+           'QUOTIENT_SIGMA', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
 # Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
@@ -84,7 +84,20 @@ def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geo
     """
     Reduce each case (mean (m, 2), symmetric PSD cov (m, 2, 2), radius (m,)) to its frame.
 
-    For the cases that are not trivial: radius > 0 and cov not zero.
+    For the cases that are not trivial: radius > 0 and cov not zero.  See
+    :func:`principal_axes_of_planes`.
+    """
+    return principal_axes_of_planes(np.asarray(mean, dtype=float).T,
+                                    np.asarray(cov, dtype=float).reshape(-1, 4).T,
+                                    np.asarray(radius, dtype=float))
+
+
+def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
+                             radius: np.ndarray) -> Geometry:
+    """
+    Reduce each case (mean planes x, y (2, m), cov planes xx, xy, yx, yy (4, m)) to its frame.
+
+    For the cases that are not trivial: radius (m,) > 0 and cov not zero.
 
     The small eigenvalue comes from the determinant with error-free products; the minor
     eigenvector ``(b, lam2 - a)`` (or ``(lam2 - c, b)``) is exact in double-double, and so
@@ -93,14 +106,13 @@ def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geo
     """
     rs = _pow2_scale(radius)                     # r in [1, 2)
     r = radius / rs
-    mx = mean[:, 0] / rs
-    my = mean[:, 1] / rs
-    c00 = cov[:, 0, 0]
-    c11 = cov[:, 1, 1]
+    mx = mean[0] / rs
+    my = mean[1] / rs
+    c00, c01, c10, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
     a = c00 / cs
     c = c11 / cs
-    b = (0.5 * cov[:, 0, 1] + 0.5 * cov[:, 1, 0]) / cs
+    b = (0.5 * c01 + 0.5 * c10) / cs
     half_diff = 0.5 * (a - c)                    # a, c in [0, 2]: nothing overflows
     lam1 = 0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b)
     ac = dd.two_prod(a, c)

@@ -68,11 +68,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
-from .disc_geometry import finish, Geometry, principal_axes
+from .disc_geometry import finish, Geometry, principal_axes_of_planes
 from .disc_hermite import choose_rules, hermite_integral, RULES
 from .disc_panels import panel_integral
 
-__all__ = ['disc_probability']
+__all__ = ['disc_probability', 'disc_probability_of_planes']
 
 _PRUNE = 9.0          # sigmas beyond which 0 or 1 is returned (error < 1e-17)
 _HUGE_SIGMA = 1e-17   # r / s1 below which 0 is returned (P <= 0.8 r / s1)
@@ -99,27 +99,37 @@ def disc_probability(mean: np.ndarray, cov: np.ndarray,
         raise ValueError(f'cov must have shape (..., 2, 2), got {cov.shape}')
     shape = np.broadcast_shapes(mean.shape[:-1], cov.shape[:-2], radius.shape)
     mean = np.broadcast_to(mean, shape + (2,)).reshape(-1, 2)
-    cov = np.broadcast_to(cov, shape + (2, 2)).reshape(-1, 2, 2)
+    cov = np.broadcast_to(cov, shape + (2, 2)).reshape(-1, 4)
     radius = np.broadcast_to(radius, shape).reshape(-1)
+    return disc_probability_of_planes(mean.T, cov.T, radius).reshape(shape)
+
+
+def disc_probability_of_planes(mean: np.ndarray, cov: np.ndarray,
+                               radius: float | np.ndarray) -> np.ndarray:
+    """
+    Return :func:`disc_probability` of m cases given as planes of entries, shape (m,).
+
+    ``mean`` (2, m) holds x, y and ``cov`` (4, m) xx, xy, yx, yy; ``radius`` is a scalar
+    or has shape (m,).  The same checks and errors as :func:`disc_probability`.
+    """
+    radius = np.broadcast_to(np.asarray(radius, dtype=float), mean.shape[1:])
     if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))
             and np.all(np.isfinite(radius))):
         raise ValueError('disc_probability: mean, cov and radius must be finite')
     if np.any(radius < 0):
         raise ValueError('disc_probability: radius must be >= 0')
-    return _disc_probability_flat(mean, cov, radius).reshape(shape)
+    return _disc_probability_flat(mean, cov, radius)
 
 
 def _check_cov(cov):
     """
-    Raise ValueError unless every covariance is symmetric PSD (to rounding).
+    Raise ValueError unless every covariance (planes xx, xy, yx, yy) is symmetric PSD.
 
     Return the entries divided by ``big`` = the larger variance (1 where both are 0), and
     ``big``, so that nothing overflows.
     """
-    c00 = cov[:, 0, 0]
-    c11 = cov[:, 1, 1]
-    if np.any(np.abs(cov[:, 0, 1] - cov[:, 1, 0])
-              > _SYM_TOL * np.maximum(np.abs(c00), np.abs(c11))):
+    c00, c01, c10, c11 = cov
+    if np.any(np.abs(c01 - c10) > _SYM_TOL * np.maximum(np.abs(c00), np.abs(c11))):
         raise ValueError('disc_probability: cov must be symmetric')
     if np.any(c00 < 0) or np.any(c11 < 0):
         raise ValueError('disc_probability: cov is not positive semi-definite '
@@ -128,7 +138,7 @@ def _check_cov(cov):
     big = np.where(big > 0, big, 1.0)
     a = c00 / big
     c = c11 / big
-    b = 0.5 * (cov[:, 0, 1] / big + cov[:, 1, 0] / big)
+    b = 0.5 * (c01 / big + c10 / big)
     # det = lam1 lam2 >= -tol lam1**2 (with lam1 <= 2 big); the rounding error of det is
     # far below the tolerance.
     if np.any(a * c - b * b < -2.0 * _PSD_TOL):
@@ -141,15 +151,17 @@ def _trivial(mean, radius, a, b, c, big):
     """
     Return the masks of the cases with P = 0 and with P = 1 to 1e-17 (step 1).
 
-    In the caller's units, from the scaled covariance entries of ``_check_cov``.
+    In the caller's units (mean as planes x, y), from the scaled covariance entries of
+    ``_check_cov``.
     """
-    dist = np.hypot(mean[:, 0], mean[:, 1])
+    mx, my = mean
+    dist = np.hypot(mx, my)
     sbig = np.sqrt(big)
     half_diff = 0.5 * (a - c)                      # |a|, |b|, |c| <= 1: no overflow
     s1 = sbig * np.sqrt(0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b))
     with np.errstate(divide='ignore', invalid='ignore'):
-        ux = np.where(dist > 0, mean[:, 0] / dist, 1.0)
-        uy = np.where(dist > 0, mean[:, 1] / dist, 0.0)
+        ux = np.where(dist > 0, mx / dist, 1.0)
+        uy = np.where(dist > 0, my / dist, 0.0)
     su = sbig * np.sqrt(np.maximum(ux * ux * a + 2.0 * ux * uy * b + uy * uy * c, 0.0))
     zero = ((dist - radius > _PRUNE * su)          # includes zero covariance outside
             | (radius <= 0)
@@ -164,7 +176,7 @@ def _disc_probability_flat(mean, cov, radius):
     idx = np.flatnonzero(~(zero | one))
     if idx.size == 0:
         return out
-    geo = principal_axes(mean[idx], cov[idx], radius[idx])
+    geo = principal_axes_of_planes(mean[:, idx], cov[:, idx], radius[idx])
     line = geo.line
     if np.any(line):
         out[idx[line]] = _line_probability(geo.take(line))

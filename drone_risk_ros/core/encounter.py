@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .diffusion import noise_covariance, straight_leg_covariance
-from .probability import collision_probability
+from .diffusion import noise_covariance, straight_leg_planes
+from .probability import collision_probability_of_planes, covariance_planes
 from .scenario import Scenario, Sighting
 from .time_grid import output_times, sample_range, sample_times
 from .trajectory import PiecewiseTrajectory
@@ -24,7 +24,12 @@ BLOCK_CASES = 16384
 
 
 class AircraftGrid:
-    """The CA's nominal position and covariance at ``k * time_step``, k = 0 .. last."""
+    """
+    The CA's nominal position and covariance at ``k * time_step``, k = 0 .. last.
+
+    Also as planes of entries (what the probability takes): ``mean_planes`` (3, K) holds
+    x, y, z, ``cov_planes`` (5, K) xx, xy, yx, yy, zz.
+    """
 
     def __init__(self, scenario: Scenario):
         aircraft = scenario.aircraft
@@ -38,6 +43,8 @@ class AircraftGrid:
             rows = slice(i, i + BLOCK_CASES)
             self.covariance[rows] = aircraft.initial_covariance + noise_covariance(
                 plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows])
+        self.mean_planes = np.ascontiguousarray(self.mean.T)
+        self.cov_planes = covariance_planes(self.covariance)
 
 
 class Encounter:
@@ -52,19 +59,22 @@ class Encounter:
         # Samples before liftoff have P = 0; only the airborne ones are evaluated.
         self.ground = min(max(-first, 0), len(self.times))
         rows = slice(max(first, 0), last + 1)
-        self.ca_mean = aircraft.mean[rows]
-        self.ca_cov = aircraft.covariance[rows]        # views: nothing copied per sighting
+        # Planes (see AircraftGrid), views: nothing copied per sighting.
+        self.ca_mean = aircraft.mean_planes[:, rows]
+        self.ca_cov = aircraft.cov_planes[:, rows]
+        self.sighting_cov = covariance_planes(sighting.covariance)[:, None, None]
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
+        """P of courses (planes: mean (3, M, n), cov (5, M, n)) at the samples ``rows``."""
         zone = self.scenario.collision_zone
         # The covariance every course shares: the CA's and the sighting's.
-        cov = drone_cov + self.ca_cov[rows]
-        cov += self.sighting.covariance
-        return collision_probability(self.ca_mean[rows] - drone_mean, cov,
-                                     zone.radius, zone.height)
+        cov = drone_cov + self.ca_cov[:, None, rows]
+        cov += self.sighting_cov
+        return collision_probability_of_planes(self.ca_mean[:, None, rows] - drone_mean, cov,
+                                               zone.radius, zone.height)
 
     def _blocks(self, courses: int) -> list[tuple[slice, slice]]:
         """Course and time blocks of at most about BLOCK_CASES cases each."""
@@ -77,14 +87,15 @@ class Encounter:
     def straight_probability(self, v: np.ndarray) -> np.ndarray:
         """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
         v = np.asarray(v, dtype=float).reshape(-1, 3)
+        start = self.sighting.position[:, None, None]
         out = np.zeros((len(v), len(self.times)))
         heading = np.arctan2(v[:, 1], v[:, 0])
         speed = np.linalg.norm(v, axis=1)
         model = self.scenario.drone.uncertainty
         for courses, rows in self._blocks(len(v)):
             tau = self.tau[rows]
-            mean = self.sighting.position + v[courses, None, :] * tau[None, :, None]
-            cov = straight_leg_covariance(heading[courses], speed[courses], model, tau)
+            mean = start + v[courses].T[:, :, None] * tau              # planes (3, M, n)
+            cov = straight_leg_planes(heading[courses], speed[courses], model, tau)
             out[courses, self.ground + rows.start:self.ground + rows.stop] = (
                 self._probability(mean, cov, rows))
         return out
@@ -96,7 +107,7 @@ class Encounter:
         model = self.scenario.drone.uncertainty
         for _, rows in self._blocks(1):
             t = times[rows]
-            cov = noise_covariance(path, model, self.sighting.t, t)
+            cov = covariance_planes(noise_covariance(path, model, self.sighting.t, t))
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
-                path.position(t), cov, rows)
+                path.position(t).T[:, None, :], cov[:, None, :], rows)[0]
         return out

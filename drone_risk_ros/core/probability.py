@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
-from .disc_probability import disc_probability
+from .disc_probability import disc_probability_of_planes
 
 # Below this vertical probability P_H is not evaluated and P is set to 0: the absolute
 # error of doing so is below this bound, since P_H <= 1.
@@ -40,10 +40,30 @@ def collision_probability(mean: np.ndarray, cov: np.ndarray, radius: float,
                           height: float) -> np.ndarray:
     """P that ``N(mean, cov)`` (relative position, shape (..., 3)) lies in the cylinder."""
     mean = np.asarray(mean, dtype=float)
+    return collision_probability_of_planes(np.moveaxis(mean, -1, 0),
+                                           covariance_planes(cov), radius, height)
+
+
+def covariance_planes(cov: np.ndarray) -> np.ndarray:
+    """Return the entries xx, xy, yx, yy, zz of 3x3 covariances (..., 3, 3): (5, ...)."""
     cov = np.asarray(cov, dtype=float)
-    p = vertical_probability(mean[..., 2], cov[..., 2, 2], height)
+    return np.stack((cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 0], cov[..., 1, 1],
+                     cov[..., 2, 2]))
+
+
+def collision_probability_of_planes(mean: np.ndarray, cov: np.ndarray, radius: float,
+                                    height: float) -> np.ndarray:
+    """
+    Return :func:`collision_probability` of cases given as planes of entries.
+
+    ``mean`` (3, ...) holds x, y, z and ``cov`` (5, ...) xx, xy, yx, yy, zz (the
+    horizontal-vertical terms are 0 in this model): each entry contiguous over the cases,
+    and the cases P_H is needed for are gathered in one indexing of each.
+    """
+    p = vertical_probability(mean[2], cov[4], height)
     live = p > NEGLIGIBLE
     out = np.zeros(p.shape)
     if np.any(live):
-        out[live] = p[live] * disc_probability(mean[live][:, :2], cov[live][:, :2, :2], radius)
+        out[live] = p[live] * disc_probability_of_planes(mean[:2, live], cov[:4, live],
+                                                         radius)
     return out

@@ -25,7 +25,7 @@ from scipy.special import erfc, ndtr
 from . import double_double as dd
 
 __all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'principal_axes_of_planes',
-           'QUOTIENT_SIGMA', 'twice_inner_factor']
+           'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
 # Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
@@ -51,9 +51,9 @@ class Geometry:
     def __len__(self) -> int:
         return self.rows.shape[1]
 
-    def take(self, index: np.ndarray) -> Geometry:
-        """Return the cases selected by ``index`` (boolean mask or indices)."""
-        return Geometry(self.rows[:, index])
+    def take(self, index: np.ndarray | slice) -> Geometry:
+        """Return the cases selected by ``index`` (boolean mask, indices or a slice: a view)."""
+        return Geometry(take_columns(self.rows, index))
 
     @property
     def inside(self) -> np.ndarray:
@@ -69,6 +69,21 @@ class Geometry:
     def quotient(self) -> np.ndarray:
         """Return whether h - m1 is also formed as a quotient, where s1 is small against r."""
         return self.s1 < QUOTIENT_SIGMA * self.r
+
+
+def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:
+    """
+    Return ``rows[:, index]`` (a view for a slice).
+
+    np.take and np.compress gather whole columns two to three times faster than the
+    fancy indexing of a trailing axis, which iterates element by element.
+    """
+    if isinstance(index, slice):
+        return rows[:, index]
+    index = np.asarray(index)
+    if index.dtype == bool:
+        return np.compress(index, rows, axis=1)
+    return np.take(rows, index, axis=1)
 
 
 def _is_line(r, s1, s2):
@@ -180,7 +195,7 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
 
 
 def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.ndarray,
-                       sign: np.ndarray, reflected: bool | np.ndarray) -> np.ndarray:
+                       sign: np.ndarray, reflected: bool | slice | np.ndarray) -> np.ndarray:
     """
     Return 2 F at the nodes, or 2 (1 - F) for the cases where ``sign`` is -1 (in ``hmm``).
 
@@ -188,19 +203,21 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     Phi(b), Phi(x) = erfc(-x / sqrt 2) / 2 evaluated in place (erfc is what ndtr calls,
     with the same accuracy; the direct call saves a pass).  ``hmm`` holds h - m1, ``h`` the
     half chord (rows: nodes, columns: cases); ``m1``, ``s1``, ``sign`` hold one value per
-    case.  The term Phi(b) is kept for the cases ``reflected`` (True: all, False: none);
-    the callers leave it out only where b < -8.5 at every node, Phi(-8.5) = 1e-17.
+    case.  The term Phi(b) is kept for the cases ``reflected`` (True: all, False: none, or
+    a slice or mask of the columns); the callers leave it out only where b < -8.5 at every
+    node, Phi(-8.5) = 1e-17.
     """
     hmm *= sign * (-_SQRT1_2 / s1)
     val = erfc(hmm, out=hmm)
-    if reflected is True or np.all(reflected):
+    columns = isinstance(reflected, slice)
+    if reflected is True or (not columns and np.all(reflected)):
         hb = h + m1
         hb *= _SQRT1_2 / s1
         refl = erfc(hb, out=hb)
         if np.any(sign < 0):
             refl *= sign
         val -= refl
-    elif np.any(reflected):
+    elif columns or np.any(reflected):
         hb = h[:, reflected] + m1[reflected]
         hb *= _SQRT1_2 / s1[reflected]
         val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)

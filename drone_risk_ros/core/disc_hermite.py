@@ -65,7 +65,8 @@ from scipy.special import gammainc, gammaincc, gammaln, ndtr
 from .disc_geometry import Geometry, h_minus_m1, twice_inner_factor
 
 __all__ = ['admission_table', 'choose_rules', 'disc_radius', 'error_bound', 'grid_index',
-           'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'RULES', 'TOL']
+           'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'reflected_term_needed',
+           'RULES', 'TOL']
 
 TOL = 1e-15                 # a-priori bound of the absolute error where a rule is used
 _RULE_N = (4, 6, 8, 10, 12, 16, 20, 24, 32)
@@ -289,18 +290,39 @@ def hermite_integral(geo: Geometry, rule: HermiteRule) -> np.ndarray:
     Return Q_n of F, or of 1 - F where the mean is inside: E[G(Z)] by the rule.
 
     y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
-    r - m2.  The reflected term is left out on a case when b < -8.5 at every node (h is
-    concave in y, so smallest at the outermost node on the side of the edge nearer to m2).
-    Nodes along the rows, cases along the columns (long contiguous inner loops).
+    r - m2.  The reflected term is left out where ``reflected_term_needed`` says so; the
+    callers put the cases that keep it last, so that they are a view.  Nodes along the
+    rows, cases along the columns (long contiguous inner loops).
     """
     t = rule.x[:, None] * geo.s2
     h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
-    reflected = (h[-1] + geo.m1) / geo.s1 < _B_CUT
+    reflected = _as_last_columns(reflected_term_needed(geo, rule.x[-1]))
     sign = np.where(geo.inside, -1.0, 1.0)
     val = twice_inner_factor(h, hmm, geo.m1, geo.s1, sign, reflected)
     # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
     return 0.5 * np.einsum('j,ji->i', rule.w, val)
+
+
+def reflected_term_needed(geo: Geometry, last_node: float | np.ndarray) -> np.ndarray:
+    """
+    Return per case whether a rule with largest node ``last_node`` keeps the reflected term.
+
+    It is left out when b = -(h + m1)/s1 < -8.5 at every node, Phi(-8.5) = 1e-17: h is
+    concave in y, so smallest at the outermost node on the side of the edge nearer to m2.
+    The same arithmetic as the nodes of ``hermite_integral``.
+    """
+    t = last_node * geo.s2
+    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
+    return (h + geo.m1) / geo.s1 < _B_CUT
+
+
+def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
+    """Return ``mask`` as False, True or a slice where it selects none, all or a suffix."""
+    start = mask.size - np.count_nonzero(mask)
+    if start == mask.size:
+        return False
+    return slice(start, None) if np.all(mask[start:]) else mask
 
 
 _RULE_ERRORS = _rule_errors()

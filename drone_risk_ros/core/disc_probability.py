@@ -68,8 +68,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
-from .disc_geometry import finish, Geometry, principal_axes_of_planes
-from .disc_hermite import choose_rules, hermite_integral, RULES
+from .disc_geometry import finish, Geometry, principal_axes_of_planes, take_columns
+from .disc_hermite import choose_rules, hermite_integral, reflected_term_needed, RULES
 from .disc_panels import panel_integral
 
 __all__ = ['disc_probability', 'disc_probability_of_planes']
@@ -78,6 +78,8 @@ _PRUNE = 9.0          # sigmas beyond which 0 or 1 is returned (error < 1e-17)
 _HUGE_SIGMA = 1e-17   # r / s1 below which 0 is returned (P <= 0.8 r / s1)
 _SYM_TOL = 1e-9
 _PSD_TOL = 1e-10
+# The largest node of each rule, and 0 for the panels (index -1).
+_LAST_NODE = np.array([rule.x[-1] for rule in RULES] + [0.0])
 
 
 def disc_probability(mean: np.ndarray, cov: np.ndarray,
@@ -176,7 +178,7 @@ def _disc_probability_flat(mean, cov, radius):
     idx = np.flatnonzero(~(zero | one))
     if idx.size == 0:
         return out
-    geo = principal_axes_of_planes(mean[:, idx], cov[:, idx], radius[idx])
+    geo = principal_axes_of_planes(take_columns(mean, idx), take_columns(cov, idx), radius[idx])
     line = geo.line
     if np.any(line):
         out[idx[line]] = _line_probability(geo.take(line))
@@ -201,7 +203,11 @@ def _line_probability(geo: Geometry) -> np.ndarray:
 def _quadrature(geo: Geometry) -> np.ndarray:
     """Gauss-Hermite where a bound proves it (step 4a), panels elsewhere (4b)."""
     rule = choose_rules(geo)
-    order = np.argsort(rule, kind='stable')      # each rule's cases contiguous: views
+    # Each rule's cases contiguous, those that keep the reflected term last: views.  (The
+    # panels' cases may have no chord at the node 0: NaN there, and False.)
+    with np.errstate(invalid='ignore'):
+        reflected = (rule >= 0) & reflected_term_needed(geo, _LAST_NODE[rule])
+    order = np.argsort(2 * rule + reflected, kind='stable')
     ranked = geo.take(order)
     ends = np.searchsorted(rule[order], np.arange(-1, len(RULES) + 1))
     total = np.empty(len(geo))

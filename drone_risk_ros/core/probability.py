@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
+from .disc_geometry import take_columns
 from .disc_probability import disc_probability_of_planes
 
 # Below this vertical probability P_H is not evaluated and P is set to 0: the absolute
@@ -61,9 +62,11 @@ def collision_probability_of_planes(mean: np.ndarray, cov: np.ndarray, radius: f
     and the cases P_H is needed for are gathered in one indexing of each.
     """
     p = vertical_probability(mean[2], cov[4], height)
-    live = p > NEGLIGIBLE
-    out = np.zeros(p.shape)
-    if np.any(live):
-        out[live] = p[live] * disc_probability_of_planes(mean[:2, live], cov[:4, live],
-                                                         radius)
-    return out
+    live = np.flatnonzero(p > NEGLIGIBLE)
+    out = np.zeros(p.size)
+    if live.size:
+        horizontal = disc_probability_of_planes(take_columns(mean[:2].reshape(2, -1), live),
+                                                take_columns(cov[:4].reshape(4, -1), live),
+                                                radius)
+        out[live] = p.reshape(-1)[live] * horizontal
+    return out.reshape(p.shape)

@@ -29,7 +29,12 @@ class BrownianDiffusion:
 
     def body_variance(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Variance built up per body axis, shape ``tau.shape + (3,)``."""
-        return np.asarray(tau, dtype=float)[..., None] * np.asarray(self.diffusion)
+        return np.moveaxis(self.body_variance_planes(tau, s), 0, -1)
+
+    def body_variance_planes(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Return ``body_variance`` axis first, shape ``(3,) + tau.shape`` (contiguous)."""
+        tau = np.asarray(tau, dtype=float)
+        return np.reshape(self.diffusion, (3,) + (1,) * tau.ndim) * tau
 
 
 @dataclass(frozen=True)
@@ -50,11 +55,15 @@ class PaielliErzbergerDiffusion:
 
     def body_variance(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Variance built up per body axis, shape ``tau.shape + (3,)``."""
+        return np.moveaxis(self.body_variance_planes(tau, s), 0, -1)
+
+    def body_variance_planes(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Return ``body_variance`` axis first, shape ``(3,) + tau.shape`` (contiguous)."""
         tau = np.asarray(tau, dtype=float)
         s = np.asarray(s, dtype=float)
         return np.stack(((self.along_rate * tau) ** 2,
                          np.minimum(self.cross_rate * s, self.cross_max) ** 2,
-                         (self.vertical_rate * tau) ** 2), axis=-1)
+                         (self.vertical_rate * tau) ** 2))
 
 
 Diffusion = BrownianDiffusion | PaielliErzbergerDiffusion
@@ -121,19 +130,23 @@ def straight_leg_planes(headings: np.ndarray, speeds: np.ndarray, model: Diffusi
     """
     tau = np.asarray(tau, dtype=float)
     distance = np.asarray(speeds, dtype=float)[:, None] * tau[None, :]
-    variance = model.body_variance(np.broadcast_to(tau, distance.shape), distance)
+    variance = model.body_variance_planes(np.broadcast_to(tau, distance.shape), distance)
     return rotated_diagonal_planes(np.asarray(headings, dtype=float)[:, None], variance)
 
 
 def rotated_diagonal(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
     """``R(heading) diag(variance) R^T`` written out; shapes broadcast, (..., 3, 3) out."""
-    return planes_to_matrices(rotated_diagonal_planes(headings, variance))
+    return planes_to_matrices(rotated_diagonal_planes(headings, np.moveaxis(variance, -1, 0)))
 
 
 def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
-    """Return the entries xx, xy, yx, yy, zz of ``rotated_diagonal``, shape (5, ...)."""
+    """
+    Return the entries xx, xy, yx, yy, zz of ``rotated_diagonal``, shape (5, ...).
+
+    ``variance`` is given axis first, as (3, ...).
+    """
     c, s = np.cos(headings), np.sin(headings)
-    va, vc, vv = variance[..., 0], variance[..., 1], variance[..., 2]
+    va, vc, vv = variance
     out = np.empty((5,) + np.broadcast_shapes(np.shape(c), va.shape))
     out[0] = va * c * c + vc * s * s
     out[1] = out[2] = (va - vc) * s * c

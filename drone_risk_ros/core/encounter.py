@@ -27,24 +27,23 @@ class AircraftGrid:
     """
     The CA's nominal position and covariance at ``k * time_step``, k = 0 .. last.
 
-    Also as planes of entries (what the probability takes): ``mean_planes`` (3, K) holds
-    x, y, z, ``cov_planes`` (5, K) xx, xy, yx, yy, zz.
+    Held as planes of entries, what the probability takes: ``mean_planes`` (3, K) holds x,
+    y, z and ``cov_planes`` (5, K) xx, xy, yx, yy, zz (the other entries are 0).
     """
 
     def __init__(self, scenario: Scenario):
         aircraft = scenario.aircraft
         plan = aircraft.flight_plan
         self.times = output_times(0.0, scenario.time_step, scenario.horizon)
-        self.mean = plan.position(self.times)
+        self.mean_planes = np.ascontiguousarray(plan.position(self.times).T)
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
-        self.covariance = np.empty((len(self.times), 3, 3))
+        self.cov_planes = np.empty((5, len(self.times)))
         for i in range(0, len(self.times), BLOCK_CASES):
             rows = slice(i, i + BLOCK_CASES)
-            self.covariance[rows] = aircraft.initial_covariance + noise_covariance(
-                plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows])
-        self.mean_planes = np.ascontiguousarray(self.mean.T)
-        self.cov_planes = covariance_planes(self.covariance)
+            self.cov_planes[:, rows] = covariance_planes(
+                aircraft.initial_covariance
+                + noise_covariance(plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows]))
 
 
 class Encounter:

@@ -24,8 +24,8 @@ from scipy.special import erfc, ndtr
 
 from . import double_double as dd
 
-__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'QUOTIENT_SIGMA',
-           'twice_inner_factor']
+__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'principal_axes_of_planes',
+           'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
 # Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
@@ -51,9 +51,9 @@ class Geometry:
     def __len__(self) -> int:
         return self.rows.shape[1]
 
-    def take(self, index: np.ndarray) -> Geometry:
-        """Return the cases selected by ``index`` (boolean mask or indices)."""
-        return Geometry(self.rows[:, index])
+    def take(self, index: np.ndarray | slice) -> Geometry:
+        """Return the cases selected by ``index`` (boolean mask, indices or a slice: a view)."""
+        return Geometry(take_columns(self.rows, index))
 
     @property
     def inside(self) -> np.ndarray:
@@ -71,6 +71,21 @@ class Geometry:
         return self.s1 < QUOTIENT_SIGMA * self.r
 
 
+def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:
+    """
+    Return ``rows[:, index]`` (a view for a slice).
+
+    np.take and np.compress gather whole columns two to three times faster than the
+    fancy indexing of a trailing axis, which iterates element by element.
+    """
+    if isinstance(index, slice):
+        return rows[:, index]
+    index = np.asarray(index)
+    if index.dtype == bool:
+        return np.compress(index, rows, axis=1)
+    return np.take(rows, index, axis=1)
+
+
 def _is_line(r, s1, s2):
     return s2 <= _LINE_ASPECT * s1 * np.minimum(s1 / r, 1.0)
 
@@ -84,7 +99,20 @@ def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geo
     """
     Reduce each case (mean (m, 2), symmetric PSD cov (m, 2, 2), radius (m,)) to its frame.
 
-    For the cases that are not trivial: radius > 0 and cov not zero.
+    For the cases that are not trivial: radius > 0 and cov not zero.  See
+    :func:`principal_axes_of_planes`.
+    """
+    return principal_axes_of_planes(np.asarray(mean, dtype=float).T,
+                                    np.asarray(cov, dtype=float).reshape(-1, 4).T,
+                                    np.asarray(radius, dtype=float))
+
+
+def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
+                             radius: np.ndarray) -> Geometry:
+    """
+    Reduce each case (mean planes x, y (2, m), cov planes xx, xy, yx, yy (4, m)) to its frame.
+
+    For the cases that are not trivial: radius (m,) > 0 and cov not zero.
 
     The small eigenvalue comes from the determinant with error-free products; the minor
     eigenvector ``(b, lam2 - a)`` (or ``(lam2 - c, b)``) is exact in double-double, and so
@@ -93,14 +121,13 @@ def principal_axes(mean: np.ndarray, cov: np.ndarray, radius: np.ndarray) -> Geo
     """
     rs = _pow2_scale(radius)                     # r in [1, 2)
     r = radius / rs
-    mx = mean[:, 0] / rs
-    my = mean[:, 1] / rs
-    c00 = cov[:, 0, 0]
-    c11 = cov[:, 1, 1]
+    mx = mean[0] / rs
+    my = mean[1] / rs
+    c00, c01, c10, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
     a = c00 / cs
     c = c11 / cs
-    b = (0.5 * cov[:, 0, 1] + 0.5 * cov[:, 1, 0]) / cs
+    b = (0.5 * c01 + 0.5 * c10) / cs
     half_diff = 0.5 * (a - c)                    # a, c in [0, 2]: nothing overflows
     lam1 = 0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b)
     ac = dd.two_prod(a, c)
@@ -168,7 +195,7 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
 
 
 def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.ndarray,
-                       sign: np.ndarray, reflected: bool | np.ndarray) -> np.ndarray:
+                       sign: np.ndarray, reflected: bool | slice | np.ndarray) -> np.ndarray:
     """
     Return 2 F at the nodes, or 2 (1 - F) for the cases where ``sign`` is -1 (in ``hmm``).
 
@@ -176,19 +203,21 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     Phi(b), Phi(x) = erfc(-x / sqrt 2) / 2 evaluated in place (erfc is what ndtr calls,
     with the same accuracy; the direct call saves a pass).  ``hmm`` holds h - m1, ``h`` the
     half chord (rows: nodes, columns: cases); ``m1``, ``s1``, ``sign`` hold one value per
-    case.  The term Phi(b) is kept for the cases ``reflected`` (True: all, False: none);
-    the callers leave it out only where b < -8.5 at every node, Phi(-8.5) = 1e-17.
+    case.  The term Phi(b) is kept for the cases ``reflected`` (True: all, False: none, or
+    a slice or mask of the columns); the callers leave it out only where b < -8.5 at every
+    node, Phi(-8.5) = 1e-17.
     """
     hmm *= sign * (-_SQRT1_2 / s1)
     val = erfc(hmm, out=hmm)
-    if reflected is True or np.all(reflected):
+    columns = isinstance(reflected, slice)
+    if reflected is True or (not columns and np.all(reflected)):
         hb = h + m1
         hb *= _SQRT1_2 / s1
         refl = erfc(hb, out=hb)
         if np.any(sign < 0):
             refl *= sign
         val -= refl
-    elif np.any(reflected):
+    elif columns or np.any(reflected):
         hb = h[:, reflected] + m1[reflected]
         hb *= _SQRT1_2 / s1[reflected]
         val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)

@@ -10,6 +10,8 @@ size.
 
 from __future__ import annotations
 
+from typing import Iterator, NamedTuple
+
 import numpy as np
 
 from .diffusion import noise_covariance, straight_leg_planes
@@ -21,6 +23,15 @@ from .trajectory import PiecewiseTrajectory
 # (course, time) cases evaluated per block: bounds the temporaries of the covariances and
 # of P_H (a few hundred bytes per case) whatever the number of courses and samples.
 BLOCK_CASES = 16384
+
+
+class _Cases(NamedTuple):
+    """A block of (course, sample) cases: where they go in the series, their planes."""
+
+    courses: slice
+    samples: slice
+    mean: np.ndarray     # (3, m, n)
+    cov: np.ndarray      # (5, m, n)
 
 
 class AircraftGrid:
@@ -65,14 +76,19 @@ class Encounter:
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 
+    def _relative(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
+                  rows: slice) -> tuple[np.ndarray, np.ndarray]:
+        """Return the relative mean (3, M, n) and covariance (5, M, n) planes of courses."""
+        # The covariance every course shares: the CA's and the sighting's.
+        cov = drone_cov + self.ca_cov[:, None, rows]
+        cov += self.sighting_cov
+        return self.ca_mean[:, None, rows] - drone_mean, cov
+
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
         """P of courses (planes: mean (3, M, n), cov (5, M, n)) at the samples ``rows``."""
         zone = self.scenario.collision_zone
-        # The covariance every course shares: the CA's and the sighting's.
-        cov = drone_cov + self.ca_cov[:, None, rows]
-        cov += self.sighting_cov
-        return collision_probability_of_planes(self.ca_mean[:, None, rows] - drone_mean, cov,
+        return collision_probability_of_planes(*self._relative(drone_mean, drone_cov, rows),
                                                zone.radius, zone.height)
 
     def _blocks(self, courses: int) -> list[tuple[slice, slice]]:
@@ -83,11 +99,15 @@ class Encounter:
         return [(slice(m, min(m + per_block, courses)), slice(i, min(i + step, n)))
                 for m in range(0, courses, per_block) for i in range(0, n, step)]
 
-    def straight_probability(self, v: np.ndarray) -> np.ndarray:
-        """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
+    def straight_cases(self, v: np.ndarray) -> Iterator[_Cases]:
+        """
+        Yield the (course, sample) cases of straight courses with velocities ``v`` (M, 3).
+
+        Block by block (see :data:`BLOCK_CASES`), each with where it goes in the (M, N)
+        series and its relative mean and covariance planes.
+        """
         v = np.asarray(v, dtype=float).reshape(-1, 3)
         start = self.sighting.position[:, None, None]
-        out = np.zeros((len(v), len(self.times)))
         heading = np.arctan2(v[:, 1], v[:, 0])
         speed = np.linalg.norm(v, axis=1)
         model = self.scenario.drone.uncertainty
@@ -95,9 +115,12 @@ class Encounter:
             tau = self.tau[rows]
             mean = start + v[courses].T[:, :, None] * tau              # planes (3, M, n)
             cov = straight_leg_planes(heading[courses], speed[courses], model, tau)
-            out[courses, self.ground + rows.start:self.ground + rows.stop] = (
-                self._probability(mean, cov, rows))
-        return out
+            yield _Cases(courses, slice(self.ground + rows.start, self.ground + rows.stop),
+                         *self._relative(mean, cov, rows))
+
+    def straight_probability(self, v: np.ndarray) -> np.ndarray:
+        """P_m(t) of straight courses from the sighting with velocities ``v`` (M, 3): (M, N)."""
+        return straight_probabilities([(self, v)])[0]
 
     def given_probability(self, path: PiecewiseTrajectory) -> np.ndarray:
         """P(t) of a known piecewise path from the sighting, shape (N,)."""
@@ -113,5 +136,39 @@ class Encounter:
 
 
 def straight_probabilities(requests: list[tuple[Encounter, np.ndarray]]) -> list[np.ndarray]:
-    """Return P_m(t) (M, N) of straight courses for several ``(encounter, v)`` pairs."""
-    return [encounter.straight_probability(v) for encounter, v in requests]
+    """
+    Return P_m(t) (M, N) of straight courses for several ``(encounter, v)`` pairs.
+
+    The encounters share one scenario.  Their cases are evaluated together, up to
+    BLOCK_CASES at a time: one call of the probability instead of one per encounter
+    saves its fixed cost (the case-by-case results are the same).
+    """
+    out = [np.zeros((len(np.reshape(v, (-1, 3))), len(e.times))) for e, v in requests]
+    batch: list[tuple[int, _Cases]] = []
+    size = 0
+    for k, (encounter, v) in enumerate(requests):
+        for cases in encounter.straight_cases(v):
+            if batch and size + cases.mean[0].size > BLOCK_CASES:
+                _evaluate(batch, out, encounter.scenario)
+                batch, size = [], 0
+            batch.append((k, cases))
+            size += cases.mean[0].size
+    if batch:
+        _evaluate(batch, out, requests[0][0].scenario)
+    return out
+
+
+def _evaluate(batch: list[tuple[int, _Cases]], out: list[np.ndarray],
+              scenario: Scenario) -> None:
+    """Evaluate a batch of case blocks in one call; write each into its series."""
+    zone = scenario.collision_zone
+    means = [c.mean.reshape(3, -1) for _, c in batch]
+    covs = [c.cov.reshape(5, -1) for _, c in batch]
+    p = collision_probability_of_planes(
+        means[0] if len(batch) == 1 else np.concatenate(means, axis=1),
+        covs[0] if len(batch) == 1 else np.concatenate(covs, axis=1), zone.radius, zone.height)
+    start = 0
+    for k, c in batch:
+        m, n = c.mean.shape[1:]
+        out[k][c.courses, c.samples] = p[start:start + m * n].reshape(m, n)
+        start += m * n

@@ -3,6 +3,8 @@
 import dataclasses
 
 from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
+from drone_risk_ros.core import encounter
+from drone_risk_ros.core.assessment import Assessor
 from drone_risk_ros.core.families import tolerance_levels
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -70,6 +72,21 @@ def test_each_stretch_comes_from_the_latest_sighting():
         np.testing.assert_allclose(alone.probability[shared], result.probability[stretch],
                                    rtol=1e-9, atol=1e-15)
     assert result.peak['probability'] == pytest.approx(result.probability.max())
+
+
+@pytest.mark.parametrize('block', [300, 2000])
+def test_sightings_assessed_together_equal_each_alone(monkeypatch, block):
+    """Shared batches of P (split anywhere by the block size) change no case's value."""
+    sc = load_scenario(UPDATES)
+    together = Assessor(sc).updates(sc.drone.sightings)
+    monkeypatch.setattr(encounter, 'BLOCK_CASES', block)
+    small_blocks = Assessor(sc).updates(sc.drone.sightings)
+    for sighting, u, v in zip(sc.drone.sightings, together, small_blocks):
+        alone = assess_sighting(sc, sighting)
+        assert u.trajectories == alone.trajectories
+        np.testing.assert_array_equal(u.probability, alone.probability)
+        np.testing.assert_array_equal(v.probability, alone.probability)
+        np.testing.assert_array_equal(u.weights, alone.weights)
 
 
 def test_sighting_before_liftoff_gives_zero_before_liftoff():

@@ -5,7 +5,7 @@ What the probability of one drone's courses is built from, on the output time gr
 and its covariance at every sample from liftoff to the horizon, computed once per plan.
 :class:`Encounter` adds one sighting: the samples from it to the horizon; it evaluates the
 collision probability of straight courses or of a known path there, in blocks of bounded
-size.
+size; :func:`straight_probabilities` evaluates several sightings' courses in shared blocks.
 """
 
 from __future__ import annotations

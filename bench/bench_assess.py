@@ -51,15 +51,22 @@ def with_method(scenario, method: str):
                                                                       method=method))
 
 
-def time_assess(scenario, runs: int) -> np.ndarray:
-    """CPU times (s) of ``runs`` calls of assess, after 3 warm-up calls."""
-    for _ in range(3):
-        assess(scenario)
-    cpu = np.empty(runs)
+def time_assess(scenarios: list, runs: int) -> np.ndarray:
+    """
+    CPU times (s) of ``runs`` calls of assess per scenario, after 3 warm-up calls: (S, runs).
+
+    Round robin, one call of each scenario in turn: a burst of load from the machine's
+    other jobs then falls on all of them alike, not on one case's whole block of runs.
+    """
+    for scenario in scenarios:
+        for _ in range(3):
+            assess(scenario)
+    cpu = np.empty((len(scenarios), runs))
     for i in range(runs):
-        c0 = time.process_time()
-        assess(scenario)
-        cpu[i] = time.process_time() - c0
+        for k, scenario in enumerate(scenarios):
+            c0 = time.process_time()
+            assess(scenario)
+            cpu[k, i] = time.process_time() - c0
     return cpu
 
 
@@ -68,10 +75,10 @@ PARTS = {
     'planning: regime pieces (tolerance_pieces)': ('tolerance_pieces.py', 'tolerance_pieces'),
     'planning: all courses (planner.plan_courses)': ('planner.py', 'plan_courses'),
     'CA + drone covariances (diffusion)': (
-        'diffusion.py', ('noise_covariance', 'straight_leg_covariance')),
-    'P_H (disc_probability)': ('disc_probability.py', 'disc_probability'),
-    'P = P_V * P_H (probability.collision_probability)': ('probability.py',
-                                                          'collision_probability'),
+        'diffusion.py', ('noise_covariance', 'straight_leg_planes')),
+    'P_H (disc_probability)': ('disc_probability.py', 'disc_probability_of_planes'),
+    'P = P_V * P_H (probability.collision_probability_of_planes)': (
+        'probability.py', 'collision_probability_of_planes'),
 }
 
 
@@ -94,20 +101,22 @@ def breakdown(scenario, runs: int = 20) -> tuple[dict, float]:
 
 def time_cases(runs: int) -> list[dict]:
     """Median CPU time of each case, with the quadrature and with the paper's mean."""
+    scenarios = [load_scenario(source) for source in CASES.values()]
+    papers = [with_method(scenario, 'paper') for scenario in scenarios]
+    quadrature = np.median(time_assess(scenarios, runs), axis=1)
+    paper = np.median(time_assess(papers, max(runs // 10, 5)), axis=1)
     out = []
-    for label, source in CASES.items():
-        scenario = load_scenario(source)
-        result = assess(scenario)
-        paper = with_method(scenario, 'paper')
+    for k, label in enumerate(CASES):
+        result = assess(scenarios[k])
         out.append({
             'case': label,
             'sightings': len(result.updates),
             'samples': len(result.t),
             'courses': [u.trajectories for u in result.updates],
             'modes': sorted({m for u in result.updates for m in u.courses.modes}),
-            'median_ms': float(np.median(time_assess(scenario, runs))) * 1e3,
-            'paper_courses': [u.trajectories for u in assess(paper).updates],
-            'paper_median_ms': float(np.median(time_assess(paper, max(runs // 10, 5)))) * 1e3,
+            'median_ms': float(quadrature[k]) * 1e3,
+            'paper_courses': [u.trajectories for u in assess(papers[k]).updates],
+            'paper_median_ms': float(paper[k]) * 1e3,
         })
     return out
 
@@ -137,7 +146,8 @@ def report(info: dict, runs: int, cases: list[dict], shares: dict, profiled: flo
         f'`bench/bench_assess.py` ({info["date"]}). Machine: {info["cpu"]}, '
         f'{info["cores"]} cores (shared; load average at start {info["load"]}), '
         f'Python {info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}. '
-        f'CPU time of one process, median of {runs} runs after 3 warm-up runs; '
+        f'CPU time of one process, median of {runs} runs after 3 warm-up runs, the cases '
+        'timed in turn (round robin); '
         '0.1 s output step, horizon the end of the take-off (69.9 s).', '',
         f'(a) `assess` (target: median <= {TARGET_MS:g} ms for the first three):', '',
         '| encounter | sightings | samples | courses (M) | modes | median | '

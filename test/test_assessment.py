@@ -1,6 +1,7 @@
 """assess(): the course family and its weights, re-planning per sighting, series layout."""
 
 import dataclasses
+import warnings
 
 from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
 from drone_risk_ros.core import encounter
@@ -87,6 +88,19 @@ def test_sightings_assessed_together_equal_each_alone(monkeypatch, block):
         np.testing.assert_array_equal(u.probability, alone.probability)
         np.testing.assert_array_equal(v.probability, alone.probability)
         np.testing.assert_array_equal(u.weights, alone.weights)
+
+
+@pytest.mark.parametrize('t_s', [-5e-324, -1e-310])
+def test_a_sighting_a_subnormal_time_before_liftoff_plans_as_at_liftoff(t_s):
+    """No overflow from the tiny time to liftoff: the courses are those of t_s = 0."""
+    sc = load_scenario({})
+    at_liftoff = assess_sighting(sc, dataclasses.replace(sc.drone.sightings[0], t=0.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        u = assess_sighting(sc, dataclasses.replace(sc.drone.sightings[0], t=t_s))
+    np.testing.assert_allclose(u.courses.velocities, at_liftoff.courses.velocities,
+                               rtol=1e-12)
+    np.testing.assert_allclose(u.probability, at_liftoff.probability, rtol=1e-9, atol=1e-15)
 
 
 def test_sighting_before_liftoff_gives_zero_before_liftoff():

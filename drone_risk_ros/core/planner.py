@@ -360,7 +360,9 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     length = norm(offset)[:, None]
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
-    wanted = np.where(length <= reach, length / np.where(tau > 0, tau, 1.0), speed)
+    # Divided only where used: a subnormal tau would overflow elsewhere.
+    wanted = np.divide(length, tau, out=np.full_like(length, speed),
+                       where=(length <= reach) & (tau > 0))
     unit = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
     return unit * np.where(tau > 0, wanted, speed)
 

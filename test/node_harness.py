@@ -32,6 +32,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
@@ -46,6 +48,12 @@ NS = 1_000_000_000
 WAIT = 60.0   # s: the generous bound of every wait (never reached when things work)
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+#: The probe's results subscriptions: reliable as the node's, but with a deep reader history.
+#: Under load the probe's executor may fall behind, and a reader that kept only the last 10
+#: would lose a message on one topic and not on another, which breaks the pairing by order
+#: in :meth:`Probe.cycle`.
+PROBE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def domain_id(offset: int) -> int:
@@ -186,16 +194,16 @@ class Probe:
         self._cycles: Dict[int, Cycle] = {}
         n = self.node
         self.series_sub = n.create_subscription(
-            Float64MultiArray, 'collision_probability', self._keep(self.series), RESULT_QOS)
+            Float64MultiArray, 'collision_probability', self._keep(self.series), PROBE_QOS)
         n.create_subscription(Float64, 'peak', self._keep(self.peaks), RESULT_QOS)
         n.create_subscription(Bool, 'alert', self._keep(self.alerts), LATCHED_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, RESULT_QOS)
         self.markers_sub = n.create_subscription(MarkerArray, 'markers',
-                                                 self._keep(self.markers), RESULT_QOS)
+                                                 self._keep(self.markers), PROBE_QOS)
         self.risk_sub = n.create_subscription(JointTrajectory, 'track_risk',
-                                              self._keep(self.risks), RESULT_QOS)
+                                              self._keep(self.risks), PROBE_QOS)
         n.create_subscription(DiagnosticArray, 'track_status', self._keep(self.statuses),
-                              RESULT_QOS)
+                              PROBE_QOS)
         self.point_pub = n.create_publisher(PointStamped, 'sightings', 10)
         self.track_pub = n.create_publisher(Odometry, 'tracks', 10)
         self.phases_pub = n.create_publisher(MultiDOFJointTrajectory, 'flight_plan_phases',

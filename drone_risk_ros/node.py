@@ -17,6 +17,7 @@ share with the worker.
 """
 
 import dataclasses
+import gc
 import math
 import sys
 import threading
@@ -679,6 +680,10 @@ def main(args: Optional[List[str]] = None) -> int:
         node = DroneRiskNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        # What exists now (modules, rclpy, the scenario) lives as long as the node: kept out
+        # of the cyclic collector, whose full collections would otherwise traverse it all
+        # (some 50,000 objects, 5-10 ms here) in the middle of a computation.
+        gc.freeze()
         _spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

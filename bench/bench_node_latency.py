@@ -113,6 +113,11 @@ class Probe:
         self.node.create_subscription(
             DiagnosticArray, 'track_status',
             lambda m: self.events.append((time.perf_counter(), False, m)), RESULT_QOS)
+        # The node's own counters (its 1 Hz status): how many fixes reached it.
+        self.counters: List[Tuple[float, Dict[str, str]]] = []
+        self.node.create_subscription(
+            DiagnosticArray, '/diagnostics', lambda m: self.counters.append(
+                (time.perf_counter(), ros_convert.diagnostic_values(m))), RESULT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._parsed: List[Cycle] = []
@@ -141,6 +146,17 @@ class Probe:
             if time.monotonic() > deadline:
                 raise RuntimeError('the node was not discovered')
             time.sleep(0.05)
+
+    def fix_counts(self, timeout: float = 10.0) -> Tuple[int, int]:
+        """Return the node's counts of fixes received and accepted, from its next status."""
+        after = time.perf_counter()
+        deadline = after + timeout
+        while not self.counters or self.counters[-1][0] <= after:
+            if time.perf_counter() > deadline:
+                raise RuntimeError("no status of the node's counters")
+            time.sleep(0.05)
+        values = self.counters[-1][1]
+        return int(values['received']), int(values['accepted'])
 
     def fix(self, track_id: str, stamp_ns: int, position: Sequence[float]) -> None:
         self.track_pub.publish(ros_convert.odometry_msg('map', stamp_ns, track_id, position))
@@ -250,6 +266,13 @@ class Run:
     latency_ms: np.ndarray
     core_ms: np.ndarray
     node_cpu: float        # node CPU time / wall time during the run
+    received: int          # of the sent fixes, those that reached the node ...
+    accepted: int          # ... and that it accepted (the rest of these were coalesced)
+
+    @property
+    def coalesced(self) -> int:
+        """Return the accepted fixes without a series of their own (a newer fix came first)."""
+        return self.accepted - self.latency_ms.size
 
     @property
     def answered(self) -> float:
@@ -259,7 +282,8 @@ class Run:
         lat = self.latency_ms if self.latency_ms.size else np.array([np.nan])
         return {'plan': self.plan, 'rate_hz': self.rate_hz, 'tracks': self.tracks,
                 'p50_ms': float(np.percentile(lat, 50)), 'p99_ms': float(np.percentile(lat, 99)),
-                'answered': self.answered}
+                'answered': self.answered, 'sent': self.sent, 'received': self.received,
+                'coalesced': self.coalesced}
 
 
 Sent = Dict[Tuple[str, int], Tuple[float, Tuple[float, float, float]]]
@@ -325,15 +349,18 @@ def measure(probe: Probe, pid: int, plan: str, rate_hz: float, tracks: int, seco
     ids = [f'{tag}-{k}' for k in range(tracks)]
     stream(probe, ids, min(rate_hz, 10.0), WARMUP_S)   # imports, caches, the plan's grid
     time.sleep(0.5)
+    received0, accepted0 = probe.fix_counts()
     start, cpu0, wall0 = len(probe.cycles()), node_cpu_s(pid), time.perf_counter()
     sent = stream(probe, ids, rate_hz, seconds)
     wait_answers(probe, dict(sent.keys()))          # track id -> its last stamp
     cpu = (node_cpu_s(pid) - cpu0) / (time.perf_counter() - wall0)
+    received1, accepted1 = probe.fix_counts()
     cycles = probe.cycles()[start:]
     if any(c.liftoff != stamp_text(liftoff_ns) for c in cycles):
         raise RuntimeError("a computation on another departure than this run's")
     return Run(plan, rate_hz, tracks, len(sent), latencies(cycles, sent),
-               core_reference(plan, liftoff_ns, sent), cpu)
+               core_reference(plan, liftoff_ns, sent), cpu, received1 - received0,
+               accepted1 - accepted0)
 
 
 # --- memory ------------------------------------------------------------------------------------
@@ -389,7 +416,8 @@ def table_row(run: Run) -> str:
     """One markdown row of a run."""
     lat = run.latency_ms
     return (f'| {run.plan} | {run.rate_hz:g} Hz | {run.tracks} | {run.sent} '
-            f'| {run.answered:.0%} | {_ms(lat, 50)} | {_ms(lat, 99)} '
+            f'| {run.received} | {run.coalesced} | {run.answered:.1%} | {_ms(lat, 50)} '
+            f'| {_ms(lat, 99)} '
             f'| {f"{lat.max():.1f} ms" if lat.size else "-"} | {_ms(run.core_ms, 50)} '
             f'| {_ms(run.core_ms, 99)} | {run.node_cpu:.0%} |')
 
@@ -403,13 +431,17 @@ INTRO = (
     'is found through `track_status` (`answers_stamp`). Departure: the default take-off as '
     "a `flight_plan` Path of 70 waypoints (one a second) or as the scenario's phases on "
     '`flight_plan_phases`, lifting off 2 s before the run. "answered": the fraction of '
-    'fixes that got a series of their own (above its computation rate the node computes '
-    "each track's newest fix only); latencies are those of the answered fixes. \"core\": "
+    'fixes sent that got a series of their own; "reached the node": the fixes its '
+    'counters (`received` on /diagnostics) saw during the run (sightings are best effort: '
+    'a fix can be lost on the way); "coalesced": accepted fixes without a series of their '
+    "own (a newer fix of the track came first: the node computes each track's newest fix "
+    'only); latencies are those of the answered fixes. "core": '
     '`Assessor.update` alone (warm) for a sample of the same fixes, in one process. '
     '"node CPU": the CPU time of the node over the wall time of the run.')
 
-HEADER = ('| departure | rate per track | tracks | fixes | answered | p50 | p99 | max '
-          '| core p50 | core p99 | node CPU |\n|---|---|---|---|---|---|---|---|---|---|---|')
+HEADER = ('| departure | rate per track | tracks | fixes | reached the node | coalesced '
+          '| answered | p50 | p99 | max | core p50 | core p99 | node CPU |\n'
+          '|---|---|---|---|---|---|---|---|---|---|---|---|---|')
 
 
 def report(runs: Sequence[Run], memory: dict, machine_line: str) -> str:

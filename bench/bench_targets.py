@@ -65,6 +65,9 @@ def node_rows(data: Optional[dict]) -> list[Row]:
         label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
         measured = (f'p50 {r["p50_ms"]:.1f} ms, p99 {r["p99_ms"]:.1f} ms, answered '
                     f'{r["answered"]:.1%}')
+        if 'received' in r:
+            measured += (f' ({r["sent"]} sent, {r["received"]} reached the node, '
+                         f'{r["coalesced"]} coalesced)')
         if r['tracks'] > 1:
             rows.append((f'node with several tracks (no target): {label}', measured, None))
         elif r['rate_hz'] <= 10:

@@ -142,7 +142,7 @@ class Received:
 @dataclasses.dataclass
 class Cycle:
     """
-    What one computation of the node published (paired by order across the topics).
+    What one computation of the node published (paired across the topics by content).
 
     ``series`` the combined (t, P); ``liftoff_ns``, ``ids``, ``t``, ``each`` the per-track
     series of track_risk; ``combined`` the combination's key-values and ``tracks`` id ->
@@ -166,6 +166,21 @@ class Cycle:
         values = self.tracks.get(track_id, (0, '', {}))[2]
         text = values.get('answers_stamp', '')
         return stamp_from_text(text) if text else None
+
+
+def _belong_together(combined: Dict[str, str], series: Tuple[np.ndarray, np.ndarray],
+                     risk: Tuple[int, List[str], np.ndarray, np.ndarray]) -> bool:
+    """Whether a status's combination, a series and a track_risk come from one computation."""
+    _, ids, t, each = risk
+    if combined['tracks'] != '[' + ', '.join(ids) + ']' or series[0].shape != t.shape:
+        return False
+    if t.size and (abs(t[0] - float(combined['series_start'])) > 1e-6
+                   or not np.allclose(series[0], t, rtol=0, atol=1e-9)):
+        return False
+    probability = np.zeros(t.shape)
+    for p in each:      # the core's fold of 1 - prod(1 - P_k)
+        probability = probability + (1.0 - probability) * p
+    return bool(np.allclose(series[1], probability, rtol=0, atol=1e-12))
 
 
 class Probe:
@@ -192,6 +207,7 @@ class Probe:
         self.risks: List[Received] = []
         self.statuses: List[Received] = []
         self._cycles: Dict[int, Cycle] = {}
+        self._next_series = self._next_risk = 0     # the first not paired yet
         n = self.node
         self.series_sub = n.create_subscription(
             Float64MultiArray, 'collision_probability', self._keep(self.series), PROBE_QOS)
@@ -313,31 +329,43 @@ class Probe:
 
     def cycle(self, k: int) -> Cycle:
         """
-        Return the k-th computation's outputs, once all three topics have it.
+        Return the outputs of the computation of the k-th track_status, once all have come.
 
         The node publishes collision_probability, track_risk and track_status in this order
-        after every computation; the k-th of each belong together (checked: same samples
-        and tracks).
+        after every computation. Results are reliable, but the node keeps only its last 10, so
+        a loaded probe can miss one of them: each status is paired with the next series and
+        track_risk (in their order of arrival) that agree with it, with the same tracks and
+        samples and a series that is the combination of the per-track ones.
         """
-        if k in self._cycles:
-            return self._cycles[k]
-        wait_for(lambda: min(len(self.series), len(self.risks), len(self.statuses)) > k,
-                 what=f'the outputs of computation #{k + 1}')
-        series = ros_convert.series_from_msg(self.series[k].msg)
-        liftoff_ns, ids, t, each = ros_convert.track_risk_from_msg(self.risks[k].msg)
+        while len(self._cycles) <= k:
+            self._cycles[len(self._cycles)] = self._pair(len(self._cycles))
+        return self._cycles[k]
+
+    def _pair(self, k: int) -> Cycle:
+        """Pair the k-th status with its series and track_risk (after the earlier pairs')."""
+        wait_for(lambda: len(self.statuses) > k, what=f'the status of computation #{k + 1}')
         statuses = ros_convert.statuses_by_id(self.statuses[k].msg)
         combined = statuses.pop('')[2]
-        assert combined['tracks'] == '[' + ', '.join(ids) + ']', (combined, ids)
-        assert series[0].size == t.size
-        np.testing.assert_allclose(series[0], t, rtol=0, atol=1e-9)
-        self._cycles[k] = Cycle(series, liftoff_ns, ids, t, each, combined, statuses)
-        return self._cycles[k]
+
+        def find() -> Optional[Tuple[int, int]]:
+            for i in range(self._next_series, len(self.series)):
+                series = ros_convert.series_from_msg(self.series[i].msg)
+                for j in range(self._next_risk, len(self.risks)):
+                    if _belong_together(combined, series,
+                                        ros_convert.track_risk_from_msg(self.risks[j].msg)):
+                        return i, j
+            return None
+        i, j = wait_for(find, what=f'the series and track_risk of computation #{k + 1}')
+        self._next_series, self._next_risk = i + 1, j + 1
+        liftoff_ns, ids, t, each = ros_convert.track_risk_from_msg(self.risks[j].msg)
+        return Cycle(ros_convert.series_from_msg(self.series[i].msg), liftoff_ns, ids, t, each,
+                     combined, statuses)
 
     def wait_answer(self, track_id: str, stamp_ns: int, start: int = 0,
                     what: str = '') -> Cycle:
         """Wait for the first computation from ``start`` on that answers this fix."""
         def find() -> Optional[Cycle]:
-            for k in range(start, min(len(self.series), len(self.risks), len(self.statuses))):
+            for k in range(start, len(self.statuses)):
                 cycle = self.cycle(k)
                 if cycle.answers(track_id) == stamp_ns:
                     return cycle

@@ -285,19 +285,23 @@ def disc_radius(geo: Geometry) -> np.ndarray:
     return np.minimum(geo.d_top * (1.0 - 1e-12), _RHO_CAP * geo.s2)
 
 
-def hermite_integral(geo: Geometry, rule: HermiteRule) -> np.ndarray:
+def hermite_integral(geo: Geometry, rule: HermiteRule,
+                     reflected: np.ndarray | None = None) -> np.ndarray:
     """
     Return Q_n of F, or of 1 - F where the mean is inside: E[G(Z)] by the rule.
 
     y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
-    r - m2.  The reflected term is left out where ``reflected_term_needed`` says so; the
-    callers put the cases that keep it last, so that they are a view.  Nodes along the
-    rows, cases along the columns (long contiguous inner loops).
+    r - m2.  The reflected term is left out where ``reflected_term_needed`` says so (or
+    ``reflected``, its value when the caller has it); the callers put the cases that keep
+    it last, so that they are a view.  Nodes along the rows, cases along the columns (long
+    contiguous inner loops).
     """
     t = rule.x[:, None] * geo.s2
     h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
-    reflected = _as_last_columns(reflected_term_needed(geo, rule.x[-1]))
+    if reflected is None:
+        reflected = reflected_term_needed(geo, rule.x[-1])
+    reflected = _as_last_columns(reflected)
     sign = np.where(geo.inside, -1.0, 1.0)
     val = twice_inner_factor(h, hmm, geo.m1, geo.s1, sign, reflected)
     # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.

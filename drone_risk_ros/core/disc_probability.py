@@ -208,14 +208,14 @@ def _quadrature(geo: Geometry) -> np.ndarray:
     with np.errstate(invalid='ignore'):
         reflected = (rule >= 0) & reflected_term_needed(geo, _LAST_NODE[rule])
     order = np.argsort(2 * rule + reflected, kind='stable')
-    ranked = geo.take(order)
+    ranked, reflected = geo.take(order), reflected[order]
     ends = np.searchsorted(rule[order], np.arange(-1, len(RULES) + 1))
     total = np.empty(len(geo))
     for k, (lo, hi) in enumerate(zip(ends[:-1], ends[1:]), start=-1):
         if hi > lo:
             part = ranked.take(slice(lo, hi))
             total[lo:hi] = (panel_integral(part) if k < 0
-                            else hermite_integral(part, RULES[k]))
+                            else hermite_integral(part, RULES[k], reflected[lo:hi]))
     out = np.empty(len(geo))
     out[order] = finish(ranked, total)
     return out

@@ -16,7 +16,7 @@ import numpy as np
 
 from .diffusion import noise_covariance, straight_leg_planes
 from .probability import collision_probability_of_planes, covariance_planes
-from .scenario import Scenario, Sighting
+from .scenario import CollisionZone, Scenario, Sighting
 from .time_grid import output_times, sample_range, sample_times
 from .trajectory import PiecewiseTrajectory
 
@@ -144,24 +144,24 @@ def straight_probabilities(requests: list[tuple[Encounter, np.ndarray]]) -> list
     saves its fixed cost (the case-by-case results are the same).
     """
     out = [np.zeros((len(np.reshape(v, (-1, 3))), len(e.times))) for e, v in requests]
+    zone = requests[0][0].scenario.collision_zone if requests else None
     batch: list[tuple[int, _Cases]] = []
     size = 0
     for k, (encounter, v) in enumerate(requests):
         for cases in encounter.straight_cases(v):
             if batch and size + cases.mean[0].size > BLOCK_CASES:
-                _evaluate(batch, out, encounter.scenario)
+                _evaluate(batch, out, zone)
                 batch, size = [], 0
             batch.append((k, cases))
             size += cases.mean[0].size
     if batch:
-        _evaluate(batch, out, requests[0][0].scenario)
+        _evaluate(batch, out, zone)
     return out
 
 
 def _evaluate(batch: list[tuple[int, _Cases]], out: list[np.ndarray],
-              scenario: Scenario) -> None:
+              zone: CollisionZone) -> None:
     """Evaluate a batch of case blocks in one call; write each into its series."""
-    zone = scenario.collision_zone
     means = [c.mean.reshape(3, -1) for _, c in batch]
     covs = [c.cov.reshape(5, -1) for _, c in batch]
     p = collision_probability_of_planes(

@@ -114,7 +114,7 @@ def quadrature_steps(scenario: Scenario, sighting: Sighting) -> Steps:
     Integrate P(t; L) over the tolerance, asking for the series it needs as it goes.
 
     The probabilities are left to the caller, so that it can evaluate several sightings'
-    requests in one batch (see :class:`Steps`).
+    requests in one batch (see :data:`Steps`).
     """
     planner = course_planner(scenario, sighting)
     r_min = scenario.min_collision_radius

@@ -347,19 +347,19 @@ class Probe:
         statuses = ros_convert.statuses_by_id(self.statuses[k].msg)
         combined = statuses.pop('')[2]
 
-        def find() -> Optional[Tuple[int, int]]:
+        def find() -> Optional[Tuple[int, int, Tuple[np.ndarray, np.ndarray], Any]]:
+            risks = [ros_convert.track_risk_from_msg(r.msg)
+                     for r in self.risks[self._next_risk:]]
             for i in range(self._next_series, len(self.series)):
                 series = ros_convert.series_from_msg(self.series[i].msg)
-                for j in range(self._next_risk, len(self.risks)):
-                    if _belong_together(combined, series,
-                                        ros_convert.track_risk_from_msg(self.risks[j].msg)):
-                        return i, j
+                for j, risk in enumerate(risks, start=self._next_risk):
+                    if _belong_together(combined, series, risk):
+                        return i, j, series, risk
             return None
-        i, j = wait_for(find, what=f'the series and track_risk of computation #{k + 1}')
+        i, j, series, (liftoff_ns, ids, t, each) = wait_for(
+            find, what=f'the series and track_risk of computation #{k + 1}')
         self._next_series, self._next_risk = i + 1, j + 1
-        liftoff_ns, ids, t, each = ros_convert.track_risk_from_msg(self.risks[j].msg)
-        return Cycle(ros_convert.series_from_msg(self.series[i].msg), liftoff_ns, ids, t, each,
-                     combined, statuses)
+        return Cycle(series, liftoff_ns, ids, t, each, combined, statuses)
 
     def wait_answer(self, track_id: str, stamp_ns: int, start: int = 0,
                     what: str = '') -> Cycle:

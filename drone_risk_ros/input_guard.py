@@ -303,18 +303,19 @@ class InputGuard:
     def fix(self, refusal: Optional[Refusal]) -> None:
         """Count a received fix: accepted (None) or refused."""
         self.received += 1
-        if refusal is None:
-            self.accepted += 1
-        else:
-            self.counts[refusal.reason] += 1
+        self.accepted += self._accepted(refusal)
 
     def plan(self, refusal: Optional[Refusal]) -> None:
         """Count a received flight plan: accepted (None) or refused."""
         self.plans_received += 1
+        self.plans_accepted += self._accepted(refusal)
+
+    def _accepted(self, refusal: Optional[Refusal]) -> int:
+        """Count a refusal under its reason; return 1 for an accepted input, else 0."""
         if refusal is None:
-            self.plans_accepted += 1
-        else:
-            self.counts[refusal.reason] += 1
+            return 1
+        self.counts[refusal.reason] += 1
+        return 0
 
     @property
     def refused(self) -> int:

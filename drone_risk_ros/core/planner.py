@@ -392,20 +392,6 @@ def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerf
     return CoursePlanner(plan, t_s, x_d, drone, horizon).plan_courses(tolerances)
 
 
-def collision_angles(plan: FlightPlan, x_d: np.ndarray, velocities: np.ndarray,
-                     times: np.ndarray) -> np.ndarray:
-    """
-    Collision angle gamma (deg) of each course, paper Eq. 1.
-
-    The angle between the course and the perpendicular from ``x_d`` to the CA's phase
-    line that holds ``X_CA(times)``; positive when the course leans in the CA's
-    direction of travel.
-    """
-    traj = plan.trajectory
-    k = np.maximum(traj.segment_index(times), 0)
-    return _angles(velocities, *(rows.take(k, axis=0) for rows in phase_lines(traj, x_d)))
-
-
 def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     Each segment's phase line seen from ``x_d``: its unit direction, the unit perpendicular.
@@ -420,7 +406,13 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
 
 
 def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
-    """Collision angles (deg) of courses against their phase lines' :func:`phase_lines`."""
+    """
+    Collision angle gamma (deg) of each course, paper Eq. 1.
+
+    The angle between the course and the perpendicular ``perp`` from X_D to the CA's phase
+    line (direction ``u``) that holds the target point, one row per course (see
+    :func:`phase_lines`); positive when the course leans in the CA's direction of travel.
+    """
     vn = norm(velocities)[:, None]
     c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)

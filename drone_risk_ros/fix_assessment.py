@@ -1,0 +1,74 @@
+"""
+The node's computation: one track's queued fixes assessed together, without a ROS node.
+
+The fixes that can be assessed (before the horizon, within the core's work limits) go to the
+core in one ``Assessor.updates`` call, whose probabilities are evaluated in shared batches:
+cheaper than one call per fix, with the same results bit for bit. Should that call raise,
+each fix is assessed alone, so that only the one at fault fails.
+"""
+
+from typing import Any, Callable, Dict, List, NamedTuple, Sequence
+
+from .core import Assessor
+from .core import Sighting
+from .input_guard import check_horizon
+from .input_guard import check_work
+from .ros_convert import make_sighting
+from .ros_convert import seconds_since
+from .track_table import ASSESSED
+from .track_table import BEYOND_HORIZON
+from .track_table import FAILED
+from .track_table import Fix
+from .track_table import TOO_MUCH_WORK
+
+
+class Outcome(NamedTuple):
+    """What assessing one fix gave: the core's Update (or None), its track state, why."""
+
+    result: Any
+    state: str
+    detail: str
+
+
+#: Called with the fix's time since liftoff and the exception, for each fix that failed.
+OnError = Callable[[float, BaseException], None]
+
+
+def assess_fixes(assessor: Assessor, liftoff_ns: int, fixes: Sequence[Fix],
+                 on_error: OnError) -> List[Outcome]:
+    """Assess the fixes against the assessor's flight plan; one Outcome per fix, in order."""
+    scenario = assessor.scenario
+    outcomes: List[Outcome] = []
+    sightings: Dict[int, Sighting] = {}
+    for k, fix in enumerate(fixes):
+        t = seconds_since(fix.stamp_ns, liftoff_ns)
+        refusal = check_horizon(t, scenario.horizon)
+        why = check_work(scenario, t) if refusal is None else None
+        if refusal is not None:
+            outcomes.append(Outcome(None, BEYOND_HORIZON, refusal.detail))
+        elif why is not None:
+            outcomes.append(Outcome(None, TOO_MUCH_WORK, why))
+        else:
+            outcomes.append(Outcome(None, ASSESSED, ''))
+            sightings[k] = make_sighting(t, fix.position, fix.covariance,
+                                         scenario.drone.sighting_covariance)
+    for k, outcome in zip(sightings, _updates(assessor, list(sightings.values()), on_error)):
+        outcomes[k] = outcome
+    return outcomes
+
+
+def _updates(assessor: Assessor, sightings: List[Sighting], on_error: OnError
+             ) -> List[Outcome]:
+    """Return the outcome of each sighting: together, or one by one if that raises."""
+    try:
+        return [Outcome(u, ASSESSED, '') for u in assessor.updates(sightings)]
+    except Exception:  # noqa: B902 - found again below, sighting by sighting
+        pass
+    outcomes = []
+    for sighting in sightings:
+        try:
+            outcomes.append(Outcome(assessor.update(sighting), ASSESSED, ''))
+        except Exception as exc:  # noqa: B902 - the node must survive any input
+            on_error(sighting.t, exc)
+            outcomes.append(Outcome(None, FAILED, repr(exc)))
+    return outcomes

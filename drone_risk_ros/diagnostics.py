@@ -62,6 +62,7 @@ class Counts:
     assess_failed: int = 0
     callback_failed: int = 0
     by_reason: Optional[Mapping[str, int]] = None
+    coalesced: int = 0          # accepted fixes dropped from a full backlog, never assessed
 
     def reason(self, name: str) -> int:
         """Return the refusals counted under ``name``."""
@@ -205,6 +206,7 @@ def _node_values(report: NodeReport) -> Dict[str, Any]:
         'plans_accepted': c.plans_accepted,
         'plans_refused': c.plans_refused,
         'computed': c.computed,
+        'coalesced': c.coalesced,
         'assess_failed': c.assess_failed,
         'callback_failed': c.callback_failed,
     }

@@ -1,19 +1,19 @@
 """
 drone_risk_node: drone track fixes and flight plans in, collision probability and alerts out.
 
-A thin adapter around the numerical core (docs/node.md): every track's latest accepted fix is
+A thin adapter around the numerical core (docs/node.md): every track's accepted fix is
 assessed with the core's ``Assessor`` of the flight plan and parameters in force, so each
 track's series is exactly what ``drone-risk assess`` computes for that fix alone; the
 combination over the tracks is the core's too (``core.combined_risk``). The node converts
 messages, checks input, keeps per-track state (:mod:`.track_table`) and publishes.
 
 Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
-fix, store it as its track's newest, read a plan); one worker thread computes, one track at a
-time, the dirty track served least recently first. A flood never queues computations: newer
-fixes of a track overwrite its pending one. (rclpy's MultiThreadedExecutor was measured here
-to take only about half of 1 kHz sightings even with an empty callback, the
-SingleThreadedExecutor all of them; see docs/node.md.) One lock guards what the callbacks
-share with the worker.
+fix, queue it on its track, read a plan); one worker thread computes, one track at a time,
+the dirty track served least recently first, all of its queued fixes in one call
+(:mod:`.fix_assessment`). A flood never queues more than ``track_table.BACKLOG`` fixes per
+track: older ones are dropped. (rclpy's MultiThreadedExecutor was measured here to take only
+about half of 1 kHz sightings even with an empty callback, the SingleThreadedExecutor all of
+them; see docs/node.md.) One lock guards what the callbacks share with the worker.
 """
 
 import dataclasses
@@ -55,12 +55,12 @@ from .core import read_scenario_dict
 from .core import Scenario
 from .core import ScenarioError
 from .core.combined_risk import combine
+from .fix_assessment import assess_fixes
+from .fix_assessment import Outcome
 from .input_guard import check_flight_plan
-from .input_guard import check_horizon
 from .input_guard import check_phases
 from .input_guard import check_plan_size
 from .input_guard import check_sighting
-from .input_guard import check_work
 from .input_guard import InputGuard
 from .input_guard import REASONS
 from .input_guard import Refusal
@@ -69,12 +69,8 @@ from .ros_convert import LATCHED_QOS
 from .ros_convert import RESULT_QOS
 from .ros_convert import SIGHTING_QOS
 from .track_table import ANONYMOUS_TRACK
-from .track_table import ASSESSED
-from .track_table import BEYOND_HORIZON
-from .track_table import FAILED
 from .track_table import Fix
 from .track_table import Job
-from .track_table import TOO_MUCH_WORK
 from .track_table import Track
 from .track_table import TrackTable
 
@@ -450,58 +446,50 @@ class DroneRiskNode(Node):
     # --- computing -------------------------------------------------------------------------
 
     def _work(self) -> None:
-        """Run the worker thread: one job at a time, then publish the outputs."""
+        """Run the worker thread: one track's queued fixes at a time, then publish."""
         while True:
             with self._wake:
-                job, model = self._next_job()
+                jobs, model = self._next_jobs()
             if model is None:
                 return
             try:
-                if job is not None:
-                    self._compute(job, model)
-                self._publish(model)
+                if not jobs:
+                    self._publish(model)
+                    continue
+                outcomes = self._assess(jobs, model)
+                done = time.perf_counter()
+                for job, outcome in zip(jobs, outcomes):
+                    self._finish(job, outcome, (done - job.fix.received) * 1e3)
+                    self._publish(model)
             except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
                 if self._stopping or not self.context.ok():
                     return
                 self.report_failure('worker', exc)
 
-    def _next_job(self) -> Tuple[Optional[Job], Optional[_Model]]:
-        """Wait for a track to compute or outputs to refresh; (None, None): stop."""
+    def _next_jobs(self) -> Tuple[List[Job], Optional[_Model]]:
+        """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
         while not self._stopping:
             if self._model.liftoff_ns is not None:
-                job = self._table.take()
-                if job is not None:
-                    return job, self._model
+                jobs = self._table.take()
+                if jobs:
+                    return jobs, self._model
             if self._recombine:
                 self._recombine = False
-                return None, self._model
+                return [], self._model
             self._wake.wait()
-        return None, None
+        return [], None
 
-    def _compute(self, job: Job, model: _Model) -> None:
-        """Assess one fix with the model's Assessor and store the result in its track."""
-        scenario = model.scenario
-        t = ros_convert.seconds_since(job.fix.stamp_ns, model.liftoff_ns)
-        refusal = check_horizon(t, scenario.horizon)
-        result, state, detail = None, ASSESSED, ''
-        if refusal is not None:
-            state, detail = BEYOND_HORIZON, refusal.detail
-        else:
-            why = check_work(scenario, t)
-            if why is not None:
-                state, detail = TOO_MUCH_WORK, why
-        if state == ASSESSED:
-            sighting = ros_convert.make_sighting(t, job.fix.position, job.fix.covariance,
-                                                 scenario.drone.sighting_covariance)
-            try:
-                result = model.assessor.update(sighting)
-            except Exception as exc:  # noqa: B902 - the node must survive any input
-                state, detail = FAILED, repr(exc)
-                self._assess_error(job.track_id, t, exc)
-        compute_ms = (time.perf_counter() - job.fix.received) * 1e3
+    def _assess(self, jobs: List[Job], model: _Model) -> List[Outcome]:
+        """Assess a track's queued fixes in one call (see fix_assessment)."""
+        track_id = jobs[0].track_id
+        return assess_fixes(model.assessor, model.liftoff_ns, [j.fix for j in jobs],
+                            lambda t, exc: self._assess_error(track_id, t, exc))
+
+    def _finish(self, job: Job, outcome: Outcome, compute_ms: float) -> None:
+        """Store what a job gave in its track."""
         with self._lock:
-            track = self._table.finish(job, result, state, detail, compute_ms)
-            if track is not None and result is not None:
+            track = self._table.finish(job, *outcome, compute_ms)
+            if track is not None and outcome.result is not None:
                 self._computed += 1
                 self._latest_id = track.track_id
             elif track is not None:
@@ -627,7 +615,8 @@ class DroneRiskNode(Node):
         g = self._guard
         counts = diagnostics.Counts(g.received, g.accepted, g.plans_received, g.plans_accepted,
                                     self._computed, self._assess_failed,
-                                    self._callback_failed, dict(g.counts))
+                                    self._callback_failed, dict(g.counts),
+                                    self._table.coalesced)
         return diagnostics.NodeReport(
             departure=model.departure, liftoff_ns=model.liftoff_ns,
             horizon=model.scenario.horizon, alert=self._alert.active,

@@ -5,10 +5,13 @@ Pure Python, no rclpy: the node keeps one :class:`TrackTable` under its lock. A 
 named by the detection stack's id (``child_frame_id`` of its Odometry fixes); the
 ``sightings`` topics feed the one anonymous track :data:`ANONYMOUS_TRACK`.
 
-Scheduling: a track with a fix newer than its result is *dirty*. Only its newest fix is kept
-(coalescing), and the next one computed is the dirty track served least recently, so a
-track reporting at 100 Hz cannot delay one reporting at 1 Hz by more than the computation
-already running.
+Scheduling: a track with fixes newer than its result is *dirty*. It keeps up to
+:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing), and the next
+computation takes all the queued fixes of the dirty track served least recently. So a
+computation held up for a few fix periods still answers every fix with a series of its own
+(the fixes of one track are assessed together, which costs less than one by one), a flood
+never queues more than BACKLOG fixes per track, and a track reporting at 100 Hz cannot delay
+one reporting at 1 Hz by more than the computation already running.
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
 setting starts a new generation, drops every result and makes every track dirty again.
@@ -27,6 +30,9 @@ from .input_guard import Refusal
 ANONYMOUS_TRACK = 'sightings'
 #: Longest track id accepted (ids are kept per live track and shown in every output).
 MAX_ID_LENGTH = 128
+#: Fixes a track keeps queued for its next computation; an older one is dropped (coalesced).
+#: Four absorb a computation held up for 40 ms at 100 Hz.
+BACKLOG = 4
 
 # What a track's latest fix has come to.
 WAITING = 'waiting_for_departure'   # kept: no flight plan or liftoff time to assess it against
@@ -58,7 +64,7 @@ class Track:
     fix: Fix                    # latest accepted fix
     updated_ns: int             # node time of the latest accepted fix
     alert: AlertState
-    dirty: bool = True
+    backlog: List[Fix] = field(default_factory=list)   # queued fixes, oldest first
     served: int = -1            # job number of its latest computation (-1: none yet)
     state: str = PENDING
     detail: str = ''
@@ -67,15 +73,21 @@ class Track:
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
+    @property
+    def dirty(self) -> bool:
+        """Return whether fixes wait for a computation."""
+        return bool(self.backlog)
+
 
 @dataclass(frozen=True)
 class Job:
-    """One computation to run: the newest fix of a track, for one generation."""
+    """One fix of a track to assess, for one generation."""
 
     track_id: str
     fix: Fix
     generation: int
     waited: int
+    last: bool = True           # the last fix of its computation (a track's queued fixes)
 
 
 @dataclass
@@ -87,8 +99,9 @@ class TrackTable:
     on_threshold: float
     off_threshold: float
     generation: int = 0
-    done: int = 0               # computations finished (stored or discarded)
+    done: int = 0               # computations finished (stored or discarded), not fixes
     dropped: int = 0            # tracks timed out
+    coalesced: int = 0          # fixes dropped from a full backlog before their computation
     _tracks: Dict[str, Track] = field(default_factory=dict)
     _jobs: int = 0
     _serials: int = 0
@@ -122,7 +135,7 @@ class TrackTable:
         return track.fix.stamp_ns if track is not None else None
 
     def accept(self, track_id: str, fix: Fix, now_ns: int, waiting: bool = False) -> Track:
-        """Store the track's newest fix (creating the track) and queue it."""
+        """Store the track's newest fix (creating the track) and queue it (see BACKLOG)."""
         fix = Fix(fix.stamp_ns, fix.position, fix.covariance, fix.received, self.done)
         track = self._tracks.get(track_id)
         if track is None:
@@ -131,7 +144,11 @@ class TrackTable:
                           AlertState(self.on_threshold, self.off_threshold))
             self._tracks[track_id] = track
         track.fix, track.updated_ns = fix, now_ns
-        track.dirty, track.state, track.detail = True, WAITING if waiting else PENDING, ''
+        track.backlog.append(fix)
+        if len(track.backlog) > BACKLOG:
+            del track.backlog[0]
+            self.coalesced += 1
+        track.state, track.detail = WAITING if waiting else PENDING, ''
         return track
 
     # --- life cycle ------------------------------------------------------------------------
@@ -161,7 +178,8 @@ class TrackTable:
         self.generation += 1
         for track in self._tracks.values():
             track.result, track.result_fix = None, None
-            track.dirty, track.state, track.detail = True, PENDING, ''
+            track.backlog = track.backlog or [track.fix]
+            track.state, track.detail = PENDING, ''
 
     def set_thresholds(self, on_threshold: float, off_threshold: float) -> None:
         """Change the alert thresholds of every track (and of tracks to come)."""
@@ -181,17 +199,23 @@ class TrackTable:
         """Return whether some track waits for a computation."""
         return any(t.dirty for t in self._tracks.values())
 
-    def take(self) -> Optional[Job]:
-        """Take the dirty track served least recently (ties: the oldest track first)."""
+    def take(self) -> List[Job]:
+        """
+        Take the queued fixes of the dirty track served least recently, oldest first.
+
+        Ties: the oldest track first. Empty when no track is dirty.
+        """
         best: Optional[Track] = None
         for track in self._tracks.values():
             if track.dirty and (best is None or track.served < best.served):
                 best = track
         if best is None:
-            return None
+            return []
         self._jobs += 1
-        best.dirty, best.served, best.state = False, self._jobs, PENDING
-        return Job(best.track_id, best.fix, self.generation, self.done - best.fix.done_before)
+        fixes, best.backlog = best.backlog, []
+        best.served, best.state = self._jobs, PENDING
+        return [Job(best.track_id, f, self.generation, self.done - f.done_before,
+                    k == len(fixes) - 1) for k, f in enumerate(fixes)]
 
     def finish(self, job: Job, result: Any = None, state: str = ASSESSED, detail: str = '',
                compute_ms: float = float('nan')) -> Optional[Track]:
@@ -200,9 +224,9 @@ class TrackTable:
 
         Returns the track, or None when the result no longer applies (the track was
         dropped, or a new generation started meanwhile). A track with a newer fix keeps
-        the result and stays queued (state ``pending``).
+        the result and stays ``pending``.
         """
-        self.done += 1
+        self.done += job.last
         track = self._tracks.get(job.track_id)
         if track is None or job.generation != self.generation:
             return None
@@ -214,7 +238,7 @@ class TrackTable:
         else:
             track.result, track.result_fix = None, None
             track.alert.reset()
-        if not track.dirty:
+        if job.fix is track.fix:
             track.state, track.detail = state, detail
         return track
 

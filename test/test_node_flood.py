@@ -1,16 +1,19 @@
 """
-A flood of sightings (1 kHz for 2 s) builds no backlog: the node answers the latest one.
+A burst within the backlog is answered fix by fix; a flood (1 kHz for 2 s) is coalesced.
 
-The node coalesces: it computes for the newest accepted fix of a track only, so it publishes
-far fewer series than it receives sightings, each answering a newer sighting than the one
-before (track_status says which), and the last series answers the last sighting shortly
-after the flood stops. On the wall clock (use_sim_time false), liftoff a few seconds before
-the test.
+A track queues at most BACKLOG fixes for its next computation, which assesses them together
+and publishes a series for each. A burst of BACKLOG fixes, faster than the node computes,
+thus gets one series per fix. In a flood the older fixes beyond the backlog are dropped: the
+node publishes far fewer series than it receives sightings, each answering a newer sighting
+than the one before (track_status says which), and the last series answers the last
+sighting shortly after the flood stops. On the wall clock (use_sim_time false), liftoff a
+few seconds before the test.
 """
 
 import time
 
 from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from drone_risk_ros.track_table import BACKLOG
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
@@ -71,10 +74,12 @@ def test_flood_is_coalesced(node_and_probe):
     assert np.all(np.diff(answered) > 0)
     assert set(answered) <= set(stamps)
 
-    # Every sighting that arrived was checked and accepted, none refused.
+    # Every sighting that arrived was checked and accepted, none refused; each accepted one
+    # was either assessed or dropped from the backlog.
     values = probe.wait_diagnostic('computed', lambda v: int(v) == len(cycles))
     assert values['refused'] == '0'
     assert count / 2 <= int(values['accepted']) == int(values['received']) <= count
+    assert int(values['computed']) + int(values['coalesced']) == int(values['accepted'])
 
     # And the node still answers a sighting after the flood.
     stamp = probe.node.get_clock().now().nanoseconds
@@ -82,3 +87,21 @@ def test_flood_is_coalesced(node_and_probe):
     got = probe.wait_answer(ANONYMOUS_TRACK, stamp, len(cycles), 'the answer after the flood')
     assert_series_equal(got.series, predicted(scenario_for([((stamp - liftoff_ns) / NS,
                                                              (1700.0, 1400.0, 400.0), None)])))
+
+
+def test_a_burst_within_the_backlog_is_answered_fix_by_fix(node_and_probe):
+    node, probe, liftoff_ns = node_and_probe
+    positions = [flood_position(200 * i) for i in range(BACKLOG)]
+    stamps = []
+    for position in positions:          # back to back: far faster than the node computes
+        stamps.append(probe.node.get_clock().now().nanoseconds)
+        probe.point(stamps[-1], position)
+    probe.wait_answer(ANONYMOUS_TRACK, stamps[-1], what='the answer to the last fix')
+
+    cycles = [probe.cycle(k) for k in range(len(probe.statuses))]
+    assert [c.answers(ANONYMOUS_TRACK) for c in cycles] == stamps
+    for cycle, stamp, position in zip(cycles, stamps, positions):
+        want = predicted(scenario_for([((stamp - liftoff_ns) / NS, position, None)]))
+        assert_series_equal(cycle.series, want)
+    values = probe.wait_diagnostic('computed', lambda v: int(v) == BACKLOG)
+    assert values['coalesced'] == '0' and values['accepted'] == str(BACKLOG)

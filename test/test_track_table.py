@@ -1,9 +1,10 @@
-"""Per-track state: admission, ordering, coalescing, fair scheduling, timeouts (pure Python)."""
+"""Per-track state: admission, ordering, backlog, fair scheduling, timeouts (pure Python)."""
 
 from dataclasses import dataclass
 
 from drone_risk_ros.track_table import ANONYMOUS_TRACK
 from drone_risk_ros.track_table import ASSESSED
+from drone_risk_ros.track_table import BACKLOG
 from drone_risk_ros.track_table import BEYOND_HORIZON
 from drone_risk_ros.track_table import Fix
 from drone_risk_ros.track_table import MAX_ID_LENGTH
@@ -64,28 +65,57 @@ def test_each_track_keeps_its_own_latest_stamp():
     assert tracks.newest_stamp() == 5 * NS
 
 
-def test_coalescing_keeps_the_newest_fix():
+def test_the_backlog_keeps_the_newest_fixes_oldest_first():
     tracks = table()
-    for s in (1.0, 2.0, 3.0):
+    stamps = [1.0 + 0.01 * i for i in range(BACKLOG + 2)]
+    for s in stamps:
         tracks.accept('a', fix(s), NS)
-    job = tracks.take()
-    assert job.track_id == 'a' and job.fix.stamp_ns == 3 * NS
-    assert tracks.take() is None
+    jobs = tracks.take()
+    assert [j.track_id for j in jobs] == ['a'] * BACKLOG
+    assert [j.fix.stamp_ns for j in jobs] == [int(s * NS) for s in stamps[2:]]
+    assert tracks.coalesced == 2
+    assert tracks.take() == [] and not tracks.has_dirty()
+
+
+def test_each_queued_fix_gets_its_own_result():
+    tracks = table()
+    for s in (1.0, 2.0):
+        tracks.accept('a', fix(s), NS)
+    first, second = tracks.take()
+    track = tracks.finish(first, update(0.5))
+    # Answered, but a newer fix waits for its own result: still pending.
+    assert track.result_fix is first.fix and track.state == PENDING
+    track = tracks.finish(second, update(0.001))
+    assert track.result_fix is second.fix and track.state == ASSESSED
+    assert not track.alert.active              # the newest result's peak is below threshold
+    assert tracks.done == 1 and tracks.coalesced == 0      # one computation for both
 
 
 def test_least_recently_served_goes_first():
     """A track reporting often cannot delay another by more than the running computation."""
     tracks = table()
     tracks.accept('fast', fix(1.00), NS)
-    running = tracks.take()                    # 'fast' is being computed ...
+    [running] = tracks.take()                  # 'fast' is being computed ...
     tracks.accept('fast', fix(1.01), NS)       # ... while its next fix arrives first,
     tracks.accept('slow', fix(1.005), NS)      # then one of the slow track.
     tracks.finish(running, update(0.0))
-    job = tracks.take()
+    [job] = tracks.take()
     assert job.track_id == 'slow'
     assert job.waited == 1                     # only the computation that was running
     tracks.finish(job, update(0.0))
-    assert tracks.take().track_id == 'fast'
+    assert [j.track_id for j in tracks.take()] == ['fast']
+
+
+def test_a_computation_of_queued_fixes_counts_once_in_waited():
+    tracks = table()
+    for s in (1.00, 1.01, 1.02):
+        tracks.accept('fast', fix(s), NS)
+    running = tracks.take()                    # three fixes in one computation ...
+    tracks.accept('slow', fix(1.015), NS)      # ... while a slow fix arrives
+    for job in running:
+        tracks.finish(job, update(0.0))
+    [job] = tracks.take()
+    assert job.track_id == 'slow' and job.waited == 1
 
 
 def test_round_robin_over_many_dirty_tracks():
@@ -95,9 +125,10 @@ def test_round_robin_over_many_dirty_tracks():
         tracks.accept(name, fix(1.0), NS)
     order, stamp = [], 1.0
     for _ in range(9):
-        job = tracks.take()
-        order.append(job.track_id)
-        tracks.finish(job, update(0.0))
+        jobs = tracks.take()
+        order.append(jobs[0].track_id)
+        for job in jobs:
+            tracks.finish(job, update(0.0))
         for name in ('a', 'a', job.track_id):          # 'a' floods; the others report again
             stamp += 0.01
             tracks.accept(name, fix(stamp), NS)
@@ -107,7 +138,7 @@ def test_round_robin_over_many_dirty_tracks():
 def test_results_and_states():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
-    job = tracks.take()
+    [job] = tracks.take()
     track = tracks.finish(job, update(0.5))
     assert track.state == ASSESSED and track.result_fix.stamp_ns == NS
     assert track.alert.active                  # its own peak is above the on threshold
@@ -115,7 +146,7 @@ def test_results_and_states():
     # A newer fix while computing: the result is kept, the track stays queued.
     tracks.accept('a', fix(2.0), NS)
     assert tracks.get('a').state == PENDING and tracks.assessed()
-    job = tracks.take()
+    [job] = tracks.take()
     track = tracks.finish(job, None, BEYOND_HORIZON, 'too late')
     assert (track.state, track.detail, track.result) == (BEYOND_HORIZON, 'too late', None)
     assert not track.alert.active and tracks.assessed() == []
@@ -124,12 +155,17 @@ def test_results_and_states():
 def test_new_generation_drops_results_and_requeues():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
-    old = tracks.take()
+    [old] = tracks.take()
     tracks.invalidate()                        # a new flight plan while 'a' was computed
     assert tracks.finish(old, update(0.5)) is None
     assert tracks.assessed() == [] and tracks.has_dirty()
-    job = tracks.take()
+    [job] = tracks.take()
     assert job.generation == tracks.generation and job.fix.stamp_ns == NS
+    # Fixes still queued stay queued, each to be assessed on the new plan.
+    for s in (2.0, 3.0):
+        tracks.accept('a', fix(s), NS)
+    tracks.invalidate()
+    assert [j.fix.stamp_ns for j in tracks.take()] == [2 * NS, 3 * NS]
     tracks.accept('b', fix(2.0), NS, waiting=True)
     assert tracks.get('b').state == WAITING
     tracks.mark_waiting()
@@ -144,7 +180,7 @@ def test_timeout_drops_tracks_on_node_time():
     gone = tracks.expire(11 * NS + 1)
     assert [t.track_id for t in gone] == ['a'] and tracks.dropped == 1
     assert [t.track_id for t in tracks] == ['b']
-    job = tracks.take()
+    [job] = tracks.take()
     tracks.expire(100 * NS)
     assert tracks.finish(job, update(0.1)) is None    # dropped while computed
 
@@ -160,7 +196,7 @@ def test_thresholds_reach_every_track():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
     tracks.set_thresholds(0.6, 0.4)
-    tracks.finish(tracks.take(), update(0.5))
+    tracks.finish(*tracks.take(), update(0.5))
     assert not tracks.get('a').alert.active
     tracks.accept('b', fix(1.0), NS)
     assert tracks.get('b').alert.on_threshold == 0.6

@@ -6,12 +6,13 @@ named by the detection stack's id (``child_frame_id`` of its Odometry fixes); th
 ``sightings`` topics feed the one anonymous track :data:`ANONYMOUS_TRACK`.
 
 Scheduling: a track with fixes newer than its result is *dirty*. It keeps up to
-:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing), and the next
-computation takes all the queued fixes of the dirty track served least recently. So a
-computation held up for a few fix periods still answers every fix with a series of its own
-(the fixes of one track are assessed together, which costs less than one by one), a flood
-never queues more than BACKLOG fixes per track, and a track reporting at 100 Hz cannot delay
-one reporting at 1 Hz by more than the computation already running.
+:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing). The next
+computation takes the oldest queued fixes, at most :data:`BATCH`, of the dirty track served
+least recently. So a burst of fixes, or a computation held up for a few fix periods, still
+gets every fix a series of its own (the fixes of a batch are assessed together, which costs
+less than one by one); a flood never queues more than BACKLOG fixes per track; and a track
+reporting at 100 Hz cannot delay one reporting at 1 Hz by more than the computation already
+running (of at most BATCH fixes).
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
 setting starts a new generation, drops every result and makes every track dirty again.
@@ -30,9 +31,11 @@ from .input_guard import Refusal
 ANONYMOUS_TRACK = 'sightings'
 #: Longest track id accepted (ids are kept per live track and shown in every output).
 MAX_ID_LENGTH = 128
-#: Fixes a track keeps queued for its next computation; an older one is dropped (coalesced).
-#: Four absorb a computation held up for 40 ms at 100 Hz.
-BACKLOG = 4
+#: Fixes a track keeps queued; beyond, the oldest is dropped unassessed (coalesced). 16 absorb
+#: a burst of 0.16 s of fixes at 100 Hz (a sender or network stall that delivers them at once).
+BACKLOG = 16
+#: Most fixes of a track assessed in one computation: what a 1 Hz track may wait behind.
+BATCH = 4
 
 # What a track's latest fix has come to.
 WAITING = 'waiting_for_departure'   # kept: no flight plan or liftoff time to assess it against
@@ -201,9 +204,10 @@ class TrackTable:
 
     def take(self) -> List[Job]:
         """
-        Take the queued fixes of the dirty track served least recently, oldest first.
+        Take the oldest queued fixes (at most BATCH) of the dirty track served least recently.
 
-        Ties: the oldest track first. Empty when no track is dirty.
+        Ties: the oldest track first. Empty when no track is dirty. A track with fixes left
+        stays dirty, behind the other dirty tracks.
         """
         best: Optional[Track] = None
         for track in self._tracks.values():
@@ -212,7 +216,7 @@ class TrackTable:
         if best is None:
             return []
         self._jobs += 1
-        fixes, best.backlog = best.backlog, []
+        fixes, best.backlog = best.backlog[:BATCH], best.backlog[BATCH:]
         best.served, best.state = self._jobs, PENDING
         return [Job(best.track_id, f, self.generation, self.done - f.done_before,
                     k == len(fixes) - 1) for k, f in enumerate(fixes)]

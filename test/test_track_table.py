@@ -5,6 +5,7 @@ from dataclasses import dataclass
 from drone_risk_ros.track_table import ANONYMOUS_TRACK
 from drone_risk_ros.track_table import ASSESSED
 from drone_risk_ros.track_table import BACKLOG
+from drone_risk_ros.track_table import BATCH
 from drone_risk_ros.track_table import BEYOND_HORIZON
 from drone_risk_ros.track_table import Fix
 from drone_risk_ros.track_table import MAX_ID_LENGTH
@@ -70,11 +71,23 @@ def test_the_backlog_keeps_the_newest_fixes_oldest_first():
     stamps = [1.0 + 0.01 * i for i in range(BACKLOG + 2)]
     for s in stamps:
         tracks.accept('a', fix(s), NS)
-    jobs = tracks.take()
-    assert [j.track_id for j in jobs] == ['a'] * BACKLOG
-    assert [j.fix.stamp_ns for j in jobs] == [int(s * NS) for s in stamps[2:]]
     assert tracks.coalesced == 2
-    assert tracks.take() == [] and not tracks.has_dirty()
+    batches = []
+    while tracks.has_dirty():
+        batches.append([j.fix.stamp_ns for j in tracks.take()])
+    assert [len(b) for b in batches[:-1]] == [BATCH] * (len(batches) - 1)
+    assert sum(batches, []) == [int(s * NS) for s in stamps[2:]]
+    assert tracks.take() == []
+
+
+def test_a_long_backlog_waits_behind_the_other_tracks():
+    tracks = table()
+    for s in range(BATCH + 1):
+        tracks.accept('fast', fix(1.0 + 0.01 * s), NS)
+    tracks.accept('slow', fix(1.0), NS)
+    assert [j.track_id for j in tracks.take()] == ['fast'] * BATCH
+    assert [j.track_id for j in tracks.take()] == ['slow']
+    assert [j.track_id for j in tracks.take()] == ['fast']
 
 
 def test_each_queued_fix_gets_its_own_result():

@@ -13,9 +13,9 @@ through the series' first time, which is the first sample at or after the newest
 Runs (each ``--seconds`` long, after a departure of its own and a warm-up):
 
 - one track at 10 Hz and at 100 Hz, the departure a 70-waypoint Path (the default take-off
-  every second) or the default scenario's phases; above the node's computation rate it
-  coalesces (each track's newest fix only), and "answered" is the fraction of fixes that got
-  a series of their own;
+  every second) or the default scenario's phases; "answered" is the fraction of fixes that
+  got a series of their own (the node queues up to 16 fixes per track, beyond which it
+  coalesces: drops the oldest);
 - 1, 5 and 20 live tracks at 10 Hz each, on the phases;
 - memory: the node's RSS (/proc) over ``--rss-seconds`` of 5 tracks at 10 Hz, their ids
   renewed every 20 s (the old ones time out) and a new departure every 50 s, Path and phases
@@ -147,8 +147,8 @@ class Probe:
                 raise RuntimeError('the node was not discovered')
             time.sleep(0.05)
 
-    def fix_counts(self, timeout: float = 10.0) -> Tuple[int, int]:
-        """Return the node's counts of fixes received and accepted, from its next status."""
+    def fix_counts(self, timeout: float = 10.0) -> Tuple[int, int, int]:
+        """Return the node's counts of fixes received, accepted, coalesced (its next status)."""
         after = time.perf_counter()
         deadline = after + timeout
         while not self.counters or self.counters[-1][0] <= after:
@@ -156,7 +156,7 @@ class Probe:
                 raise RuntimeError("no status of the node's counters")
             time.sleep(0.05)
         values = self.counters[-1][1]
-        return int(values['received']), int(values['accepted'])
+        return int(values['received']), int(values['accepted']), int(values['coalesced'])
 
     def fix(self, track_id: str, stamp_ns: int, position: Sequence[float]) -> None:
         self.track_pub.publish(ros_convert.odometry_msg('map', stamp_ns, track_id, position))
@@ -267,12 +267,9 @@ class Run:
     core_ms: np.ndarray
     node_cpu: float        # node CPU time / wall time during the run
     received: int          # of the sent fixes, those that reached the node ...
-    accepted: int          # ... and that it accepted (the rest of these were coalesced)
-
-    @property
-    def coalesced(self) -> int:
-        """Return the accepted fixes without a series of their own (a newer fix came first)."""
-        return self.accepted - self.latency_ms.size
+    accepted: int          # ... and that it accepted
+    coalesced: int         # ... and that it dropped unassessed from a full queue
+    pause_ms: float        # the longest pause of the sender between two fixes
 
     @property
     def answered(self) -> float:
@@ -283,7 +280,7 @@ class Run:
         return {'plan': self.plan, 'rate_hz': self.rate_hz, 'tracks': self.tracks,
                 'p50_ms': float(np.percentile(lat, 50)), 'p99_ms': float(np.percentile(lat, 99)),
                 'answered': self.answered, 'sent': self.sent, 'received': self.received,
-                'coalesced': self.coalesced}
+                'coalesced': self.coalesced, 'pause_ms': self.pause_ms}
 
 
 Sent = Dict[Tuple[str, int], Tuple[float, Tuple[float, float, float]]]
@@ -303,6 +300,12 @@ def stream(probe: Probe, ids: Sequence[str], rate_hz: float, seconds: float) -> 
         sent[ids[k], stamp] = (time.perf_counter(), position)
         probe.fix(ids[k], stamp, position)
     return sent
+
+
+def longest_pause_ms(sent: Sent) -> float:
+    """Return the longest time between two consecutive fixes sent (ms)."""
+    times = np.sort([when for when, _ in sent.values()])
+    return float(np.max(np.diff(times), initial=0.0)) * 1e3
 
 
 def latencies(cycles: Sequence[Cycle], sent: Sent) -> np.ndarray:
@@ -349,18 +352,18 @@ def measure(probe: Probe, pid: int, plan: str, rate_hz: float, tracks: int, seco
     ids = [f'{tag}-{k}' for k in range(tracks)]
     stream(probe, ids, min(rate_hz, 10.0), WARMUP_S)   # imports, caches, the plan's grid
     time.sleep(0.5)
-    received0, accepted0 = probe.fix_counts()
+    received0, accepted0, coalesced0 = probe.fix_counts()
     start, cpu0, wall0 = len(probe.cycles()), node_cpu_s(pid), time.perf_counter()
     sent = stream(probe, ids, rate_hz, seconds)
     wait_answers(probe, dict(sent.keys()))          # track id -> its last stamp
     cpu = (node_cpu_s(pid) - cpu0) / (time.perf_counter() - wall0)
-    received1, accepted1 = probe.fix_counts()
+    received1, accepted1, coalesced1 = probe.fix_counts()
     cycles = probe.cycles()[start:]
     if any(c.liftoff != stamp_text(liftoff_ns) for c in cycles):
         raise RuntimeError("a computation on another departure than this run's")
     return Run(plan, rate_hz, tracks, len(sent), latencies(cycles, sent),
                core_reference(plan, liftoff_ns, sent), cpu, received1 - received0,
-               accepted1 - accepted0)
+               accepted1 - accepted0, coalesced1 - coalesced0, longest_pause_ms(sent))
 
 
 # --- memory ------------------------------------------------------------------------------------
@@ -419,7 +422,7 @@ def table_row(run: Run) -> str:
             f'| {run.received} | {run.coalesced} | {run.answered:.1%} | {_ms(lat, 50)} '
             f'| {_ms(lat, 99)} '
             f'| {f"{lat.max():.1f} ms" if lat.size else "-"} | {_ms(run.core_ms, 50)} '
-            f'| {_ms(run.core_ms, 99)} | {run.node_cpu:.0%} |')
+            f'| {_ms(run.core_ms, 99)} | {run.node_cpu:.0%} | {run.pause_ms:.0f} ms |')
 
 
 INTRO = (
@@ -433,15 +436,17 @@ INTRO = (
     '`flight_plan_phases`, lifting off 2 s before the run. "answered": the fraction of '
     'fixes sent that got a series of their own; "reached the node": the fixes its '
     'counters (`received` on /diagnostics) saw during the run (sightings are best effort: '
-    'a fix can be lost on the way); "coalesced": accepted fixes without a series of their '
-    "own (a newer fix of the track came first: the node computes each track's newest fix "
-    'only); latencies are those of the answered fixes. "core": '
+    'a fix can be lost on the way); "coalesced": accepted fixes the node dropped unassessed '
+    "from a full queue (its `coalesced` counter: a track queues up to 16 fixes); \"sender's "
+    'longest pause": the longest time between two fixes sent (this process stalls now and '
+    'then, and then sends the overdue fixes at once); latencies are those of the answered '
+    'fixes. "core": '
     '`Assessor.update` alone (warm) for a sample of the same fixes, in one process. '
     '"node CPU": the CPU time of the node over the wall time of the run.')
 
 HEADER = ('| departure | rate per track | tracks | fixes | reached the node | coalesced '
-          '| answered | p50 | p99 | max | core p50 | core p99 | node CPU |\n'
-          '|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+          "| answered | p50 | p99 | max | core p50 | core p99 | node CPU | sender's longest "
+          'pause |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
 
 
 def report(runs: Sequence[Run], memory: dict, machine_line: str) -> str:

@@ -67,7 +67,9 @@ def node_rows(data: Optional[dict]) -> list[Row]:
                     f'{r["answered"]:.1%}')
         if 'received' in r:
             measured += (f' ({r["sent"]} sent, {r["received"]} reached the node, '
-                         f'{r["coalesced"]} coalesced)')
+                         f'{r["coalesced"]} coalesced'
+                         + (f'; the sender paused up to {r["pause_ms"]:.0f} ms'
+                            if 'pause_ms' in r else '') + ')')
         if r['tracks'] > 1:
             rows.append((f'node with several tracks (no target): {label}', measured, None))
         elif r['rate_hz'] <= 10:

@@ -14,8 +14,8 @@ Runs (each ``--seconds`` long, after a departure of its own and a warm-up):
 
 - one track at 10 Hz and at 100 Hz, the departure a 70-waypoint Path (the default take-off
   every second) or the default scenario's phases; "answered" is the fraction of fixes that
-  got a series of their own (the node queues up to 16 fixes per track, beyond which it
-  coalesces: drops the oldest);
+  got a series of their own (the node queues up to 16 fixes per track, each for up to
+  0.25 s, beyond which it coalesces: drops the oldest);
 - 1, 5 and 20 live tracks at 10 Hz each, on the phases;
 - memory: the node's RSS (/proc) over ``--rss-seconds`` of 5 tracks at 10 Hz, their ids
   renewed every 20 s (the old ones time out) and a new departure every 50 s, Path and phases
@@ -437,10 +437,10 @@ INTRO = (
     'fixes sent that got a series of their own; "reached the node": the fixes its '
     'counters (`received` on /diagnostics) saw during the run (sightings are best effort: '
     'a fix can be lost on the way); "coalesced": accepted fixes the node dropped unassessed '
-    "from a full queue (its `coalesced` counter: a track queues up to 16 fixes); \"sender's "
-    'longest pause": the longest time between two fixes sent (this process stalls now and '
-    'then, and then sends the overdue fixes at once); latencies are those of the answered '
-    'fixes. "core": '
+    'from a full or stale queue (its `coalesced` counter: a track queues up to 16 fixes, '
+    'each for up to 0.25 s); "sender\'s longest pause": the longest time between two fixes '
+    'sent (one period at 10 Hz is 100 ms; this process stalls now and then, and then sends '
+    'the overdue fixes at once); latencies are those of the answered fixes. "core": '
     '`Assessor.update` alone (warm) for a sample of the same fixes, in one process. '
     '"node CPU": the CPU time of the node over the wall time of the run.')
 

@@ -470,7 +470,7 @@ class DroneRiskNode(Node):
         """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
         while not self._stopping:
             if self._model.liftoff_ns is not None:
-                jobs = self._table.take()
+                jobs = self._table.take(time.perf_counter())
                 if jobs:
                     return jobs, self._model
             if self._recombine:

@@ -6,13 +6,15 @@ named by the detection stack's id (``child_frame_id`` of its Odometry fixes); th
 ``sightings`` topics feed the one anonymous track :data:`ANONYMOUS_TRACK`.
 
 Scheduling: a track with fixes newer than its result is *dirty*. It keeps up to
-:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing). The next
+:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing), and when
+it is taken, those that have waited longer than :data:`MAX_WAIT` (but the newest). The next
 computation takes the oldest queued fixes, at most :data:`BATCH`, of the dirty track served
 least recently. So a burst of fixes, or a computation held up for a few fix periods, still
 gets every fix a series of its own (the fixes of a batch are assessed together, which costs
-less than one by one); a flood never queues more than BACKLOG fixes per track; and a track
-reporting at 100 Hz cannot delay one reporting at 1 Hz by more than the computation already
-running (of at most BATCH fixes).
+less than one by one); a flood never queues more than BACKLOG fixes per track; a node with
+more work than it can do answers fresh fixes, not ever older ones; and a track reporting at
+100 Hz cannot delay one reporting at 1 Hz by more than the computation already running (of
+at most BATCH fixes).
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
 setting starts a new generation, drops every result and makes every track dirty again.
@@ -36,6 +38,9 @@ MAX_ID_LENGTH = 128
 BACKLOG = 16
 #: Most fixes of a track assessed in one computation: what a 1 Hz track may wait behind.
 BATCH = 4
+#: A queued fix that has waited longer than this (s since its arrival) is dropped when taken,
+#: unless it is its track's newest: an overloaded node answers fresh fixes.
+MAX_WAIT = 0.25
 
 # What a track's latest fix has come to.
 WAITING = 'waiting_for_departure'   # kept: no flight plan or liftoff time to assess it against
@@ -104,7 +109,7 @@ class TrackTable:
     generation: int = 0
     done: int = 0               # computations finished (stored or discarded), not fixes
     dropped: int = 0            # tracks timed out
-    coalesced: int = 0          # fixes dropped from a full backlog before their computation
+    coalesced: int = 0          # queued fixes dropped unassessed (a full or stale backlog)
     _tracks: Dict[str, Track] = field(default_factory=dict)
     _jobs: int = 0
     _serials: int = 0
@@ -202,12 +207,14 @@ class TrackTable:
         """Return whether some track waits for a computation."""
         return any(t.dirty for t in self._tracks.values())
 
-    def take(self) -> List[Job]:
+    def take(self, now: float = 0.0) -> List[Job]:
         """
         Take the oldest queued fixes (at most BATCH) of the dirty track served least recently.
 
         Ties: the oldest track first. Empty when no track is dirty. A track with fixes left
-        stays dirty, behind the other dirty tracks.
+        stays dirty, behind the other dirty tracks. ``now`` is on the clock of
+        ``Fix.received``; the fixes that have waited longer than MAX_WAIT, but the newest,
+        are dropped first.
         """
         best: Optional[Track] = None
         for track in self._tracks.values():
@@ -216,10 +223,17 @@ class TrackTable:
         if best is None:
             return []
         self._jobs += 1
+        self._drop_stale(best, now)
         fixes, best.backlog = best.backlog[:BATCH], best.backlog[BATCH:]
         best.served, best.state = self._jobs, PENDING
         return [Job(best.track_id, f, self.generation, self.done - f.done_before,
                     k == len(fixes) - 1) for k, f in enumerate(fixes)]
+
+    def _drop_stale(self, track: Track, now: float) -> None:
+        """Drop the queued fixes that waited longer than MAX_WAIT, except the newest."""
+        fresh = [f for f in track.backlog[:-1] if now - f.received <= MAX_WAIT]
+        self.coalesced += len(track.backlog) - 1 - len(fresh)
+        track.backlog = fresh + track.backlog[-1:]
 
     def finish(self, job: Job, result: Any = None, state: str = ASSESSED, detail: str = '',
                compute_ms: float = float('nan')) -> Optional[Track]:

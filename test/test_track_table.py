@@ -9,6 +9,7 @@ from drone_risk_ros.track_table import BATCH
 from drone_risk_ros.track_table import BEYOND_HORIZON
 from drone_risk_ros.track_table import Fix
 from drone_risk_ros.track_table import MAX_ID_LENGTH
+from drone_risk_ros.track_table import MAX_WAIT
 from drone_risk_ros.track_table import PENDING
 from drone_risk_ros.track_table import TrackTable
 from drone_risk_ros.track_table import WAITING
@@ -88,6 +89,16 @@ def test_a_long_backlog_waits_behind_the_other_tracks():
     assert [j.track_id for j in tracks.take()] == ['fast'] * BATCH
     assert [j.track_id for j in tracks.take()] == ['slow']
     assert [j.track_id for j in tracks.take()] == ['fast']
+
+
+def test_stale_queued_fixes_are_dropped_but_the_newest():
+    tracks = table()
+    for received in (0.0, 0.1, 0.5):
+        tracks.accept('a', Fix(int((1.0 + received) * NS), np.zeros(3), None, received), NS)
+    jobs = tracks.take(now=0.1 + MAX_WAIT + 0.01)
+    assert [j.fix.received for j in jobs] == [0.5] and tracks.coalesced == 2
+    tracks.accept('a', Fix(2 * NS, np.zeros(3), None, 1.0), NS)
+    assert [j.fix.received for j in tracks.take(now=100.0)] == [1.0]   # the newest stays
 
 
 def test_each_queued_fix_gets_its_own_result():

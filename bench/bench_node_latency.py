@@ -31,6 +31,7 @@ sample of the same fixes, in this process. The figures go to bench/results/node_
 
 import argparse
 import dataclasses
+import gc
 import json
 import os
 from pathlib import Path
@@ -308,6 +309,21 @@ def longest_pause_ms(sent: Sent) -> float:
     return float(np.max(np.diff(times), initial=0.0)) * 1e3
 
 
+def paced_stream(probe: Probe, ids: Sequence[str], rate_hz: float, seconds: float) -> Sent:
+    """
+    Run :func:`stream` with this process's cyclic collector off.
+
+    A full collection of the messages received so far stalls the sender for 0.1-0.2 s, which
+    then sends the overdue fixes at once: a burst a detection stack would not send.
+    """
+    gc.collect()
+    gc.disable()
+    try:
+        return stream(probe, ids, rate_hz, seconds)
+    finally:
+        gc.enable()
+
+
 def latencies(cycles: Sequence[Cycle], sent: Sent) -> np.ndarray:
     """Return the latency (ms) of every sent fix that got a series of its own."""
     seen: Dict[Tuple[str, int], float] = {}
@@ -354,7 +370,7 @@ def measure(probe: Probe, pid: int, plan: str, rate_hz: float, tracks: int, seco
     time.sleep(0.5)
     received0, accepted0, coalesced0 = probe.fix_counts()
     start, cpu0, wall0 = len(probe.cycles()), node_cpu_s(pid), time.perf_counter()
-    sent = stream(probe, ids, rate_hz, seconds)
+    sent = paced_stream(probe, ids, rate_hz, seconds)
     wait_answers(probe, dict(sent.keys()))          # track id -> its last stamp
     cpu = (node_cpu_s(pid) - cpu0) / (time.perf_counter() - wall0)
     received1, accepted1, coalesced1 = probe.fix_counts()
@@ -439,8 +455,9 @@ INTRO = (
     'a fix can be lost on the way); "coalesced": accepted fixes the node dropped unassessed '
     'from a full or stale queue (its `coalesced` counter: a track queues up to 16 fixes, '
     'each for up to 0.25 s); "sender\'s longest pause": the longest time between two fixes '
-    'sent (one period at 10 Hz is 100 ms; this process stalls now and then, and then sends '
-    'the overdue fixes at once); latencies are those of the answered fixes. "core": '
+    'sent (one period at 10 Hz is 100 ms; the sender runs with its cyclic garbage collector '
+    'off, whose full collections stalled it for 0.1-0.2 s, after which it sent the overdue '
+    'fixes at once); latencies are those of the answered fixes. "core": '
     '`Assessor.update` alone (warm) for a sample of the same fixes, in one process. '
     '"node CPU": the CPU time of the node over the wall time of the run.')
 

@@ -54,9 +54,13 @@ class _Piece:
         """Map rule nodes to tolerances."""
         return 0.5 * (self.lo + self.hi) + 0.5 * (self.hi - self.lo) * x
 
+    def _share(self, r_min: float) -> float:
+        """Return its length as a fraction of [0, r_min]."""
+        return (self.hi - self.lo) / r_min
+
     def weights(self, r_min: float) -> np.ndarray:
         """Return the weights of its courses in the mean over [0, r_min]."""
-        share = (self.hi - self.lo) / r_min
+        share = self._share(r_min)
         return np.array([share]) if self.constant else 0.5 * share * LEVELS[self.level][0].weights
 
     def estimate(self, r_min: float) -> tuple[np.ndarray, np.ndarray]:
@@ -67,7 +71,7 @@ class _Piece:
             return value, np.zeros_like(value)
         fine, coarse = LEVELS[self.level]
         within = np.searchsorted(fine.nodes, coarse.nodes)   # the coarse nodes among them
-        rough = np.einsum('i,ij->j', 0.5 * (self.hi - self.lo) / r_min * coarse.weights,
+        rough = np.einsum('i,ij->j', 0.5 * self._share(r_min) * coarse.weights,
                           self.series[within])
         return value, np.abs(value - rough)
 

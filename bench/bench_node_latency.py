@@ -148,8 +148,8 @@ class Probe:
                 raise RuntimeError('the node was not discovered')
             time.sleep(0.05)
 
-    def fix_counts(self, timeout: float = 10.0) -> Tuple[int, int, int]:
-        """Return the node's counts of fixes received, accepted, coalesced (its next status)."""
+    def fix_counts(self, timeout: float = 10.0) -> Tuple[int, int]:
+        """Return the node's counts of fixes received and coalesced (its next status)."""
         after = time.perf_counter()
         deadline = after + timeout
         while not self.counters or self.counters[-1][0] <= after:
@@ -157,7 +157,7 @@ class Probe:
                 raise RuntimeError("no status of the node's counters")
             time.sleep(0.05)
         values = self.counters[-1][1]
-        return int(values['received']), int(values['accepted']), int(values['coalesced'])
+        return int(values['received']), int(values['coalesced'])
 
     def fix(self, track_id: str, stamp_ns: int, position: Sequence[float]) -> None:
         self.track_pub.publish(ros_convert.odometry_msg('map', stamp_ns, track_id, position))
@@ -268,8 +268,7 @@ class Run:
     core_ms: np.ndarray
     node_cpu: float        # node CPU time / wall time during the run
     received: int          # of the sent fixes, those that reached the node ...
-    accepted: int          # ... and that it accepted
-    coalesced: int         # ... and that it dropped unassessed from a full queue
+    coalesced: int         # ... and that it dropped unassessed from a full or stale queue
     pause_ms: float        # the longest pause of the sender between two fixes
 
     @property
@@ -368,18 +367,18 @@ def measure(probe: Probe, pid: int, plan: str, rate_hz: float, tracks: int, seco
     ids = [f'{tag}-{k}' for k in range(tracks)]
     stream(probe, ids, min(rate_hz, 10.0), WARMUP_S)   # imports, caches, the plan's grid
     time.sleep(0.5)
-    received0, accepted0, coalesced0 = probe.fix_counts()
+    received0, coalesced0 = probe.fix_counts()
     start, cpu0, wall0 = len(probe.cycles()), node_cpu_s(pid), time.perf_counter()
     sent = paced_stream(probe, ids, rate_hz, seconds)
     wait_answers(probe, dict(sent.keys()))          # track id -> its last stamp
     cpu = (node_cpu_s(pid) - cpu0) / (time.perf_counter() - wall0)
-    received1, accepted1, coalesced1 = probe.fix_counts()
+    received1, coalesced1 = probe.fix_counts()
     cycles = probe.cycles()[start:]
     if any(c.liftoff != stamp_text(liftoff_ns) for c in cycles):
         raise RuntimeError("a computation on another departure than this run's")
     return Run(plan, rate_hz, tracks, len(sent), latencies(cycles, sent),
                core_reference(plan, liftoff_ns, sent), cpu, received1 - received0,
-               accepted1 - accepted0, coalesced1 - coalesced0, longest_pause_ms(sent))
+               coalesced1 - coalesced0, longest_pause_ms(sent))
 
 
 # --- memory ------------------------------------------------------------------------------------

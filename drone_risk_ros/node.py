@@ -9,11 +9,13 @@ messages, checks input, keeps per-track state (:mod:`.track_table`) and publishe
 
 Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
 fix, queue it on its track, read a plan); one worker thread computes, one track at a time,
-the dirty track served least recently first, all of its queued fixes in one call
-(:mod:`.fix_assessment`). A flood never queues more than ``track_table.BACKLOG`` fixes per
-track: older ones are dropped. (rclpy's MultiThreadedExecutor was measured here to take only
-about half of 1 kHz sightings even with an empty callback, the SingleThreadedExecutor all of
-them; see docs/node.md.) One lock guards what the callbacks share with the worker.
+the dirty track served least recently first, its oldest queued fixes (up to
+``track_table.BATCH``) in one call (:mod:`.fix_assessment`). A flood never queues more than
+``track_table.BACKLOG`` fixes per track: older ones are dropped, and so are queued fixes that
+waited longer than ``track_table.MAX_WAIT`` (but the newest). (rclpy's MultiThreadedExecutor
+was measured here to take only about half of 1 kHz sightings even with an empty callback,
+the SingleThreadedExecutor all of them; see docs/node.md.) One lock guards what the
+callbacks share with the worker.
 """
 
 import dataclasses

@@ -51,8 +51,8 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 #: The probe's results subscriptions: reliable as the node's, but with a deep reader history.
 #: Under load the probe's executor may fall behind, and a reader that kept only the last 10
-#: would lose a message on one topic and not on another, which breaks the pairing by order
-#: in :meth:`Probe.cycle`.
+#: would lose a message on one topic and not on another, and :meth:`Probe.cycle` would wait
+#: for the lost one.
 PROBE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -275,8 +275,8 @@ class Probe:
                           and self.track_pub.get_subscription_count() > 0
                           and self.phases_pub.get_subscription_count() > 0
                           and self.series_sub.get_publisher_count() > 0
-                          # The node builds these two only for a subscriber: the pairing
-                          # of its outputs by order needs every one of them.
+                          # The node builds these two only for a subscriber: each
+                          # computation's must reach the probe (Probe.cycle pairs them).
                           and self.risk_sub.get_publisher_count() > 0
                           and self.markers_sub.get_publisher_count() > 0
                           and self.params.services_are_ready()),

@@ -1,4 +1,9 @@
-"""The package's sources as a new user's checkout has them, copied for a scratch build."""
+"""
+The package's sources as a new user's checkout has them, copied for a scratch build.
+
+Building in the repository would leave build/ and *.egg-info there, and build/lib/*.py would
+then be linted.
+"""
 
 from pathlib import Path
 import shutil

@@ -37,8 +37,6 @@ DATA_FILES = [
     ('launch/*.py', 'share/' + PKG + '/launch'),
     ('examples/*.yaml', 'share/' + PKG + '/examples'),
 ]
-# Copied into the scratch build tree (building in the repository would leave build/ and
-# *.egg-info there, and build/lib/*.py would then be linted).
 
 
 # Variables through which the environment running the tests would reach into the subprocesses'

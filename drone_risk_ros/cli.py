@@ -23,6 +23,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .arg_types import non_negative_integer, positive
 from .core import assess, Assessment, load_scenario, Scenario, ScenarioError
 
 PROG = 'drone-risk'
@@ -64,28 +65,6 @@ def _sample_counts(text: str) -> tuple[int, ...]:
     return tuple(counts)
 
 
-def _seed(text: str) -> int:
-    """Parse a non-negative integer seed (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'must be a non-negative integer (got {text!r})')
-    return value
-
-
-def _positive(text: str) -> float:
-    """Parse a positive finite number (argparse type)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'must be a positive number (got {text!r})')
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``drone-risk`` and its subcommands."""
     parser = argparse.ArgumentParser(
@@ -116,8 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar='N,N,...',
                    help='Monte-Carlo sample counts, comma-separated (default: '
                         f'{",".join(str(n) for n in DEFAULT_SAMPLES)})')
-    v.add_argument('--seed', type=_seed, default=0, help='random seed (default: 0)')
-    v.add_argument('--max-z', type=_positive, metavar='Z',
+    v.add_argument('--seed', type=non_negative_integer, default=0, help='random seed (default: 0)')
+    v.add_argument('--max-z', type=positive, metavar='Z',
                    help='exit with status 1 if some |e|/sigma exceeds Z')
     v.add_argument('--json', action='store_true', help='print the table as JSON on stdout')
     v.set_defaults(handler=_cmd_validate)

@@ -21,10 +21,10 @@ import time
 from typing import Dict, List, Optional
 
 from . import paths
+from .arg_types import positive
 from .replay import BagError
 from .replay import message_class
 from .replay import open_bag
-from .replay import positive
 from .track_table import ANONYMOUS_TRACK
 
 DEFAULT_BAG = 'two_drones'

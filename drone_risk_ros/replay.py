@@ -37,6 +37,8 @@ from rclpy.serialization import serialize_message
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
+from .arg_types import non_negative
+from .arg_types import positive
 from .ros_convert import NS_PER_S
 from .ros_convert import ns_to_stamp
 from .ros_convert import RESULT_QOS
@@ -209,22 +211,6 @@ class BagPlayer:
     def close(self) -> None:
         """Close the bag."""
         self._reader.close()
-
-
-def positive(text: str) -> float:
-    """Parse a command line number that must be > 0 (an argparse type)."""
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f'must be > 0 (got {text})')
-    return value
-
-
-def non_negative(text: str) -> float:
-    """Parse a command line number that must be >= 0 (an argparse type)."""
-    value = float(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f'must be >= 0 (got {text})')
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:

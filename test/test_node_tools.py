@@ -294,11 +294,17 @@ def test_tools_say_that_rosbags_is_missing(module, args):
     assert 'Traceback' not in proc.stderr
 
 
-def test_replay_refuses_bad_options():
+@pytest.mark.parametrize(('option', 'value', 'message'), [
+    ('--rate', '0', "--rate: must be a positive number (got '0')"),
+    ('--rate', 'inf', "--rate: must be a positive number (got 'inf')"),
+    ('--delay', '-1', "--delay: must be a non-negative number (got '-1')"),
+    ('--linger', 'soon', "--linger: must be a non-negative number (got 'soon')"),
+])
+def test_replay_refuses_bad_options(option: str, value: str, message: str):
     proc = subprocess.run([sys.executable, '-m', 'drone_risk_ros.replay', str(DATA / 'x'),
-                           '--rate', '0'], cwd=ROOT, capture_output=True, text=True,
+                           option, value], cwd=ROOT, capture_output=True, text=True,
                           timeout=60)
-    assert proc.returncode == 2 and '--rate: must be > 0 (got 0)' in proc.stderr
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
 
 
 # --- the monitor -------------------------------------------------------------------------------

@@ -242,9 +242,28 @@ class CoursePlanner:
         ``collision_course=False`` skips the collision course where the caller knows that
         none is feasible for these tolerances (they get the envelope planning directly).
         """
-        drone, x_d, t_s = self.drone, self.x_d, self.t_s
+        x_d, t_s = self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
-        t_c = self.collision_times(tol) if collision_course else np.full(tol.shape, np.nan)
+        if collision_course:
+            t_c, target_t, vel, segment, ca_at, modes = self._collision_or_envelope(tol)
+        else:
+            target_t, vel, closest, segment, ca_at = self._envelope_courses(tol)
+            t_c = np.where(closest, np.nan, target_t)
+            modes = tuple(CLOSEST_APPROACH if c else ENVELOPE for c in closest)
+        drone_at = x_d + vel * (target_t - t_s)[:, None]
+        miss = norm(ca_at - drone_at)
+        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
+        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, modes)
+
+    def _collision_or_envelope(self, tol: np.ndarray) -> tuple:
+        """
+        Plan each tolerance's collision course, the envelope's where that is not feasible.
+
+        Return the collision times (nan: closest approach), target times, velocities, the
+        CA's segments and positions at the target times, and the modes.
+        """
+        drone, x_d, t_s = self.drone, self.x_d, self.t_s
+        t_c = self.collision_times(tol)
         found = np.isfinite(t_c)
         target_t = np.where(found, t_c, self.t0)
         segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
@@ -260,10 +279,7 @@ class CoursePlanner:
             sub = modes[~ok]
             sub[closest] = CLOSEST_APPROACH
             modes[~ok] = sub
-        drone_at = x_d + vel * (target_t - t_s)[:, None]
-        miss = norm(ca_at - drone_at)
-        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
-        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+        return t_c, target_t, vel, segment, ca_at, tuple(modes)
 
     def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
         """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""

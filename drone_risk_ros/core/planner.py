@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .collision_roots import first_roots
+from .collision_roots import CollisionQuartics
 from .flight_plan import FlightPlan
 from .reach import (
     DronePerformance, norm, reach_distance_rate, reach_offset, signed_reach_distance,
@@ -116,6 +116,7 @@ class CoursePlanner:
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
         self._lines: tuple[np.ndarray, np.ndarray] | None = None
+        self._quartics: CollisionQuartics | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
 
@@ -292,8 +293,10 @@ class CoursePlanner:
         t_c = np.full(np.shape(tol), np.nan)
         may = self._may_collide(tol)
         if np.any(may):
-            t_c[may] = first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed,
-                                   tol[may], self.horizon)
+            if self._quartics is None:
+                self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
+                                                   self.drone.speed, self.horizon)
+            t_c[may] = self._quartics.first_roots(tol[may])
         # Within reach at t0 already (a sighting before liftoff): intercept at t0.  The
         # first passage sample is at t0.
         at_start = self.passage_samples()[2][1][0] <= tol

@@ -51,14 +51,16 @@ def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.n
     true_fb = fb
     last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
     for _ in range(MAX_ITERATIONS):
-        done = (b - a <= 1e-12) | (np.abs(true_fb) <= 1e-9)
+        width = b - a
+        done = (width <= 1e-12) | (np.abs(true_fb) <= 1e-9)
         if done.all():
             break
         # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
-        c = np.minimum(np.maximum(b - fb * (b - a) / np.where(done, -1.0, fb - fa), a), b)
+        c = np.minimum(np.maximum(b - fb * width / np.where(done, -1.0, fb - fa), a), b)
         fc = f(c)
-        inside = (fc <= 0) & ~done
-        outside = (fc > 0) & ~done
+        active = ~done
+        inside = (fc <= 0) & active
+        outside = (fc > 0) & active
         # Illinois: when the same end is kept twice, halve its value.
         fa = np.where(inside & (last == 1), 0.5 * fa, fa)
         fb = np.where(outside & (last == -1), 0.5 * fb, fb)
@@ -82,8 +84,9 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
     """
     a, b = np.asarray(lo, dtype=float).copy(), np.asarray(hi, dtype=float).copy()
     fa, fb = np.asarray(f_lo, dtype=float), np.asarray(f_hi, dtype=float)
-    x = np.clip(b - fb * (b - a) / np.where(fb - fa < 0, fb - fa, -1.0), a, b)
+    x = np.minimum(np.maximum(b - fb * (b - a) / np.where(fb - fa < 0, fb - fa, -1.0), a), b)
     found = np.zeros(a.shape, dtype=bool)
+    no_step = np.full(a.shape, np.inf)
     for _ in range(MAX_ITERATIONS):
         fx, dfx = f(x)
         outside = fx > 0
@@ -92,7 +95,7 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
         if (found | (b - a <= 1e-12)).all():
             break
         # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
-        ratio = np.divide(fx, dfx, out=np.full_like(fx, np.inf), where=dfx != 0)
+        ratio = np.divide(fx, dfx, out=no_step.copy(), where=dfx != 0)
         step = x - ratio
         inside = (step > a) & (step < b)
         x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
@@ -134,15 +137,20 @@ def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, index: 
     last = len(grid) - 1
     a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
     best_t, best_v = grid[index].astype(float), start.astype(float)
-    rows = np.arange(len(index))
-    u = np.linspace(0.0, 1.0, ZOOM_POINTS)
+    # Each round's points in one (brackets, ZOOM_POINTS) array: the flat index of row i's
+    # first point, and of the points beside the best (take: quicker than fancy indexing).
+    first = np.arange(len(index)) * ZOOM_POINTS
+    final = first + (ZOOM_POINTS - 1)
     for _ in range(ZOOM_ROUNDS if len(index) else 0):
-        t = a[:, None] + (b - a)[:, None] * u
+        t = a[:, None] + (b - a)[:, None] * _ZOOM_STEPS
         v = f(t)
-        k = np.argmin(v, axis=1)
-        t_k, v_k = t[rows, k], v[rows, k]
+        k = v.argmin(axis=1) + first
+        t_k, v_k = t.take(k), v.take(k)
         better = v_k <= best_v
         best_t = np.where(better, t_k, best_t)
         best_v = np.where(better, v_k, best_v)
-        a, b = t[rows, np.maximum(k - 1, 0)], t[rows, np.minimum(k + 1, ZOOM_POINTS - 1)]
+        a, b = t.take(np.maximum(k - 1, first)), t.take(np.minimum(k + 1, final))
     return best_t, best_v
+
+
+_ZOOM_STEPS = np.linspace(0.0, 1.0, ZOOM_POINTS)     # each bracket's points, as fractions

@@ -40,8 +40,14 @@ class PiecewiseTrajectory:
         t = np.asarray(t, dtype=float)
         # Searching the later starts gives the index already clamped at 0, and a time held
         # at the first start has 0 time into it: no correction of either is needed.
-        k = self.start_times[1:].searchsorted(t, side='right')
-        return k, np.maximum(t, self.start_times[0]) - self.start_times.take(k)
+        first, later = self._starts
+        k = later.searchsorted(t, side='right')
+        return k, np.maximum(t, first) - self.start_times.take(k)
+
+    @cached_property
+    def _starts(self) -> tuple[float, np.ndarray]:
+        """Return the first segment's start and the later segments' starts."""
+        return float(self.start_times[0]), self.start_times[1:]
 
     # The row gathers use ndarray.take: several times quicker than fancy indexing here.
 
@@ -72,9 +78,10 @@ class PiecewiseTrajectory:
         rows, tau = self._coefficients.take(k, axis=0), tau[..., None]
         return self._position_at(rows, tau), self._velocity_at(rows, tau, self._before(t))
 
-    def _before(self, t: np.ndarray | float) -> np.ndarray:
-        """Whether each time lies before the first segment (the vehicle stands still)."""
-        return np.asarray(t, dtype=float) < self.start_times[0]
+    def _before(self, t: np.ndarray | float) -> np.ndarray | None:
+        """Whether each time lies before the first segment (None: none does)."""
+        before = np.asarray(t, dtype=float) < self._starts[0]
+        return before if before.any() else None
 
     @staticmethod
     def _position_at(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -82,10 +89,11 @@ class PiecewiseTrajectory:
         return rows[..., 0:3] + rows[..., 3:6] * tau + rows[..., 6:9] * tau ** 2
 
     @staticmethod
-    def _velocity_at(rows: np.ndarray, tau: np.ndarray, before: np.ndarray) -> np.ndarray:
+    def _velocity_at(rows: np.ndarray, tau: np.ndarray, before: np.ndarray | None
+                     ) -> np.ndarray:
         """Velocity from gathered segment coefficients; zero where ``before``."""
         v = rows[..., 3:6] + rows[..., 9:12] * tau
-        return np.where(before[..., None], 0.0, v)
+        return v if before is None else np.where(before[..., None], 0.0, v)
 
     def headings(self) -> np.ndarray:
         """

@@ -139,7 +139,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
     record = records(g)
     window = record & (g <= r_min + margin)
     beyond = switch_values(planner.drone, rel.compress(window, axis=0),
-                           t[window] - planner.t_s)[3:] > 0
+                           t[window] - planner.t_s, SWITCH_ROWS[1]) > 0
     return bool(np.any(~beyond.any(axis=0)))
 
 
@@ -167,26 +167,35 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
 # --- regime labels as functions of the intercept time ---------------------------------
 
 #: Rows of :func:`switch_values` that belong to each passage (0: envelope, 1: collision).
-SWITCH_ROWS = (np.array([0, 1, 2]), np.array([3, 4]))
+SWITCH_ROWS = ((0, 1, 2), (3, 4))
 
 
-def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray,
+                  rows: tuple[int, ...] = (0, 1, 2, 3, 4)) -> np.ndarray:
     """
-    Return the switching functions at CA offsets ``rel``, ``tau`` after the sighting: (5, ...).
+    Return the switching functions ``rows`` at CA offsets ``rel``, ``tau`` after the sighting.
 
-    > 0 means: beyond the horizontal reach, above the reachable top, below its bottom
-    (envelope); the collision course climbs, descends faster than the drone can.
+    > 0 means (rows 0-4): beyond the horizontal reach, above the reachable top, below its
+    bottom (envelope); the collision course climbs, descends faster than the drone can.
+    Shape ``(len(rows),) + tau.shape``; only the rows asked for are computed.
     """
     tau = np.asarray(tau, dtype=float)
     z = rel[..., 2]
-    norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
-    rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
-    out = np.empty((5,) + z.shape)     # filled row by row: np.stack costs more on small arrays
-    np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[0])
-    np.subtract(z, drone.max_climb_rate * tau, out=out[1])
-    np.subtract(-z, drone.max_descent_rate * tau, out=out[2])
-    np.subtract(rate, drone.max_climb_rate, out=out[3])
-    np.subtract(-rate, drone.max_descent_rate, out=out[4])
+    out = np.empty((len(rows),) + z.shape)     # row by row: np.stack costs more on small arrays
+    if 3 in rows or 4 in rows:
+        norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
+        rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
+    for i, row in enumerate(rows):
+        if row == 0:
+            np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[i])
+        elif row == 1:
+            np.subtract(z, drone.max_climb_rate * tau, out=out[i])
+        elif row == 2:
+            np.subtract(-z, drone.max_descent_rate * tau, out=out[i])
+        elif row == 3:
+            np.subtract(rate, drone.max_climb_rate, out=out[i])
+        else:
+            np.subtract(-rate, drone.max_descent_rate, out=out[i])
     return out
 
 
@@ -197,7 +206,7 @@ def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
                           t - planner.t_s) > 0
     seg = planner.plan.trajectory.segment_index(t)
     return [(mode, int(seg[i]), bool(t[i] == planner.t0))
-            + tuple(bool(x) for x in above[SWITCH_ROWS[mode == COLLISION_COURSE], i])
+            + tuple(bool(x) for x in above[list(SWITCH_ROWS[mode == COLLISION_COURSE]), i])
             for i, mode in enumerate(courses.modes)]
 
 
@@ -244,8 +253,8 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
     ends = np.concatenate((i, i + 1))
-    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s
-                           )[SWITCH_ROWS[k]]
+    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s,
+                           SWITCH_ROWS[k])
     state = switch > 0
     before, after = state[:, :len(i)], state[:, len(i):]
     pending = []
@@ -265,10 +274,13 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
                    f_hi: np.ndarray) -> np.ndarray:
     """Refine every switch bracket at once; return its passage's level at each switch."""
     n = np.arange(len(lo))
+    # Only the switching functions of some bracket are evaluated: which, and where each is.
+    rows = tuple(sorted(set(row.tolist())))
+    at = np.searchsorted(rows, row)
 
     def signed(times: np.ndarray) -> np.ndarray:
         rel = planner.plan.position(times) - planner.x_d
-        return sign * switch_values(planner.drone, rel, times - planner.t_s)[row, n]
+        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows)[at, n]
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
     values = planner.passage_values(planner.plan.position(t) - planner.x_d, t - planner.t_s)

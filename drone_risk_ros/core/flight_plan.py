@@ -71,9 +71,10 @@ class FlightPlan:
         return cls(PiecewiseTrajectory(times.copy(), positions.copy(), vel,
                                        np.zeros_like(vel)), float(times[-1]))
 
-    def position(self, t: np.ndarray | float) -> np.ndarray:
-        """Nominal position at ``t`` (s since liftoff)."""
-        return self.trajectory.position(t)
+    def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
+                 ) -> np.ndarray:
+        """Nominal position at ``t`` (s since liftoff), less ``origin`` if given."""
+        return self.trajectory.position(t, origin)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at ``t`` (s since liftoff)."""

@@ -135,12 +135,12 @@ class CoursePlanner:
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
-        rel = self.plan.position(t) - self.x_d
+        rel = self.plan.position(t, self.x_d)
         return signed_reach_distance(rel, np.asarray(t) - self.t_s, self.drone)
 
     def sphere_distance(self, t: np.ndarray) -> np.ndarray:
         """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
-        rel = self.plan.position(t) - self.x_d
+        rel = self.plan.position(t, self.x_d)
         return norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
 
     def passage_samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -155,7 +155,7 @@ class CoursePlanner:
         if self._samples is None:
             fine = np.linspace(self.t0, self.horizon, _GRID_POINTS)
             t = fine[::_COARSE]
-            rel = self.plan.position(t) - self.x_d
+            rel = self.plan.position(t, self.x_d)
             values = self.passage_values(rel, t - self.t_s)
             low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
                 0.5 * _COARSE * self.fine_step())
@@ -164,7 +164,7 @@ class CoursePlanner:
             cells = np.flatnonzero((low <= wanted).any(axis=0))
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
-                rel_x = self.plan.position(extra) - self.x_d
+                rel_x = self.plan.position(extra, self.x_d)
                 t, rel, values = _inserted(
                     t, extra, (rel, rel_x),
                     (values.T, self.passage_values(rel_x, extra - self.t_s).T))
@@ -209,11 +209,11 @@ class CoursePlanner:
             f = (self.reach_distance, self.sphere_distance)[todo[0]]
         else:
             def f(times: np.ndarray) -> np.ndarray:
-                both = self.passage_values(self.plan.position(times) - self.x_d,
+                both = self.passage_values(self.plan.position(times, self.x_d),
                                            times - self.t_s)
                 return np.where(passage[:, None] == 1, both[1], both[0])
         zt, zv = zoom_minima(f, t, index, values[passage, index])
-        rel_z = self.plan.position(zt) - self.x_d
+        rel_z = self.plan.position(zt, self.x_d)
         for k in todo:
             mine = passage == k
             self._grids[k] = (PassageGrid(*_inserted(t, zt[mine], (values[k], zv[mine]),

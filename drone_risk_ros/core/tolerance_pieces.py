@@ -202,7 +202,7 @@ def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray,
 def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
     """Return each course's regime: mode, CA segment and limit state at its target time."""
     t = courses.target_times
-    above = switch_values(planner.drone, planner.plan.position(t) - planner.x_d,
+    above = switch_values(planner.drone, planner.plan.position(t, planner.x_d),
                           t - planner.t_s) > 0
     seg = planner.plan.trajectory.segment_index(t)
     return [(mode, int(seg[i]), bool(t[i] == planner.t0))
@@ -248,7 +248,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     changed = pair & (seg[1:] != seg[:-1])
     if np.any(changed):
         b = bounds[seg[1:][changed] - 1]
-        levels.append(planner.passage_values(planner.plan.position(b) - planner.x_d,
+        levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
                                              b - planner.t_s)[k])
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
@@ -279,9 +279,9 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
     at = np.searchsorted(rows, row)
 
     def signed(times: np.ndarray) -> np.ndarray:
-        rel = planner.plan.position(times) - planner.x_d
+        rel = planner.plan.position(times, planner.x_d)
         return sign * switch_values(planner.drone, rel, times - planner.t_s, rows)[at, n]
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
-    values = planner.passage_values(planner.plan.position(t) - planner.x_d, t - planner.t_s)
+    values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s)
     return values[passage, n]

@@ -49,51 +49,51 @@ class PiecewiseTrajectory:
         """Return the first segment's start and the later segments' starts."""
         return float(self.start_times[0]), self.start_times[1:]
 
-    # The row gathers use ndarray.take: several times quicker than fancy indexing here.
+    # Evaluated component by component: the segments' coefficients are gathered (take:
+    # several times quicker than fancy indexing) as rows of all the times, so numpy's
+    # loops run along the times instead of over one short triple per time; the results
+    # come back in the usual layout, times first, components last.
 
     @cached_property
-    def _coefficients(self) -> np.ndarray:
-        """Each segment's position, velocity, half acceleration, acceleration: (K, 12)."""
-        return np.concatenate((self.positions, self.velocities, 0.5 * self.accelerations,
-                               self.accelerations), axis=1)
+    def _columns(self) -> np.ndarray:
+        """Position, velocity, half acceleration, acceleration by component: (12, K)."""
+        return np.ascontiguousarray(np.concatenate(
+            (self.positions, self.velocities, 0.5 * self.accelerations, self.accelerations),
+            axis=1).T)
 
-    def position(self, t: np.ndarray | float) -> np.ndarray:
-        """Nominal position at times ``t`` (any shape), shape ``t.shape + (3,)``."""
-        return self.segment_and_position(t)[1]
+    def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
+                 ) -> np.ndarray:
+        """Nominal position at times ``t`` (any shape), less ``origin`` if given: (..., 3)."""
+        return self.segment_and_position(t, origin)[1]
 
-    def segment_and_position(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    def segment_and_position(self, t: np.ndarray | float, origin: np.ndarray | None = None
+                             ) -> tuple[np.ndarray, np.ndarray]:
         """Return the segment that holds each time (0 before the first) and the position."""
         k, tau = self._local(t)
-        return k, self._position_at(self._coefficients.take(k, axis=0), tau[..., None])
+        position = _position_rows(self._columns[:9].take(k, axis=1), tau)
+        if origin is not None:
+            position -= np.reshape(origin, (3,) + (1,) * tau.ndim)
+        return k, _components_last(position)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
         k, tau = self._local(t)
-        return self._velocity_at(self._coefficients.take(k, axis=0), tau[..., None],
-                                 self._before(t))
+        return _components_last(self._velocity_rows(self._columns.take(k, axis=1), tau, t))
 
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Return the nominal position and velocity at ``t``, from one segment look-up."""
         k, tau = self._local(t)
-        rows, tau = self._coefficients.take(k, axis=0), tau[..., None]
-        return self._position_at(rows, tau), self._velocity_at(rows, tau, self._before(t))
+        rows = self._columns.take(k, axis=1)
+        return (_components_last(_position_rows(rows, tau)),
+                _components_last(self._velocity_rows(rows, tau, t)))
 
-    def _before(self, t: np.ndarray | float) -> np.ndarray | None:
-        """Whether each time lies before the first segment (None: none does)."""
+    def _velocity_rows(self, rows: np.ndarray, tau: np.ndarray, t: np.ndarray | float
+                       ) -> np.ndarray:
+        """Velocity by component from gathered coefficients; zero before the first segment."""
+        v = rows[3:6] + rows[9:12] * tau
+        # Whether each time lies before the first segment (the vehicle stands still there).
         before = np.asarray(t, dtype=float) < self._starts[0]
-        return before if before.any() else None
-
-    @staticmethod
-    def _position_at(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Position from gathered segment coefficients and the time into the segment."""
-        return rows[..., 0:3] + rows[..., 3:6] * tau + rows[..., 6:9] * tau ** 2
-
-    @staticmethod
-    def _velocity_at(rows: np.ndarray, tau: np.ndarray, before: np.ndarray | None
-                     ) -> np.ndarray:
-        """Velocity from gathered segment coefficients; zero where ``before``."""
-        v = rows[..., 3:6] + rows[..., 9:12] * tau
-        return v if before is None else np.where(before[..., None], 0.0, v)
+        return np.where(before, 0.0, v) if before.any() else v
 
     def headings(self) -> np.ndarray:
         """
@@ -124,6 +124,16 @@ class PiecewiseTrajectory:
         cumulative, speed0, along = self._flown
         k, tau = self._local(t)
         return cumulative[k] + speed0[k] * tau + 0.5 * along[k] * tau ** 2
+
+
+def _position_rows(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Position by component from gathered coefficients and the times into the segments."""
+    return rows[0:3] + rows[3:6] * tau + rows[6:9] * tau ** 2
+
+
+def _components_last(rows: np.ndarray) -> np.ndarray:
+    """Return ``(3,) + shape`` component rows as a C-contiguous ``shape + (3,)`` array."""
+    return rows.transpose(tuple(range(1, rows.ndim)) + (0,)).copy()
 
 
 def unit_rows(primary: np.ndarray, fallback: np.ndarray) -> np.ndarray:

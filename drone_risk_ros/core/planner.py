@@ -67,10 +67,11 @@ class Courses:
 
     def subset(self, index: np.ndarray) -> 'Courses':
         """Return the courses at ``index``."""
-        return Courses(self.start_time, self.start, self.tolerances[index],
-                       self.velocities[index], self.collision_times[index],
-                       self.target_times[index], self.miss_distances[index],
-                       self.angles_deg[index], tuple(self.modes[i] for i in index))
+        # take: several times quicker than fancy indexing on these short arrays.
+        return Courses(self.start_time, self.start, self.tolerances.take(index),
+                       self.velocities.take(index, axis=0), self.collision_times.take(index),
+                       self.target_times.take(index), self.miss_distances.take(index),
+                       self.angles_deg.take(index), tuple(self.modes[i] for i in index))
 
     @staticmethod
     def concatenate(parts: list['Courses']) -> 'Courses':
@@ -159,7 +160,7 @@ class CoursePlanner:
             values = self.passage_values(rel, t - self.t_s)
             low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
                 0.5 * _COARSE * self.fine_step())
-            wanted = np.array([[max(self.max_tolerance, float(np.min(values[0])))],
+            wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
                                [self.max_tolerance]])
             cells = np.flatnonzero((low <= wanted).any(axis=0))
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
@@ -231,7 +232,7 @@ class CoursePlanner:
 
     def _may_collide(self, tol: np.ndarray) -> np.ndarray:
         """Whether a collision course may exist for each tolerance (False: certainly none)."""
-        least = float(np.min(self.passage_samples()[2][1]))
+        least = float(self.passage_samples()[2][1].min())
         return (tol >= least - self.collision_margin()) | (tol > self.max_tolerance)
 
     # --- courses ---------------------------------------------------------------------------
@@ -272,7 +273,7 @@ class CoursePlanner:
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        if not np.all(ok):
+        if not ok.all():
             env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
             vel[~ok], target_t[~ok] = env_v, env_t
             segment[~ok], ca_at[~ok] = env_segment, env_at
@@ -292,7 +293,7 @@ class CoursePlanner:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
         t_c = np.full(np.shape(tol), np.nan)
         may = self._may_collide(tol)
-        if np.any(may):
+        if may.any():
             if self._quartics is None:
                 self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
                                                    self.drone.speed, self.horizon)
@@ -314,7 +315,7 @@ class CoursePlanner:
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
         inner = hit & (first > 0)
-        if np.any(inner):
+        if inner.any():
             k = first[inner]
             times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
                                                 dist[k - 1] - tol[inner], dist[k] - tol[inner])
@@ -380,9 +381,9 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
     # Divided only where used: a subnormal tau would overflow elsewhere.
-    wanted = np.divide(length, tau, out=np.full_like(length, speed),
+    wanted = np.divide(length, tau, out=np.full(length.shape, float(speed)),
                        where=(length <= reach) & (tau > 0))
-    unit = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
+    unit = np.divide(offset, length, out=np.zeros(offset.shape), where=length > 0)
     return unit * np.where(tau > 0, wanted, speed)
 
 
@@ -421,7 +422,7 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
     foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
-    return u, np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+    return u, np.divide(perp, pn, out=np.zeros(perp.shape), where=pn > 0)
 
 
 def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
@@ -433,7 +434,7 @@ def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarr
     :func:`phase_lines`); positive when the course leans in the CA's direction of travel.
     """
     vn = norm(velocities)[:, None]
-    c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
+    c = np.divide(velocities, vn, out=np.zeros(velocities.shape), where=vn > 0)
     cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
     # A course of zero speed (the drone sighted on the CA's path) has no angle.

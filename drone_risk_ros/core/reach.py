@@ -78,6 +78,6 @@ def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> n
     h = rel[..., :2]
     hn = np.linalg.norm(h, axis=-1, keepdims=True)
     reach = np.minimum(hn, drone.speed * tau[..., None])
-    hor = np.divide(h * reach, hn, out=np.zeros_like(h), where=hn > 0)
+    hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
     vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
     return np.concatenate((hor, vert[..., None]), axis=-1)

@@ -102,7 +102,7 @@ def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:
     the envelope's where both sides are collision courses, and the reverse; with both
     passages, the modes of the pieces' middles decide which levels stay.
     """
-    if not use_cc and float(np.min(planner.reach_grid().values)) > r_min:
+    if not use_cc and float(planner.reach_grid().values.min()) > r_min:
         return np.array([0.0, r_min])       # no intercept at all: closest approach for all L
     levels, source = _candidate_levels(planner, r_min, use_cc)
     if not use_cc:
@@ -132,7 +132,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
     t, rel, values = planner.passage_samples()
     g = values[1]
     margin = planner.collision_margin()
-    if np.min(g) - margin > r_min:
+    if g.min() - margin > r_min:
         return False
     if g[0] <= r_min + margin:      # within reach at t0: slower than V, checked per course
         return True
@@ -140,7 +140,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
     window = record & (g <= r_min + margin)
     beyond = switch_values(planner.drone, rel.compress(window, axis=0),
                            t[window] - planner.t_s, SWITCH_ROWS[1]) > 0
-    return bool(np.any(~beyond.any(axis=0)))
+    return bool((~beyond.any(axis=0)).any())
 
 
 def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
@@ -155,9 +155,7 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
     levels, source = levels[order], source[order]
     # Levels that agree to rounding are one, with the sources of all.
     new = np.concatenate(([True], np.diff(levels) > 1e-12 * max(r_min, 1.0)))
-    group = np.cumsum(new) - 1
-    bits = np.zeros(group[-1] + 1, dtype=int)
-    np.bitwise_or.at(bits, group, source)
+    bits = np.bitwise_or.reduceat(source, np.flatnonzero(new))
     levels = levels[new]
     levels[-1] = r_min
     bits[-1] |= _END
@@ -246,7 +244,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     bounds = planner.plan.trajectory.start_times
     seg = np.searchsorted(bounds, t, side='right')
     changed = pair & (seg[1:] != seg[:-1])
-    if np.any(changed):
+    if changed.any():
         b = bounds[seg[1:][changed] - 1]
         levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
                                              b - planner.t_s)[k])

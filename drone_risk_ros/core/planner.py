@@ -98,6 +98,12 @@ class PassageGrid(NamedTuple):
     t: np.ndarray
     values: np.ndarray
     rel: np.ndarray
+    running: np.ndarray     # the values' running minimum, for first passages and records
+
+
+def passage_grid(t: np.ndarray, values: np.ndarray, rel: np.ndarray) -> PassageGrid:
+    """Return the passage grid of these samples, with their running minimum."""
+    return PassageGrid(t, values, rel, np.minimum.accumulate(values))
 
 
 class CoursePlanner:
@@ -217,9 +223,9 @@ class CoursePlanner:
         rel_z = self.plan.position(zt, self.x_d)
         for k in todo:
             mine = passage == k
-            self._grids[k] = (PassageGrid(*_inserted(t, zt[mine], (values[k], zv[mine]),
-                                                     (rel, rel_z.compress(mine, axis=0))))
-                              if mine.any() else PassageGrid(t, values[k], rel))
+            self._grids[k] = (passage_grid(*_inserted(t, zt[mine], (values[k], zv[mine]),
+                                                      (rel, rel_z.compress(mine, axis=0))))
+                              if mine.any() else passage_grid(t, values[k], rel))
 
     def collision_margin(self) -> float:
         """
@@ -310,8 +316,8 @@ class CoursePlanner:
         Return their times, velocities, closest-approach flags, and the CA's segments and
         positions at those times.
         """
-        grid, dist, _ = self.reach_grid()
-        first = first_passage(dist, tol)
+        grid, dist, _, running = self.reach_grid()
+        first = first_passage(running, tol)
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
         inner = hit & (first > 0)
@@ -341,7 +347,7 @@ class CoursePlanner:
     def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""
         if self._closest is None:
-            grid, dist, _ = self.reach_grid()
+            grid, dist = self.reach_grid()[:2]
             self._closest = float(grid[int(np.argmin(dist))])
         return self._closest
 

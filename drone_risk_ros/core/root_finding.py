@@ -16,15 +16,20 @@ ZOOM_POINTS = 129
 MAX_ITERATIONS = 48   # root-finding steps; they stop far earlier, at 1e-12 s or 1e-9 m
 
 
-def first_passage(values: np.ndarray, levels: np.ndarray) -> np.ndarray:
-    """Index of the first grid value <= each level (len(values): none)."""
-    running = np.minimum.accumulate(values)
+def first_passage(running: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """
+    Index of the first grid value <= each level (len(running): none).
+
+    ``running`` is the grid values' running minimum (``np.minimum.accumulate``).
+    """
     return np.searchsorted(-running, -np.asarray(levels, dtype=float), side='left')
 
 
-def records(values: np.ndarray) -> np.ndarray:
+def records(values: np.ndarray, running: np.ndarray | None = None) -> np.ndarray:
     """Mask of the samples on the first passage: at or below every earlier one."""
-    return values <= np.concatenate(([np.inf], np.minimum.accumulate(values)[:-1]))
+    if running is None:
+        running = np.minimum.accumulate(values)
+    return values <= np.concatenate(([np.inf], running[:-1]))
 
 
 def local_minima(values: np.ndarray) -> np.ndarray:

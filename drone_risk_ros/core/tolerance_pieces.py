@@ -102,7 +102,7 @@ def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:
     the envelope's where both sides are collision courses, and the reverse; with both
     passages, the modes of the pieces' middles decide which levels stay.
     """
-    if not use_cc and float(planner.reach_grid().values.min()) > r_min:
+    if not use_cc and float(planner.reach_grid().running[-1]) > r_min:
         return np.array([0.0, r_min])       # no intercept at all: closest approach for all L
     levels, source = _candidate_levels(planner, r_min, use_cc)
     if not use_cc:
@@ -235,7 +235,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
                  ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
     """Read the levels off passage ``k``'s grid; return them and the switch brackets left."""
     t, values = grid.t, grid.values
-    record = records(values)
+    record = records(values, grid.running)
     # At t0, the least value, and records followed by a rise then a lower record (jumps).
     idx = np.flatnonzero(record)
     levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]

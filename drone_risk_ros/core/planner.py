@@ -40,7 +40,7 @@ from .reach import (
 from .root_finding import (
     first_passage, least_on_grid, local_minima, safe_newton, zoom_minima,
 )
-from .trajectory import PiecewiseTrajectory, unit_rows
+from .trajectory import PiecewiseTrajectory
 
 COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'
@@ -354,11 +354,8 @@ class CoursePlanner:
 
 def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
     """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
-    traj = plan.trajectory
-    ends = np.append(np.diff(traj.start_times), 0.0)
-    end_speeds = norm(traj.velocities + traj.accelerations * ends[:, None])
-    ca = max(float(np.max(norm(traj.velocities))), float(np.max(end_speeds)))
-    return ca + drone.speed + max(drone.max_climb_rate, drone.max_descent_rate)
+    return (plan.trajectory.max_speed + drone.speed
+            + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
 def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.ndarray]
@@ -424,7 +421,7 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
 
     Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
     """
-    u = unit_rows(traj.velocities, traj.accelerations)
+    u = traj.directions
     foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)

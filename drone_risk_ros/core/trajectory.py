@@ -110,10 +110,22 @@ class PiecewiseTrajectory:
         return np.arctan2(d[:, 1], d[:, 0])
 
     @cached_property
+    def directions(self) -> np.ndarray:
+        """Each segment's unit direction of flight (of its acceleration if it starts still)."""
+        return unit_rows(self.velocities, self.accelerations)
+
+    @cached_property
+    def max_speed(self) -> float:
+        """Return the largest speed on the path (the extremes are at the segments' ends)."""
+        ends = np.append(np.diff(self.start_times), 0.0)
+        end_speeds = _norm(self.velocities + self.accelerations * ends[:, None])
+        return max(float(np.max(_norm(self.velocities))), float(np.max(end_speeds)))
+
+    @cached_property
     def _flown(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path length flown by each segment's start, its start speed and along-track rate."""
         speed0 = np.linalg.norm(self.velocities, axis=1)
-        direction = unit_rows(self.velocities, self.accelerations)
+        direction = self.directions
         along = np.einsum('ki,ki->k', self.accelerations, direction)
         durations = np.diff(self.start_times)
         lengths = speed0[:-1] * durations + 0.5 * along[:-1] * durations ** 2
@@ -134,6 +146,11 @@ def _position_rows(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
 def _components_last(rows: np.ndarray) -> np.ndarray:
     """Return ``(3,) + shape`` component rows as a C-contiguous ``shape + (3,)`` array."""
     return rows.transpose(tuple(range(1, rows.ndim)) + (0,)).copy()
+
+
+def _norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row, the formula of :func:`.reach.norm`."""
+    return np.sqrt((rows * rows).sum(axis=-1))
 
 
 def unit_rows(primary: np.ndarray, fallback: np.ndarray) -> np.ndarray:

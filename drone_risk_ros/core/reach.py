@@ -45,7 +45,15 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
 
 def norm(rows: np.ndarray) -> np.ndarray:
     """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
+    if rows.shape[-1] == 3 and rows.size >= 3 * _LONG:
+        # The sum over a length-3 axis adds (x^2 + y^2) + z^2, one short loop per row: on
+        # many rows the same sums component by component run as three long loops.
+        x, y, z = rows[..., 0], rows[..., 1], rows[..., 2]
+        return np.sqrt((x * x + y * y) + z * z)
     return np.sqrt((rows * rows).sum(axis=-1))
+
+
+_LONG = 64      # rows from which norm() sums component by component
 
 
 def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,

@@ -72,11 +72,11 @@ def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
     vertical_rate = np.where(up, vz - drone.max_climb_rate, -vz - drone.max_descent_rate)
     r_out, v_out = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
     outside = np.hypot(r_out, v_out)
-    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(outside > 0, outside,
-                                                                        1.0)
+    is_out = outside > 0
+    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(is_out, outside, 1.0)
     deeper = radial >= vertical
-    value = np.where(outside > 0, outside, np.where(deeper, radial, vertical))
-    rate = np.where(outside > 0, out_rate, np.where(deeper, radial_rate, vertical_rate))
+    value = np.where(is_out, outside, np.where(deeper, radial, vertical))
+    rate = np.where(is_out, out_rate, np.where(deeper, radial_rate, vertical_rate))
     return value, rate
 
 

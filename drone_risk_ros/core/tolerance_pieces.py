@@ -272,13 +272,14 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
                    f_hi: np.ndarray) -> np.ndarray:
     """Refine every switch bracket at once; return its passage's level at each switch."""
     n = np.arange(len(lo))
-    # Only the switching functions of some bracket are evaluated: which, and where each is.
+    # Only the switching functions of some bracket are evaluated: which, and the flat
+    # index of each bracket's own in their (rows, brackets) array.
     rows = tuple(sorted(set(row.tolist())))
-    at = np.searchsorted(rows, row)
+    own = np.searchsorted(rows, row) * len(lo) + n
 
     def signed(times: np.ndarray) -> np.ndarray:
         rel = planner.plan.position(times, planner.x_d)
-        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows)[at, n]
+        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own)
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
     values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s)

@@ -127,17 +127,22 @@ class CoursePlanner:
 
     # --- the two L-independent passage functions -----------------------------------------
 
-    def passage_values(self, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def passage_values(self, rel: np.ndarray, tau: np.ndarray,
+                       passages: tuple[int, ...] = (0, 1)) -> np.ndarray:
         """
-        Both passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
+        Return passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
 
-        Row 0: the signed distance to the reachable cylinder (envelope); row 1:
-        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.
+        Passage 0: the signed distance to the reachable cylinder (envelope); 1:
+        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.  One row
+        for each of ``passages`` (by default both).
         """
         tau = np.asarray(tau, dtype=float)
-        out = np.empty((2,) + rel.shape[:-1])   # row by row: np.stack costs more on small arrays
-        out[0] = signed_reach_distance(rel, tau, self.drone)
-        np.subtract(norm(rel), self.drone.speed * tau, out=out[1])
+        out = np.empty((len(passages),) + rel.shape[:-1])   # row by row: np.stack costs more
+        for i, k in enumerate(passages):
+            if k == 0:
+                out[i] = signed_reach_distance(rel, tau, self.drone)
+            else:
+                np.subtract(norm(rel), self.drone.speed * tau, out=out[i])
         return out
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:

@@ -247,7 +247,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     if changed.any():
         b = bounds[seg[1:][changed] - 1]
         levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
-                                             b - planner.t_s)[k])
+                                             b - planner.t_s, (k,))[0])
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
     ends = np.concatenate((i, i + 1))
@@ -282,5 +282,7 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
         return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own)
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
-    values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s)
-    return values[passage, n]
+    passages = tuple(sorted(set(passage.tolist())))
+    values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s,
+                                    passages)
+    return values.take(np.searchsorted(passages, passage) * len(lo) + n)

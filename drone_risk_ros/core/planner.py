@@ -443,7 +443,8 @@ def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarr
     """
     vn = norm(velocities)[:, None]
     c = np.divide(velocities, vn, out=np.zeros(velocities.shape), where=vn > 0)
-    cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    cos_g = np.minimum(np.maximum(np.einsum('mi,mi->m', c, perp), -1.0), 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
     # A course of zero speed (the drone sighted on the CA's path) has no angle.
     return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)

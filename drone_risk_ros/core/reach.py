@@ -84,8 +84,10 @@ def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> n
     """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
     tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
     h = rel[..., :2]
-    hn = np.linalg.norm(h, axis=-1, keepdims=True)
+    hn = np.sqrt((h * h).sum(axis=-1, keepdims=True))      # np.linalg.norm, without its wrapper
     reach = np.minimum(hn, drone.speed * tau[..., None])
     hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
-    vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    vert = np.minimum(np.maximum(rel[..., 2], -drone.max_descent_rate * tau),
+                      drone.max_climb_rate * tau)
     return np.concatenate((hor, vert[..., None]), axis=-1)

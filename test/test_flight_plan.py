@@ -88,3 +88,21 @@ def test_default_scenario_is_paper_table_2():
     np.testing.assert_allclose(speeds, [61.03, 65.98, 65.98, 95.98])
     assert sc.horizon == pytest.approx(plan.end_time)
     np.testing.assert_array_equal(sc.drone.sightings[0].position, [1800, 1500, 500])
+
+
+def test_origin_layout_and_state_agree_with_the_plain_evaluation():
+    """An origin is subtracted exactly; every shape comes back C-contiguous, times first."""
+    plan = FlightPlan.from_waypoints([2.0, 10.0, 30.0], [[0, 0, 0], [80, 0, 8], [80, 300, 8]])
+    origin = np.array([12.5, -3.0, 7.25])
+    for t in (5.0, np.linspace(-4.0, 40.0, 7), np.linspace(-4.0, 40.0, 300).reshape(3, 100)):
+        position = plan.position(t)
+        assert position.shape == np.shape(t) + (3,) and position.flags.c_contiguous
+        np.testing.assert_array_equal(plan.position(t, origin), position - origin)
+        pos, vel = plan.state(t)
+        np.testing.assert_array_equal(pos, position)
+        np.testing.assert_array_equal(vel, plan.velocity(t))
+        assert vel.flags.c_contiguous
+        # Standing still before the first waypoint, then flying its segment's velocity.
+        before = np.asarray(t) < 2.0
+        np.testing.assert_array_equal(vel[before], 0.0)
+        assert np.all(np.linalg.norm(vel[~before], axis=-1) > 0)

@@ -1,9 +1,12 @@
 """Collision-course planning: speed, tolerance, earliest intercept, limits, fallbacks."""
 
-from drone_risk_ros.core import FlightPlan, load_scenario, Phase
+from drone_risk_ros.core import collision_roots, FlightPlan, load_scenario, Phase
 from drone_risk_ros.core.planner import (
-    CLOSEST_APPROACH, COLLISION_COURSE, DronePerformance, ENVELOPE, plan_courses,
+    CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, DronePerformance, ENVELOPE,
+    plan_courses,
 )
+from drone_risk_ros.core.reach import norm
+from drone_risk_ros.core.tolerance_pieces import switch_values
 import numpy as np
 import pytest
 
@@ -194,3 +197,33 @@ def test_earliest_intercepts_against_a_dense_brute_force(seed):
             reached = np.flatnonzero(f <= 1e-6)
             first = t[reached[0]] if reached.size else np.inf
             assert tc == pytest.approx(first, abs=0.0015), (x_d, t_s, tol[j], c.modes[j])
+
+
+def test_norm_of_many_rows_equals_the_row_sums_exactly():
+    """Component by component (long arrays) or by row sums (short): the same bits."""
+    rows = np.random.default_rng(3).normal(size=(500, 3)) * 1e3
+    for n in (1, 7, 63, 64, 500):
+        np.testing.assert_array_equal(norm(rows[:n]), np.sqrt((rows[:n] ** 2).sum(axis=-1)))
+
+
+def test_switch_and_passage_rows_asked_for_equal_all_rows():
+    """Only the rows asked for are computed, each exactly as among all of them."""
+    planner = CoursePlanner(PLAN, 0.0, np.array([1800.0, 1500.0, 500.0]), MAVIC, 69.9)
+    t = np.linspace(0.0, 69.9, 50)
+    rel, tau = PLAN.position(t, planner.x_d), t - planner.t_s
+    every = switch_values(MAVIC, rel, tau)
+    for rows in ((3, 4), (0, 1, 2), (2,), (4, 0)):
+        np.testing.assert_array_equal(switch_values(MAVIC, rel, tau, rows), every[list(rows)])
+    both = planner.passage_values(rel, tau)
+    for k in (0, 1):
+        np.testing.assert_array_equal(planner.passage_values(rel, tau, (k,))[0], both[k])
+
+
+def test_collision_roots_do_not_depend_on_the_batch_size(monkeypatch):
+    """Segments solved in several batches give the earliest roots of one batch."""
+    planner = CoursePlanner(PLAN, -20.0, np.array([2600.0, 1900.0, 350.0]), FREE, 69.9)
+    one = planner.collision_times(L)
+    monkeypatch.setattr(collision_roots, 'QUARTIC_BLOCK', 1)         # one segment per batch
+    several = CoursePlanner(PLAN, -20.0, np.array([2600.0, 1900.0, 350.0]), FREE, 69.9)
+    np.testing.assert_allclose(several.collision_times(L), one, rtol=0, atol=1e-9)
+    assert np.all(np.isfinite(one))

@@ -61,6 +61,11 @@ class PiecewiseTrajectory:
             (self.positions, self.velocities, 0.5 * self.accelerations, self.accelerations),
             axis=1).T)
 
+    @cached_property
+    def _position_columns(self) -> np.ndarray:
+        """Return the rows of :attr:`_columns` that positions use: (9, K)."""
+        return self._columns[:9]
+
     def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                  ) -> np.ndarray:
         """Nominal position at times ``t`` (any shape), less ``origin`` if given: (..., 3)."""
@@ -70,7 +75,7 @@ class PiecewiseTrajectory:
                              ) -> tuple[np.ndarray, np.ndarray]:
         """Return the segment that holds each time (0 before the first) and the position."""
         k, tau = self._local(t)
-        position = _position_rows(self._columns[:9].take(k, axis=1), tau)
+        position = _position_rows(self._position_columns.take(k, axis=1), tau)
         if origin is not None:
             position -= np.reshape(origin, (3,) + (1,) * tau.ndim)
         return k, _components_last(position)
@@ -135,7 +140,7 @@ class PiecewiseTrajectory:
         """Path length flown from the first segment's start to ``t`` (0 before it)."""
         cumulative, speed0, along = self._flown
         k, tau = self._local(t)
-        return cumulative[k] + speed0[k] * tau + 0.5 * along[k] * tau ** 2
+        return cumulative.take(k) + speed0.take(k) * tau + 0.5 * along.take(k) * tau ** 2
 
 
 def _position_rows(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .collision_roots import first_roots
+from .collision_roots import CollisionQuartics
 from .flight_plan import FlightPlan
 from .reach import (
     DronePerformance, norm, reach_distance_rate, reach_offset, signed_reach_distance,
@@ -40,7 +40,7 @@ from .reach import (
 from .root_finding import (
     first_passage, least_on_grid, local_minima, safe_newton, zoom_minima,
 )
-from .trajectory import PiecewiseTrajectory, unit_rows
+from .trajectory import PiecewiseTrajectory
 
 COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'
@@ -67,10 +67,11 @@ class Courses:
 
     def subset(self, index: np.ndarray) -> 'Courses':
         """Return the courses at ``index``."""
-        return Courses(self.start_time, self.start, self.tolerances[index],
-                       self.velocities[index], self.collision_times[index],
-                       self.target_times[index], self.miss_distances[index],
-                       self.angles_deg[index], tuple(self.modes[i] for i in index))
+        # take: several times quicker than fancy indexing on these short arrays.
+        return Courses(self.start_time, self.start, self.tolerances.take(index),
+                       self.velocities.take(index, axis=0), self.collision_times.take(index),
+                       self.target_times.take(index), self.miss_distances.take(index),
+                       self.angles_deg.take(index), tuple(self.modes[i] for i in index))
 
     @staticmethod
     def concatenate(parts: list['Courses']) -> 'Courses':
@@ -97,6 +98,12 @@ class PassageGrid(NamedTuple):
     t: np.ndarray
     values: np.ndarray
     rel: np.ndarray
+    running: np.ndarray     # the values' running minimum, for first passages and records
+
+
+def passage_grid(t: np.ndarray, values: np.ndarray, rel: np.ndarray) -> PassageGrid:
+    """Return the passage grid of these samples, with their running minimum."""
+    return PassageGrid(t, values, rel, np.minimum.accumulate(values))
 
 
 class CoursePlanner:
@@ -116,30 +123,36 @@ class CoursePlanner:
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
         self._lines: tuple[np.ndarray, np.ndarray] | None = None
+        self._quartics: CollisionQuartics | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
 
-    def passage_values(self, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def passage_values(self, rel: np.ndarray, tau: np.ndarray,
+                       passages: tuple[int, ...] = (0, 1)) -> np.ndarray:
         """
-        Both passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
+        Return passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
 
-        Row 0: the signed distance to the reachable cylinder (envelope); row 1:
-        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.
+        Passage 0: the signed distance to the reachable cylinder (envelope); 1:
+        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.  One row
+        for each of ``passages`` (by default both).
         """
         tau = np.asarray(tau, dtype=float)
-        out = np.empty((2,) + rel.shape[:-1])   # row by row: np.stack costs more on small arrays
-        out[0] = signed_reach_distance(rel, tau, self.drone)
-        np.subtract(norm(rel), self.drone.speed * tau, out=out[1])
+        out = np.empty((len(passages),) + rel.shape[:-1])   # row by row: np.stack costs more
+        for i, k in enumerate(passages):
+            if k == 0:
+                out[i] = signed_reach_distance(rel, tau, self.drone)
+            else:
+                np.subtract(norm(rel), self.drone.speed * tau, out=out[i])
         return out
 
     def reach_distance(self, t: np.ndarray) -> np.ndarray:
         """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
-        rel = self.plan.position(t) - self.x_d
+        rel = self.plan.position(t, self.x_d)
         return signed_reach_distance(rel, np.asarray(t) - self.t_s, self.drone)
 
     def sphere_distance(self, t: np.ndarray) -> np.ndarray:
         """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
-        rel = self.plan.position(t) - self.x_d
+        rel = self.plan.position(t, self.x_d)
         return norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
 
     def passage_samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -154,16 +167,16 @@ class CoursePlanner:
         if self._samples is None:
             fine = np.linspace(self.t0, self.horizon, _GRID_POINTS)
             t = fine[::_COARSE]
-            rel = self.plan.position(t) - self.x_d
+            rel = self.plan.position(t, self.x_d)
             values = self.passage_values(rel, t - self.t_s)
             low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
                 0.5 * _COARSE * self.fine_step())
-            wanted = np.array([[max(self.max_tolerance, float(np.min(values[0])))],
+            wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
                                [self.max_tolerance]])
             cells = np.flatnonzero((low <= wanted).any(axis=0))
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
-                rel_x = self.plan.position(extra) - self.x_d
+                rel_x = self.plan.position(extra, self.x_d)
                 t, rel, values = _inserted(
                     t, extra, (rel, rel_x),
                     (values.T, self.passage_values(rel_x, extra - self.t_s).T))
@@ -208,16 +221,16 @@ class CoursePlanner:
             f = (self.reach_distance, self.sphere_distance)[todo[0]]
         else:
             def f(times: np.ndarray) -> np.ndarray:
-                both = self.passage_values(self.plan.position(times) - self.x_d,
+                both = self.passage_values(self.plan.position(times, self.x_d),
                                            times - self.t_s)
                 return np.where(passage[:, None] == 1, both[1], both[0])
         zt, zv = zoom_minima(f, t, index, values[passage, index])
-        rel_z = self.plan.position(zt) - self.x_d
+        rel_z = self.plan.position(zt, self.x_d)
         for k in todo:
             mine = passage == k
-            self._grids[k] = (PassageGrid(*_inserted(t, zt[mine], (values[k], zv[mine]),
-                                                     (rel, rel_z.compress(mine, axis=0))))
-                              if mine.any() else PassageGrid(t, values[k], rel))
+            self._grids[k] = (passage_grid(*_inserted(t, zt[mine], (values[k], zv[mine]),
+                                                      (rel, rel_z.compress(mine, axis=0))))
+                              if mine.any() else passage_grid(t, values[k], rel))
 
     def collision_margin(self) -> float:
         """
@@ -230,7 +243,7 @@ class CoursePlanner:
 
     def _may_collide(self, tol: np.ndarray) -> np.ndarray:
         """Whether a collision course may exist for each tolerance (False: certainly none)."""
-        least = float(np.min(self.passage_samples()[2][1]))
+        least = float(self.passage_samples()[2][1].min())
         return (tol >= least - self.collision_margin()) | (tol > self.max_tolerance)
 
     # --- courses ---------------------------------------------------------------------------
@@ -242,9 +255,28 @@ class CoursePlanner:
         ``collision_course=False`` skips the collision course where the caller knows that
         none is feasible for these tolerances (they get the envelope planning directly).
         """
-        drone, x_d, t_s = self.drone, self.x_d, self.t_s
+        x_d, t_s = self.x_d, self.t_s
         tol = np.asarray(tolerances, dtype=float)
-        t_c = self.collision_times(tol) if collision_course else np.full(tol.shape, np.nan)
+        if collision_course:
+            t_c, target_t, vel, segment, ca_at, modes = self._collision_or_envelope(tol)
+        else:
+            target_t, vel, closest, segment, ca_at = self._envelope_courses(tol)
+            t_c = np.where(closest, np.nan, target_t)
+            modes = tuple(CLOSEST_APPROACH if c else ENVELOPE for c in closest)
+        drone_at = x_d + vel * (target_t - t_s)[:, None]
+        miss = norm(ca_at - drone_at)
+        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
+        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, modes)
+
+    def _collision_or_envelope(self, tol: np.ndarray) -> tuple:
+        """
+        Plan each tolerance's collision course, the envelope's where that is not feasible.
+
+        Return the collision times (nan: closest approach), target times, velocities, the
+        CA's segments and positions at the target times, and the modes.
+        """
+        drone, x_d, t_s = self.drone, self.x_d, self.t_s
+        t_c = self.collision_times(tol)
         found = np.isfinite(t_c)
         target_t = np.where(found, t_c, self.t0)
         segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
@@ -252,7 +284,7 @@ class CoursePlanner:
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        if not np.all(ok):
+        if not ok.all():
             env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
             vel[~ok], target_t[~ok] = env_v, env_t
             segment[~ok], ca_at[~ok] = env_segment, env_at
@@ -260,10 +292,7 @@ class CoursePlanner:
             sub = modes[~ok]
             sub[closest] = CLOSEST_APPROACH
             modes[~ok] = sub
-        drone_at = x_d + vel * (target_t - t_s)[:, None]
-        miss = norm(ca_at - drone_at)
-        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
-        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, tuple(modes))
+        return t_c, target_t, vel, segment, ca_at, tuple(modes)
 
     def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
         """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
@@ -275,9 +304,11 @@ class CoursePlanner:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
         t_c = np.full(np.shape(tol), np.nan)
         may = self._may_collide(tol)
-        if np.any(may):
-            t_c[may] = first_roots(self.plan, self.t_s, self.t0, self.x_d, self.drone.speed,
-                                   tol[may], self.horizon)
+        if may.any():
+            if self._quartics is None:
+                self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
+                                                   self.drone.speed, self.horizon)
+            t_c[may] = self._quartics.first_roots(tol[may])
         # Within reach at t0 already (a sighting before liftoff): intercept at t0.  The
         # first passage sample is at t0.
         at_start = self.passage_samples()[2][1][0] <= tol
@@ -290,12 +321,12 @@ class CoursePlanner:
         Return their times, velocities, closest-approach flags, and the CA's segments and
         positions at those times.
         """
-        grid, dist, _ = self.reach_grid()
-        first = first_passage(dist, tol)
+        grid, dist, _, running = self.reach_grid()
+        first = first_passage(running, tol)
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
         inner = hit & (first > 0)
-        if np.any(inner):
+        if inner.any():
             k = first[inner]
             times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
                                                 dist[k - 1] - tol[inner], dist[k] - tol[inner])
@@ -321,18 +352,15 @@ class CoursePlanner:
     def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""
         if self._closest is None:
-            grid, dist, _ = self.reach_grid()
+            grid, dist = self.reach_grid()[:2]
             self._closest = float(grid[int(np.argmin(dist))])
         return self._closest
 
 
 def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
     """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
-    traj = plan.trajectory
-    ends = np.append(np.diff(traj.start_times), 0.0)
-    end_speeds = norm(traj.velocities + traj.accelerations * ends[:, None])
-    ca = max(float(np.max(norm(traj.velocities))), float(np.max(end_speeds)))
-    return ca + drone.speed + max(drone.max_climb_rate, drone.max_descent_rate)
+    return (plan.trajectory.max_speed + drone.speed
+            + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
 def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.ndarray]
@@ -361,9 +389,9 @@ def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.nda
     tau = np.asarray(tau, dtype=float)[:, None]
     reach = speed * tau
     # Divided only where used: a subnormal tau would overflow elsewhere.
-    wanted = np.divide(length, tau, out=np.full_like(length, speed),
+    wanted = np.divide(length, tau, out=np.full(length.shape, float(speed)),
                        where=(length <= reach) & (tau > 0))
-    unit = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
+    unit = np.divide(offset, length, out=np.zeros(offset.shape), where=length > 0)
     return unit * np.where(tau > 0, wanted, speed)
 
 
@@ -398,11 +426,11 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
 
     Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
     """
-    u = unit_rows(traj.velocities, traj.accelerations)
+    u = traj.directions
     foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
-    return u, np.divide(perp, pn, out=np.zeros_like(perp), where=pn > 0)
+    return u, np.divide(perp, pn, out=np.zeros(perp.shape), where=pn > 0)
 
 
 def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
@@ -414,8 +442,9 @@ def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarr
     :func:`phase_lines`); positive when the course leans in the CA's direction of travel.
     """
     vn = norm(velocities)[:, None]
-    c = np.divide(velocities, vn, out=np.zeros_like(velocities), where=vn > 0)
-    cos_g = np.clip(np.einsum('mi,mi->m', c, perp), -1.0, 1.0)
+    c = np.divide(velocities, vn, out=np.zeros(velocities.shape), where=vn > 0)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    cos_g = np.minimum(np.maximum(np.einsum('mi,mi->m', c, perp), -1.0), 1.0)
     sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
     # A course of zero speed (the drone sighted on the CA's path) has no angle.
     return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)

@@ -45,7 +45,15 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
 
 def norm(rows: np.ndarray) -> np.ndarray:
     """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
+    if rows.shape[-1] == 3 and rows.size >= 3 * _LONG:
+        # The sum over a length-3 axis adds (x^2 + y^2) + z^2, one short loop per row: on
+        # many rows the same sums component by component run as three long loops.
+        x, y, z = rows[..., 0], rows[..., 1], rows[..., 2]
+        return np.sqrt((x * x + y * y) + z * z)
     return np.sqrt((rows * rows).sum(axis=-1))
+
+
+_LONG = 64      # rows from which norm() sums component by component
 
 
 def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
@@ -64,11 +72,11 @@ def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
     vertical_rate = np.where(up, vz - drone.max_climb_rate, -vz - drone.max_descent_rate)
     r_out, v_out = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
     outside = np.hypot(r_out, v_out)
-    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(outside > 0, outside,
-                                                                        1.0)
+    is_out = outside > 0
+    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(is_out, outside, 1.0)
     deeper = radial >= vertical
-    value = np.where(outside > 0, outside, np.where(deeper, radial, vertical))
-    rate = np.where(outside > 0, out_rate, np.where(deeper, radial_rate, vertical_rate))
+    value = np.where(is_out, outside, np.where(deeper, radial, vertical))
+    rate = np.where(is_out, out_rate, np.where(deeper, radial_rate, vertical_rate))
     return value, rate
 
 
@@ -76,8 +84,10 @@ def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> n
     """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
     tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
     h = rel[..., :2]
-    hn = np.linalg.norm(h, axis=-1, keepdims=True)
+    hn = np.sqrt((h * h).sum(axis=-1, keepdims=True))      # np.linalg.norm, without its wrapper
     reach = np.minimum(hn, drone.speed * tau[..., None])
-    hor = np.divide(h * reach, hn, out=np.zeros_like(h), where=hn > 0)
-    vert = np.clip(rel[..., 2], -drone.max_descent_rate * tau, drone.max_climb_rate * tau)
+    hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    vert = np.minimum(np.maximum(rel[..., 2], -drone.max_descent_rate * tau),
+                      drone.max_climb_rate * tau)
     return np.concatenate((hor, vert[..., None]), axis=-1)

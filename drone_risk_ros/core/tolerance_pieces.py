@@ -102,7 +102,7 @@ def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:
     the envelope's where both sides are collision courses, and the reverse; with both
     passages, the modes of the pieces' middles decide which levels stay.
     """
-    if not use_cc and float(np.min(planner.reach_grid().values)) > r_min:
+    if not use_cc and float(planner.reach_grid().running[-1]) > r_min:
         return np.array([0.0, r_min])       # no intercept at all: closest approach for all L
     levels, source = _candidate_levels(planner, r_min, use_cc)
     if not use_cc:
@@ -132,15 +132,15 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
     t, rel, values = planner.passage_samples()
     g = values[1]
     margin = planner.collision_margin()
-    if np.min(g) - margin > r_min:
+    if g.min() - margin > r_min:
         return False
     if g[0] <= r_min + margin:      # within reach at t0: slower than V, checked per course
         return True
     record = records(g)
     window = record & (g <= r_min + margin)
     beyond = switch_values(planner.drone, rel.compress(window, axis=0),
-                           t[window] - planner.t_s)[3:] > 0
-    return bool(np.any(~beyond.any(axis=0)))
+                           t[window] - planner.t_s, SWITCH_ROWS[1]) > 0
+    return bool((~beyond.any(axis=0)).any())
 
 
 def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
@@ -155,9 +155,7 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
     levels, source = levels[order], source[order]
     # Levels that agree to rounding are one, with the sources of all.
     new = np.concatenate(([True], np.diff(levels) > 1e-12 * max(r_min, 1.0)))
-    group = np.cumsum(new) - 1
-    bits = np.zeros(group[-1] + 1, dtype=int)
-    np.bitwise_or.at(bits, group, source)
+    bits = np.bitwise_or.reduceat(source, np.flatnonzero(new))
     levels = levels[new]
     levels[-1] = r_min
     bits[-1] |= _END
@@ -167,37 +165,46 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
 # --- regime labels as functions of the intercept time ---------------------------------
 
 #: Rows of :func:`switch_values` that belong to each passage (0: envelope, 1: collision).
-SWITCH_ROWS = (np.array([0, 1, 2]), np.array([3, 4]))
+SWITCH_ROWS = ((0, 1, 2), (3, 4))
 
 
-def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray,
+                  rows: tuple[int, ...] = (0, 1, 2, 3, 4)) -> np.ndarray:
     """
-    Return the switching functions at CA offsets ``rel``, ``tau`` after the sighting: (5, ...).
+    Return the switching functions ``rows`` at CA offsets ``rel``, ``tau`` after the sighting.
 
-    > 0 means: beyond the horizontal reach, above the reachable top, below its bottom
-    (envelope); the collision course climbs, descends faster than the drone can.
+    > 0 means (rows 0-4): beyond the horizontal reach, above the reachable top, below its
+    bottom (envelope); the collision course climbs, descends faster than the drone can.
+    Shape ``(len(rows),) + tau.shape``; only the rows asked for are computed.
     """
     tau = np.asarray(tau, dtype=float)
     z = rel[..., 2]
-    norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
-    rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
-    out = np.empty((5,) + z.shape)     # filled row by row: np.stack costs more on small arrays
-    np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[0])
-    np.subtract(z, drone.max_climb_rate * tau, out=out[1])
-    np.subtract(-z, drone.max_descent_rate * tau, out=out[2])
-    np.subtract(rate, drone.max_climb_rate, out=out[3])
-    np.subtract(-rate, drone.max_descent_rate, out=out[4])
+    out = np.empty((len(rows),) + z.shape)     # row by row: np.stack costs more on small arrays
+    if 3 in rows or 4 in rows:
+        norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
+        rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
+    for i, row in enumerate(rows):
+        if row == 0:
+            np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[i])
+        elif row == 1:
+            np.subtract(z, drone.max_climb_rate * tau, out=out[i])
+        elif row == 2:
+            np.subtract(-z, drone.max_descent_rate * tau, out=out[i])
+        elif row == 3:
+            np.subtract(rate, drone.max_climb_rate, out=out[i])
+        else:
+            np.subtract(-rate, drone.max_descent_rate, out=out[i])
     return out
 
 
 def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
     """Return each course's regime: mode, CA segment and limit state at its target time."""
     t = courses.target_times
-    above = switch_values(planner.drone, planner.plan.position(t) - planner.x_d,
+    above = switch_values(planner.drone, planner.plan.position(t, planner.x_d),
                           t - planner.t_s) > 0
     seg = planner.plan.trajectory.segment_index(t)
     return [(mode, int(seg[i]), bool(t[i] == planner.t0))
-            + tuple(bool(x) for x in above[SWITCH_ROWS[mode == COLLISION_COURSE], i])
+            + tuple(bool(x) for x in above[list(SWITCH_ROWS[mode == COLLISION_COURSE]), i])
             for i, mode in enumerate(courses.modes)]
 
 
@@ -228,7 +235,7 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
                  ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
     """Read the levels off passage ``k``'s grid; return them and the switch brackets left."""
     t, values = grid.t, grid.values
-    record = records(values)
+    record = records(values, grid.running)
     # At t0, the least value, and records followed by a rise then a lower record (jumps).
     idx = np.flatnonzero(record)
     levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]
@@ -237,15 +244,15 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     bounds = planner.plan.trajectory.start_times
     seg = np.searchsorted(bounds, t, side='right')
     changed = pair & (seg[1:] != seg[:-1])
-    if np.any(changed):
+    if changed.any():
         b = bounds[seg[1:][changed] - 1]
-        levels.append(planner.passage_values(planner.plan.position(b) - planner.x_d,
-                                             b - planner.t_s)[k])
+        levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
+                                             b - planner.t_s, (k,))[0])
     # The limit states at both ends of each such pair (only there: the passage is short).
     i = np.flatnonzero(pair)
     ends = np.concatenate((i, i + 1))
-    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s
-                           )[SWITCH_ROWS[k]]
+    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s,
+                           SWITCH_ROWS[k])
     state = switch > 0
     before, after = state[:, :len(i)], state[:, len(i):]
     pending = []
@@ -265,11 +272,17 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
                    f_hi: np.ndarray) -> np.ndarray:
     """Refine every switch bracket at once; return its passage's level at each switch."""
     n = np.arange(len(lo))
+    # Only the switching functions of some bracket are evaluated: which, and the flat
+    # index of each bracket's own in their (rows, brackets) array.
+    rows = tuple(sorted(set(row.tolist())))
+    own = np.searchsorted(rows, row) * len(lo) + n
 
     def signed(times: np.ndarray) -> np.ndarray:
-        rel = planner.plan.position(times) - planner.x_d
-        return sign * switch_values(planner.drone, rel, times - planner.t_s)[row, n]
+        rel = planner.plan.position(times, planner.x_d)
+        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own)
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
-    values = planner.passage_values(planner.plan.position(t) - planner.x_d, t - planner.t_s)
-    return values[passage, n]
+    passages = tuple(sorted(set(passage.tolist())))
+    values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s,
+                                    passages)
+    return values.take(np.searchsorted(passages, passage) * len(lo) + n)

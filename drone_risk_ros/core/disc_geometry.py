@@ -90,8 +90,14 @@ def _is_line(r, s1, s2):
     return s2 <= _LINE_ASPECT * s1 * np.minimum(s1 / r, 1.0)
 
 
+_EXPONENT_BITS = 0x7FF0000000000000
+_SMALLEST_NORMAL = np.finfo(float).tiny
+
+
 def _pow2_scale(x: np.ndarray) -> np.ndarray:
-    """Return the power of two in (x/2, x] for x > 0 (exact rescaling)."""
+    """Return the power of two in (x/2, x] for finite x > 0 (exact rescaling)."""
+    if x.min() >= _SMALLEST_NORMAL:              # normal: x with its mantissa bits cleared
+        return np.bitwise_and(x.view(np.int64), _EXPONENT_BITS).view(float)
     return np.ldexp(0.5, np.frexp(x)[1])
 
 
@@ -119,49 +125,81 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     are its product with the mean and its length.  An exactly round covariance takes the
     mean along the major axis.
     """
+    rows = np.empty((8, mean.shape[1]))          # the rows of the Geometry, filled in place
+    r_row, m1_row, m2_row, s1_row, s2_row, d_top_row, d0_row, dist_row = rows
     rs = _pow2_scale(radius)                     # r in [1, 2)
-    r = radius / rs
-    mx = mean[0] / rs
-    my = mean[1] / rs
-    c00, c01, c10, c11 = cov
+    r = np.divide(radius, rs, out=r_row)
+    mxy = mean / rs
+    mx, my = mxy
+    c00, _, _, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
-    a = c00 / cs
-    c = c11 / cs
-    b = (0.5 * c01 + 0.5 * c10) / cs
-    half_diff = 0.5 * (a - c)                    # a, c in [0, 2]: nothing overflows
-    lam1 = 0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b)
-    ac = dd.two_prod(a, c)
-    bb = dd.two_square(b)
-    det = (ac[0] - bb[0]) + (ac[1] - bb[1])
-    lam2 = np.minimum(np.maximum(det / lam1, 0.0), lam1)   # rounding below 0: 0
-    scale = np.sqrt(cs) / rs
-    s1 = np.sqrt(lam1) * scale
-    s2 = np.sqrt(lam2) * scale
+    ac = cov[::3] / cs                           # a, c in [0, 2]: nothing overflows
+    a, c = ac
+    halves = 0.5 * cov[1:3]
+    b = halves[0] + halves[1]
+    b /= cs                                      # (0.5 c01 + 0.5 c10) / cs
+    b_parts = dd.split(b)
+    bb = dd.two_square(b, b_parts)
+    lam1 = a - c
+    lam1 *= 0.5
+    lam1 *= lam1
+    lam1 += bb[0]                                # bb[0] = b * b
+    np.sqrt(lam1, out=lam1)
+    lam1 += 0.5 * (a + c)
+    prod = dd.two_prod(a, c)
+    det = prod[0] - bb[0]
+    det += prod[1] - bb[1]
+    lam2 = det
+    lam2 /= lam1
+    np.maximum(lam2, 0.0, out=lam2)              # rounding below 0: 0
+    np.minimum(lam2, lam1, out=lam2)
+    scale = np.sqrt(cs)
+    scale /= rs
+    s1 = np.sqrt(lam1, out=s1_row)
+    s1 *= scale
+    s2 = np.sqrt(lam2, out=s2_row)
+    s2 *= scale
 
     # In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
     # (b, w) with w = lam2 - (a or c) exact as a double-double.
     first = a >= c
-    p = np.where(first, mx, my)
-    q = np.where(first, my, mx)
-    w = dd.two_sum(lam2, -np.where(first, a, c))
-    proj = dd.add(dd.two_prod(b, p), dd.mul_double(w, q))      # mean . (b, w)
-    norm = dd.sqrt(dd.add(bb, dd.square(w)))                   # |(b, w)|
-    round_ = norm[0] == 0.0                      # isotropic: any frame
-    safe = np.where(round_, 1.0, norm[0])
+    p, q = np.where(first, mxy, mxy[::-1])
+    on_axis = np.where(first, a, c)
+    w = dd.two_sum(lam2, np.negative(on_axis, out=on_axis))
+    w_parts = dd.split(w[0])
+    proj = dd.add(dd.two_prod(b, p, b_parts), dd.mul_double(w, q, w_parts))   # mean . (b, w)
+    norm = dd.sqrt(dd.add(bb, dd.square(w, w_parts)))                         # |(b, w)|
+    isotropic = not norm[0].all()                # round: any frame
+    if isotropic:
+        round_ = norm[0] == 0.0
+        safe = np.where(round_, 1.0, norm[0])
+    else:
+        safe = norm[0]
     sgn = np.where(proj[0] < 0, -1.0, 1.0)
-    m2h, m2l = dd.div((sgn * proj[0], sgn * proj[1]), (safe, norm[1]))
-    dist = np.sqrt(mx * mx + my * my)            # |mean| < 2e18 r here: no overflow
-    m1 = np.abs(p * w[0] - q * b) / safe
-    if np.any(round_):
-        m2h, m2l = np.where(round_, 0.0, m2h), np.where(round_, 0.0, m2l)
-        m1 = np.where(round_, dist, m1)
+    for part in proj:
+        part *= sgn
+    m2h, m2l = dd.div(proj, (safe, norm[1]))
+    dist = np.multiply(mx, mx, out=dist_row)
+    dist += my * my
+    np.sqrt(dist, out=dist)                      # |mean| < 2e18 r here: no overflow
+    m1 = np.multiply(p, w[0], out=m1_row)
+    m1 -= q * b
+    np.abs(m1, out=m1)
+    m1 /= safe
+    if isotropic:
+        m2h[round_] = 0.0
+        m2l[round_] = 0.0
+        m1[round_] = dist[round_]
+    m2_row[...] = m2h
     top, err = dd.two_sum(r, -m2h)
-    d_top = top + (err - m2l)                    # r - m2
-    d0 = np.full(r.shape, np.nan)
-    need = (s1 < QUOTIENT_SIGMA * r) | _is_line(r, s1, s2)
-    if np.any(need):
-        d0[need] = _r2_minus_mean2(r[need], mx[need], my[need])
-    return Geometry(np.stack([r, m1, m2h, s1, s2, d_top, d0, dist]))
+    err -= m2l
+    np.add(top, err, out=d_top_row)              # r - m2
+    d0_row.fill(np.nan)
+    need = s1 < QUOTIENT_SIGMA * r
+    need |= _is_line(r, s1, s2)
+    if need.any():
+        d0_row[need] = _r2_minus_mean2(r[need], mx[need], my[need])
+    return Geometry(rows)
 
 
 def _r2_minus_mean2(r, mx, my):

@@ -80,6 +80,8 @@ _SYM_TOL = 1e-9
 _PSD_TOL = 1e-10
 # The largest node of each rule, and 0 for the panels (index -1).
 _LAST_NODE = np.array([rule.x[-1] for rule in RULES] + [0.0])
+# Where the cases of each rule start and end among the cases sorted by rule (-1: panels).
+_RULE_BOUNDS = np.arange(-1, len(RULES) + 1)
 
 
 def disc_probability(mean: np.ndarray, cov: np.ndarray,
@@ -115,10 +117,10 @@ def disc_probability_of_planes(mean: np.ndarray, cov: np.ndarray,
     or has shape (m,).  The same checks and errors as :func:`disc_probability`.
     """
     radius = np.broadcast_to(np.asarray(radius, dtype=float), mean.shape[1:])
-    if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))
-            and np.all(np.isfinite(radius))):
+    if not (np.isfinite(mean).all() and np.isfinite(cov).all()
+            and np.isfinite(radius).all()):
         raise ValueError('disc_probability: mean, cov and radius must be finite')
-    if np.any(radius < 0):
+    if (radius < 0).any():
         raise ValueError('disc_probability: radius must be >= 0')
     return _disc_probability_flat(mean, cov, radius)
 
@@ -131,19 +133,27 @@ def _check_cov(cov):
     ``big``, so that nothing overflows.
     """
     c00, c01, c10, c11 = cov
-    if np.any(np.abs(c01 - c10) > _SYM_TOL * np.maximum(np.abs(c00), np.abs(c11))):
+    variances = cov[::3]                         # xx, yy
+    asym = c01 - c10
+    np.abs(asym, out=asym)
+    if (asym > _SYM_TOL * np.abs(variances).max(axis=0)).any():
         raise ValueError('disc_probability: cov must be symmetric')
-    if np.any(c00 < 0) or np.any(c11 < 0):
+    if (variances < 0).any():
         raise ValueError('disc_probability: cov is not positive semi-definite '
                          '(negative variance)')
     big = np.maximum(c00, c11)
-    big = np.where(big > 0, big, 1.0)
-    a = c00 / big
-    c = c11 / big
-    b = 0.5 * (c01 / big + c10 / big)
+    positive = big > 0
+    if not positive.all():
+        big = np.where(positive, big, 1.0)
+    a, c = variances / big
+    b = cov[1:3] / big
+    b = b[0] + b[1]
+    b *= 0.5                                     # 0.5 (c01 / big + c10 / big)
     # det = lam1 lam2 >= -tol lam1**2 (with lam1 <= 2 big); the rounding error of det is
     # far below the tolerance.
-    if np.any(a * c - b * b < -2.0 * _PSD_TOL):
+    det = a * c
+    det -= b * b
+    if (det < -2.0 * _PSD_TOL).any():
         raise ValueError('disc_probability: cov is not positive semi-definite '
                          '(negative eigenvalue)')
     return a, b, c, big
@@ -159,32 +169,58 @@ def _trivial(mean, radius, a, b, c, big):
     mx, my = mean
     dist = np.hypot(mx, my)
     sbig = np.sqrt(big)
-    half_diff = 0.5 * (a - c)                      # |a|, |b|, |c| <= 1: no overflow
-    s1 = sbig * np.sqrt(0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b))
-    with np.errstate(divide='ignore', invalid='ignore'):
-        ux = np.where(dist > 0, mx / dist, 1.0)
-        uy = np.where(dist > 0, my / dist, 0.0)
-    su = sbig * np.sqrt(np.maximum(ux * ux * a + 2.0 * ux * uy * b + uy * uy * c, 0.0))
-    zero = ((dist - radius > _PRUNE * su)          # includes zero covariance outside
-            | (radius <= 0)
-            | (radius < _HUGE_SIGMA * s1))          # P <= 2 r / (sqrt(2 pi) s1) < 1e-17
-    one = ~zero & (radius - dist > _PRUNE * s1)     # includes zero covariance inside
-    return zero | (~one & (s1 == 0)), one           # zero covariance on the circle: 0
+    half_diff = a - c
+    half_diff *= 0.5                             # |a|, |b|, |c| <= 1: no overflow
+    s1 = half_diff * half_diff
+    s1 += b * b
+    np.sqrt(s1, out=s1)
+    s1 += 0.5 * (a + c)
+    np.sqrt(s1, out=s1)
+    s1 *= sbig
+    away = dist > 0
+    if away.all():
+        ux, uy = mean / dist
+    else:
+        with np.errstate(divide='ignore', invalid='ignore'):
+            ux = np.where(away, mx / dist, 1.0)
+            uy = np.where(away, my / dist, 0.0)
+    su = ux * ux
+    su *= a
+    su += 2.0 * ux * uy * b
+    uy *= uy
+    uy *= c
+    su += uy
+    np.maximum(su, 0.0, out=su)
+    np.sqrt(su, out=su)
+    su *= sbig
+    su *= _PRUNE
+    zero = dist - radius > su                    # includes zero covariance outside
+    zero |= radius <= 0
+    zero |= radius < _HUGE_SIGMA * s1            # P <= 2 r / (sqrt(2 pi) s1) < 1e-17
+    one = radius - dist > _PRUNE * s1            # includes zero covariance inside
+    one &= ~zero
+    degenerate = s1 == 0                         # zero covariance on the circle: 0
+    if degenerate.any():
+        zero |= degenerate & ~one
+    return zero, one
 
 
 def _disc_probability_flat(mean, cov, radius):
     zero, one = _trivial(mean, radius, *_check_cov(cov))
-    out = np.where(one, 1.0, 0.0)
-    idx = np.flatnonzero(~(zero | one))
+    out = one.astype(float)
+    rest = zero | one
+    np.logical_not(rest, out=rest)
+    idx = np.flatnonzero(rest)
     if idx.size == 0:
         return out
-    geo = principal_axes_of_planes(take_columns(mean, idx), take_columns(cov, idx), radius[idx])
+    geo = principal_axes_of_planes(take_columns(mean, idx), take_columns(cov, idx),
+                                   np.take(radius, idx))
     line = geo.line
-    if np.any(line):
+    if line.any():
         out[idx[line]] = _line_probability(geo.take(line))
         idx, geo = idx[~line], geo.take(~line)
     if idx.size:
-        out[idx] = _quadrature(geo)
+        _quadrature(geo, out, idx)
     return out
 
 
@@ -200,22 +236,23 @@ def _line_probability(geo: Geometry) -> np.ndarray:
     return np.where(chord, np.clip(p, 0.0, 1.0), 0.0)
 
 
-def _quadrature(geo: Geometry) -> np.ndarray:
-    """Gauss-Hermite where a bound proves it (step 4a), panels elsewhere (4b)."""
+def _quadrature(geo: Geometry, out: np.ndarray, idx: np.ndarray) -> None:
+    """Set ``out[idx]``: Gauss-Hermite where a bound proves it (step 4a), panels elsewhere (4b)."""
     rule = choose_rules(geo)
     # Each rule's cases contiguous, those that keep the reflected term last: views.  (The
     # panels' cases may have no chord at the node 0: NaN there, and False.)
     with np.errstate(invalid='ignore'):
-        reflected = (rule >= 0) & reflected_term_needed(geo, _LAST_NODE[rule])
-    order = np.argsort(2 * rule + reflected, kind='stable')
+        reflected = reflected_term_needed(geo, _LAST_NODE[rule])
+    reflected &= rule >= 0
+    key = 2 * rule
+    key += reflected
+    order = np.argsort(key, kind='stable')
     ranked, reflected = geo.take(order), reflected[order]
-    ends = np.searchsorted(rule[order], np.arange(-1, len(RULES) + 1))
+    ends = np.searchsorted(rule[order], _RULE_BOUNDS)
     total = np.empty(len(geo))
-    for k, (lo, hi) in enumerate(zip(ends[:-1], ends[1:]), start=-1):
+    for k, (lo, hi) in enumerate(zip(ends[:-1].tolist(), ends[1:].tolist()), start=-1):
         if hi > lo:
             part = ranked.take(slice(lo, hi))
             total[lo:hi] = (panel_integral(part) if k < 0
                             else hermite_integral(part, RULES[k], reflected[lo:hi]))
-    out = np.empty(len(geo))
-    out[order] = finish(ranked, total)
-    return out
+    out[idx[order]] = finish(ranked, total)

@@ -61,6 +61,14 @@ class Geometry:
         return self.dist < self.r
 
     @property
+    def sign(self) -> np.ndarray:
+        """Return -1.0 where the mean is inside the disc, else 1.0 (see ``inside``)."""
+        sign = self.inside.astype(float)
+        sign *= -2.0
+        sign += 1.0
+        return sign
+
+    @property
     def line(self) -> np.ndarray:
         """Return whether the covariance is taken as rank 1 (s2 negligible)."""
         return _is_line(self.r, self.s1, self.s2)
@@ -221,7 +229,7 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
     is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` hold one value per case.
     """
     hmm = h - m1
-    if np.any(cases):
+    if cases.any():
         tc = t[:, cases]
         hpm = h[:, cases] + m1[cases]
         tq = tc * (2.0 * m2[cases] + tc)
@@ -247,15 +255,17 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     """
     hmm *= sign * (-_SQRT1_2 / s1)
     val = erfc(hmm, out=hmm)
+    if reflected is False:
+        return val
     columns = isinstance(reflected, slice)
-    if reflected is True or (not columns and np.all(reflected)):
+    if reflected is True or (not columns and reflected.all()):
         hb = h + m1
         hb *= _SQRT1_2 / s1
         refl = erfc(hb, out=hb)
-        if np.any(sign < 0):
+        if (sign < 0).any():
             refl *= sign
         val -= refl
-    elif columns or np.any(reflected):
+    elif columns or reflected.any():
         hb = h[:, reflected] + m1[reflected]
         hb *= _SQRT1_2 / s1[reflected]
         val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)
@@ -270,7 +280,16 @@ def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
     """
     p = total.copy()
     inside = geo.inside
-    if np.any(inside):
+    if inside.any():
         d_top, r, m2, s2 = geo.d_top[inside], geo.r[inside], geo.m2[inside], geo.s2[inside]
-        p[inside] = 1.0 - (ndtr(-d_top / s2) + ndtr(-(r + m2) / s2)) - total[inside]
-    return np.clip(p, 0.0, 1.0, out=p)
+        beyond = -d_top
+        beyond /= s2
+        below = r + m2
+        np.negative(below, out=below)
+        below /= s2
+        beyond = ndtr(beyond, out=beyond)
+        beyond += ndtr(below, out=below)         # P(|y| > r)
+        np.subtract(1.0, beyond, out=beyond)
+        beyond -= total[inside]
+        p[inside] = beyond
+    return p.clip(0.0, 1.0, out=p)

@@ -170,7 +170,7 @@ def _mesh(geo: Geometry, anchor: _Anchor, br: np.ndarray) -> _Mesh:
 
 def _at_ends(geo: Geometry, anchor: _Anchor, br: np.ndarray) -> _Ends:
     col = np.s_[:, None]
-    sign = np.where(geo.inside, -1.0, 1.0)
+    sign = geo.sign
     theta = anchor.theta[col] + np.where(np.isnan(br), 0.0, br)
     h = geo.r[col] * np.cos(theta)
     y = geo.r[col] * np.sin(theta)
@@ -261,7 +261,7 @@ def _rule_choice(span: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndar
 def _integrate(geo: Geometry, anchor: _Anchor, br: np.ndarray, mesh: _Mesh) -> np.ndarray:
     """Return per case the sum of its panels, each integrated by its rule and parts."""
     m = len(geo)
-    sign = np.where(geo.inside, -1.0, 1.0)
+    sign = geo.sign
     par = np.stack([anchor.ta, anchor.ha, anchor.ya, geo.m1, geo.m2, geo.d0, geo.s1, sign,
                     -0.5 / (geo.s2 * geo.s2), anchor.quotient])
     width = np.diff(br, axis=1)

@@ -218,8 +218,13 @@ def grid_rho() -> np.ndarray:
 def grid_index(rho: np.ndarray) -> np.ndarray:
     """Return the grid point below each rho (-1 below the grid, clipped at its top)."""
     with np.errstate(divide='ignore', invalid='ignore'):        # lowered against rounding
-        k = np.floor(np.log(rho * ((1.0 - 1e-12) / _GRID_START)) * (1.0 / _GRID_STEP))
-    return np.where(k >= 0, np.minimum(k, _GRID_SIZE - 1), -1).astype(np.intp)
+        k = rho * ((1.0 - 1e-12) / _GRID_START)
+        np.log(k, out=k)
+        k *= 1.0 / _GRID_STEP
+        np.floor(k, out=k)
+    np.minimum(k, _GRID_SIZE - 1, out=k)
+    np.fmax(k, -1.0, out=k)                      # below the grid, or no log (NaN): -1
+    return k.astype(np.intp)
 
 
 def log_sup_inner_factor(geo: Geometry, delta: np.ndarray) -> np.ndarray:
@@ -262,17 +267,34 @@ def _choice_table(admission: np.ndarray) -> tuple[np.ndarray, float]:
     return table, low
 
 
+def _lookup_table(choice: np.ndarray) -> np.ndarray:
+    """
+    Return ``choice`` as the answers of ``choose_rules``, with a first row for grid index -1.
+
+    Entries len(RULES) (no rule) become -1 (the panels), and so does the row added for the
+    disc radii below the grid; the row of grid index k is then k + 1.
+    """
+    table = np.where(choice < len(RULES), choice, -1).astype(np.int8)
+    return np.concatenate([np.full((1, choice.shape[1]), -1, np.int8), table])
+
+
 def choose_rules(geo: Geometry) -> np.ndarray:
     """Return per case the index into RULES of the fewest nodes proven, or -1 (panels)."""
     delta = disc_radius(geo)
-    grid = grid_index(delta / geo.s2)
-    with np.errstate(invalid='ignore'):
-        step = np.ceil((log_sup_inner_factor(geo, delta) - _CHOICE_LOW) / _LOG_M_STEP)
-    usable = (grid >= 0) & (step == step)        # rho >= the grid start, finite bound
+    row = grid_index(delta / geo.s2)
     width = _CHOICE.shape[1]
-    step = np.where(usable, np.clip(step, 0, width - 1), width - 1).astype(np.intp)
-    first = _CHOICE.ravel()[np.maximum(grid, 0) * width + step]
-    return np.where(first < len(RULES), first, -1)
+    with np.errstate(invalid='ignore'):
+        step = log_sup_inner_factor(geo, delta)
+        step -= _CHOICE_LOW
+        step /= _LOG_M_STEP
+        np.ceil(step, out=step)
+    # No finite bound (NaN): the last column, no rule; below the grid (row -1): no rule.
+    np.fmin(step, width - 1, out=step)
+    np.maximum(step, 0, out=step)
+    row += 1
+    row *= width
+    row += step.astype(np.intp)
+    return _LOOKUP.ravel().take(row)
 
 
 def disc_radius(geo: Geometry) -> np.ndarray:
@@ -297,13 +319,12 @@ def hermite_integral(geo: Geometry, rule: HermiteRule,
     contiguous inner loops).
     """
     t = rule.x[:, None] * geo.s2
-    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
+    h = _half_chord(geo, t)
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
     if reflected is None:
         reflected = reflected_term_needed(geo, rule.x[-1])
     reflected = _as_last_columns(reflected)
-    sign = np.where(geo.inside, -1.0, 1.0)
-    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, sign, reflected)
+    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, geo.sign, reflected)
     # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
     return 0.5 * np.einsum('j,ji->i', rule.w, val)
 
@@ -316,9 +337,19 @@ def reflected_term_needed(geo: Geometry, last_node: float | np.ndarray) -> np.nd
     concave in y, so smallest at the outermost node on the side of the edge nearer to m2.
     The same arithmetic as the nodes of ``hermite_integral``.
     """
-    t = last_node * geo.s2
-    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
-    return (h + geo.m1) / geo.s1 < _B_CUT
+    h = _half_chord(geo, last_node * geo.s2)
+    h += geo.m1
+    h /= geo.s1
+    return h < _B_CUT
+
+
+def _half_chord(geo: Geometry, t: np.ndarray) -> np.ndarray:
+    """Return h = sqrt((r - m2 - t)(r + m2 + t)) at y - m2 = t, from the accurate r - m2."""
+    h = geo.d_top - t
+    top = geo.r + geo.m2
+    top = top + t                                # (r + m2) + t, broadcast to t's shape
+    h *= top
+    return np.sqrt(h, out=h)
 
 
 def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
@@ -326,8 +357,9 @@ def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
     start = mask.size - np.count_nonzero(mask)
     if start == mask.size:
         return False
-    return slice(start, None) if np.all(mask[start:]) else mask
+    return slice(start, None) if mask[start:].all() else mask
 
 
 _RULE_ERRORS = _rule_errors()
 _CHOICE, _CHOICE_LOW = _choice_table(admission_table())
+_LOOKUP = _lookup_table(_CHOICE)

@@ -31,10 +31,17 @@ def vertical_probability(mean_z: np.ndarray, var_z: np.ndarray, height: float) -
     mean_z = np.asarray(mean_z, dtype=float)
     sd = np.sqrt(np.maximum(np.asarray(var_z, dtype=float), 0.0))
     half = 0.5 * height
-    safe = np.where(sd > 0, sd, 1.0)
+    spread = sd > 0
+    everywhere = spread.all()                  # (the common case: no np.where needed)
+    safe = sd if everywhere else np.where(spread, sd, 1.0)
     m = np.abs(mean_z)     # symmetric interval: only |mean| matters
-    p = ndtr((half - m) / safe) - ndtr((-half - m) / safe)
-    return np.where(sd > 0, p, (m <= half).astype(float))
+    upper = half - m
+    upper /= safe
+    lower = -half - m
+    lower /= safe
+    p = ndtr(upper)
+    p -= ndtr(lower)
+    return p if everywhere else np.where(spread, p, (m <= half).astype(float))
 
 
 def collision_probability(mean: np.ndarray, cov: np.ndarray, radius: float,
@@ -68,5 +75,6 @@ def collision_probability_of_planes(mean: np.ndarray, cov: np.ndarray, radius: f
         horizontal = disc_probability_of_planes(take_columns(mean[:2].reshape(2, -1), live),
                                                 take_columns(cov[:4].reshape(4, -1), live),
                                                 radius)
-        out[live] = p.reshape(-1)[live] * horizontal
+        horizontal *= p.reshape(-1).take(live)
+        out[live] = horizontal
     return out.reshape(p.shape)

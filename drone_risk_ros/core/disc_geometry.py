@@ -95,7 +95,12 @@ def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:
 
 
 def _is_line(r, s1, s2):
-    return s2 <= _LINE_ASPECT * s1 * np.minimum(s1 / r, 1.0)
+    bound = _LINE_ASPECT * s1
+    line = s2 <= bound
+    if line.any():                               # (the factor below is at most 1)
+        bound *= np.minimum(s1 / r, 1.0)
+        line = s2 <= bound
+    return line
 
 
 _EXPONENT_BITS = 0x7FF0000000000000
@@ -154,7 +159,8 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     lam1 += bb[0]                                # bb[0] = b * b
     np.sqrt(lam1, out=lam1)
     lam1 += 0.5 * (a + c)
-    prod = dd.two_prod(a, c)
+    ac_high, ac_low = dd.split(ac)              # both splits in one pass
+    prod = dd.two_prod(a, c, (ac_high[0], ac_low[0]), (ac_high[1], ac_low[1]))
     det = prod[0] - bb[0]
     det += prod[1] - bb[1]
     lam2 = det
@@ -171,11 +177,14 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     # In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
     # (b, w) with w = lam2 - (a or c) exact as a double-double.
     first = a >= c
-    p, q = np.where(first, mxy, mxy[::-1])
+    pq = np.where(first, mxy, mxy[::-1])
+    p, q = pq
+    pq_high, pq_low = dd.split(pq)
     on_axis = np.where(first, a, c)
     w = dd.two_sum(lam2, np.negative(on_axis, out=on_axis))
     w_parts = dd.split(w[0])
-    proj = dd.add(dd.two_prod(b, p, b_parts), dd.mul_double(w, q, w_parts))   # mean . (b, w)
+    proj = dd.add(dd.two_prod(b, p, b_parts, (pq_high[0], pq_low[0])),
+                  dd.mul_double(w, q, w_parts, (pq_high[1], pq_low[1])))     # mean . (b, w)
     norm = dd.sqrt(dd.add(bb, dd.square(w, w_parts)))                         # |(b, w)|
     isotropic = not norm[0].all()                # round: any frame
     if isotropic:
@@ -183,12 +192,13 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
         safe = np.where(round_, 1.0, norm[0])
     else:
         safe = norm[0]
-    sgn = np.where(proj[0] < 0, -1.0, 1.0)
-    for part in proj:
-        part *= sgn
+    negative = proj[0] < 0                       # m2 >= 0: flip the eigenvector there
+    if negative.any():
+        for part in proj:
+            np.negative(part, out=part, where=negative)
     m2h, m2l = dd.div(proj, (safe, norm[1]))
-    dist = np.multiply(mx, mx, out=dist_row)
-    dist += my * my
+    squares = mxy * mxy
+    dist = np.add(squares[0], squares[1], out=dist_row)
     np.sqrt(dist, out=dist)                      # |mean| < 2e18 r here: no overflow
     m1 = np.multiply(p, w[0], out=m1_row)
     m1 -= q * b
@@ -279,9 +289,9 @@ def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
     Inside, P = 1 - P(|y| > r) - total; the result is clipped to [0, 1].
     """
     p = total.copy()
-    inside = geo.inside
-    if inside.any():
-        d_top, r, m2, s2 = geo.d_top[inside], geo.r[inside], geo.m2[inside], geo.s2[inside]
+    inside = np.flatnonzero(geo.inside)          # (indices: gathered faster than by a mask)
+    if inside.size:
+        d_top, r, m2, s2 = (row.take(inside) for row in (geo.d_top, geo.r, geo.m2, geo.s2))
         beyond = -d_top
         beyond /= s2
         below = r + m2
@@ -290,6 +300,6 @@ def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
         beyond = ndtr(beyond, out=beyond)
         beyond += ndtr(below, out=below)         # P(|y| > r)
         np.subtract(1.0, beyond, out=beyond)
-        beyond -= total[inside]
+        beyond -= total.take(inside)
         p[inside] = beyond
     return p.clip(0.0, 1.0, out=p)

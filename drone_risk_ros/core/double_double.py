@@ -81,10 +81,10 @@ def mul(x: tuple, y: tuple) -> tuple[np.ndarray, np.ndarray]:
     return _renormalise(p, e)
 
 
-def mul_double(x: tuple, b: np.ndarray,
-               x_parts: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Return the double-double x b for a double b (``x_parts``: ``split`` of x's high part)."""
-    p, e = two_prod(x[0], b, x_parts)
+def mul_double(x: tuple, b: np.ndarray, x_parts: tuple | None = None,
+               b_parts: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Return the double-double x b for a double b (parts: ``split`` of x's high part, b)."""
+    p, e = two_prod(x[0], b, x_parts, b_parts)
     e += x[1] * b
     return _renormalise(p, e)
 

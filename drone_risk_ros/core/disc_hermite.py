@@ -79,6 +79,7 @@ _GRID_SIZE = 52             # up to rho = 24.96: _RHO_CAP rounds down to the las
 _LOG_M_STEP = 0.05          # log M is rounded up to this step for the rule lookup
 _EXTRA_TERMS = 40           # terms j = n .. n + 40 of kappa summed, the rest bounded
 _B_CUT = 8.5                # Phi(-8.5) = 1e-17: the reflected inner term is left out below
+_SQRT_2_OVER_PI = np.sqrt(2.0 / np.pi)
 
 
 @dataclass(frozen=True)
@@ -235,15 +236,50 @@ def log_sup_inner_factor(geo: Geometry, delta: np.ndarray) -> np.ndarray:
     """
     r, m1, m2, s1 = geo.r, geo.m1, geo.m2, geo.s1
     with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        cos = 2.0 * delta / (m2 + np.sqrt(m2 * m2 + 8.0 * delta * delta))   # <= 1/sqrt(2)
-        yv = (m2 + delta * cos) * delta * np.sqrt(1.0 - cos * cos)
-        im2 = np.minimum(yv, yv * yv / ((geo.d_top - delta) * (r + m2 + delta)))
-        h_max = np.sqrt(np.minimum(r * r + 2.0 * delta * delta, (r + delta) ** 2 - m2 * m2))
-        inv_var = 0.5 / (s1 * s1)
-        x = im2 * inv_var                        # X and K of the module docstring
-        k = np.maximum(m1 - h_max, 0.0) ** 2 * inv_var
-        near = np.where(m1 < h_max, x + np.log1p(np.exp(-x)), x - k)      # log(e**x + 1)
-        return np.minimum(near, np.log(np.sqrt(2.0 / np.pi) * h_max / s1) + x - k)
+        m2_sq = m2 * m2
+        cos = 8.0 * delta
+        cos *= delta
+        cos += m2_sq
+        np.sqrt(cos, out=cos)
+        cos += m2
+        np.divide(2.0 * delta, cos, out=cos)     # <= 1/sqrt(2)
+        yv = delta * cos
+        yv += m2
+        yv *= delta
+        sin = cos * cos
+        np.subtract(1.0, sin, out=sin)
+        yv *= np.sqrt(sin, out=sin)              # (m2 + delta cos) delta sin
+        im2 = geo.d_top - delta
+        im2 *= (r + m2) + delta
+        np.divide(yv * yv, im2, out=im2)
+        np.minimum(yv, im2, out=im2)
+        h_max = 2.0 * delta
+        h_max *= delta
+        h_max += r * r
+        reach = r + delta
+        reach *= reach
+        reach -= m2_sq
+        np.minimum(h_max, reach, out=h_max)
+        np.sqrt(h_max, out=h_max)
+        inv_var = s1 * s1
+        np.divide(0.5, inv_var, out=inv_var)
+        x = im2                                  # X and K of the module docstring
+        x *= inv_var
+        k = m1 - h_max
+        np.maximum(k, 0.0, out=k)
+        k *= k
+        k *= inv_var
+        near = x - k
+        close = np.flatnonzero(m1 < h_max)       # there log(e**x + 1), only where needed
+        if close.size:
+            x_close = x.take(close)
+            near[close] = x_close + np.log1p(np.exp(-x_close))
+        bound = _SQRT_2_OVER_PI * h_max
+        bound /= s1
+        np.log(bound, out=bound)
+        bound += x
+        bound -= k
+        return np.minimum(near, bound, out=near)
 
 
 def _choice_table(admission: np.ndarray) -> tuple[np.ndarray, float]:

@@ -78,11 +78,16 @@ class Encounter:
 
     def _relative(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                   rows: slice) -> tuple[np.ndarray, np.ndarray]:
-        """Return the relative mean (3, M, n) and covariance (5, M, n) planes of courses."""
+        """
+        Return the relative mean (3, M, n) and covariance (5, M, n) planes of courses.
+
+        Written over the drone's planes (the callers' temporaries), which must have the
+        full shape.
+        """
         # The covariance every course shares: the CA's and the sighting's.
-        cov = drone_cov + self.ca_cov[:, None, rows]
-        cov += self.sighting_cov
-        return self.ca_mean[:, None, rows] - drone_mean, cov
+        drone_cov += self.ca_cov[:, None, rows]
+        drone_cov += self.sighting_cov
+        return np.subtract(self.ca_mean[:, None, rows], drone_mean, out=drone_mean), drone_cov
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:

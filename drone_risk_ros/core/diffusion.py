@@ -91,21 +91,33 @@ def noise_covariance(trajectory: PiecewiseTrajectory, model: Diffusion, start: f
     a prefix sum, so the work is O(times + segments), not their product.  Zero at and
     before ``start``.  Returns shape ``times.shape + (3, 3)``.
     """
+    return planes_to_matrices(noise_covariance_planes(trajectory, model, start, times))
+
+
+def noise_covariance_planes(trajectory: PiecewiseTrajectory, model: Diffusion, start: float,
+                            times: np.ndarray) -> np.ndarray:
+    """
+    Return :func:`noise_covariance` as the planes xx, xy, yx, yy, zz: ``(5,) + times.shape``.
+
+    The other entries are 0; the probability takes the planes, without the 3x3 blocks.
+    """
     times = np.asarray(times, dtype=float)
     bounds = np.clip(np.append(trajectory.start_times, np.inf), start, None)
     dist = trajectory.distance_flown
     s0 = dist(start)
     ends = bounds[1:-1]                                   # ends of all but the last segment
-    variance = model.body_variance(bounds[:-1] - start, dist(bounds[:-1]) - s0)   # (K, 3)
-    end_variance = model.body_variance(ends - start, dist(ends) - s0)             # (K-1, 3)
+    variance = model.body_variance_planes(bounds[:-1] - start, dist(bounds[:-1]) - s0)  # (3, K)
+    end_variance = model.body_variance_planes(ends - start, dist(ends) - s0)          # (3, K-1)
     headings = trajectory.headings()
-    whole = rotated_diagonal(headings[:-1], end_variance - variance[:-1])        # (K-1, 3, 3)
-    before = np.concatenate((np.zeros((1, 3, 3)), np.cumsum(whole, axis=0)))   # (K, 3, 3)
+    whole = rotated_diagonal_planes(headings[:-1], end_variance - variance[:, :-1])   # (5, K-1)
+    before = np.zeros((5, len(headings)))                 # prefix sums over the segments
+    np.cumsum(whole, axis=1, out=before[:, 1:])
     flat = np.maximum(times.reshape(-1), start)
     k = np.clip(np.searchsorted(bounds, flat, side='right') - 1, 0, len(headings) - 1)
-    reached = model.body_variance(flat - start, dist(flat) - s0)
-    partial = rotated_diagonal(headings[k], reached - variance[k])
-    return (before[k] + partial).reshape(times.shape + (3, 3))
+    reached = model.body_variance_planes(flat - start, dist(flat) - s0)
+    partial = rotated_diagonal_planes(headings[k], reached - variance.take(k, axis=1))
+    partial += before.take(k, axis=1)                     # before + partial, entry by entry
+    return partial.reshape((5,) + times.shape)
 
 
 def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,

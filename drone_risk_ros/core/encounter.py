@@ -14,7 +14,7 @@ from typing import Iterator, NamedTuple
 
 import numpy as np
 
-from .diffusion import noise_covariance, straight_leg_planes
+from .diffusion import noise_covariance_planes, straight_leg_planes
 from .probability import collision_probability_of_planes, covariance_planes
 from .scenario import CollisionZone, Scenario, Sighting
 from .time_grid import output_times, sample_range, sample_times
@@ -50,11 +50,12 @@ class AircraftGrid:
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
         self.cov_planes = np.empty((5, len(self.times)))
+        initial = covariance_planes(aircraft.initial_covariance)[:, None]
         for i in range(0, len(self.times), BLOCK_CASES):
             rows = slice(i, i + BLOCK_CASES)
-            self.cov_planes[:, rows] = covariance_planes(
-                aircraft.initial_covariance
-                + noise_covariance(plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows]))
+            np.add(initial, noise_covariance_planes(plan.trajectory, aircraft.uncertainty, 0.0,
+                                                    self.times[rows]),
+                   out=self.cov_planes[:, rows])
 
 
 class Encounter:
@@ -134,7 +135,7 @@ class Encounter:
         model = self.scenario.drone.uncertainty
         for _, rows in self._blocks(1):
             t = times[rows]
-            cov = covariance_planes(noise_covariance(path, model, self.sighting.t, t))
+            cov = noise_covariance_planes(path, model, self.sighting.t, t)
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
                 path.position(t).T[:, None, :], cov[:, None, :], rows)[0]
         return out

@@ -24,8 +24,8 @@ from scipy.special import erfc, ndtr
 
 from . import double_double as dd
 
-__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'principal_axes_of_planes',
-           'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
+__all__ = ['finish', 'Geometry', 'h_minus_m1', 'on_rows', 'principal_axes',
+           'principal_axes_of_planes', 'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
 # Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
@@ -138,16 +138,20 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     are its product with the mean and its length.  An exactly round covariance takes the
     mean along the major axis.
     """
+    # Row by row into stacked arrays: stacked, the double-double splits take one pass each;
+    # row by row, no operand is broadcast (see on_rows).
     rows = np.empty((8, mean.shape[1]))          # the rows of the Geometry, filled in place
     r_row, m1_row, m2_row, s1_row, s2_row, d_top_row, d0_row, dist_row = rows
     rs = _pow2_scale(radius)                     # r in [1, 2)
     r = np.divide(radius, rs, out=r_row)
-    mxy = mean / rs
-    mx, my = mxy
+    mxy = np.empty((2, len(r)))
+    mx = np.divide(mean[0], rs, out=mxy[0])
+    my = np.divide(mean[1], rs, out=mxy[1])
     c00, _, _, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
-    ac = cov[::3] / cs                           # a, c in [0, 2]: nothing overflows
-    a, c = ac
+    ac = np.empty_like(mxy)
+    a = np.divide(c00, cs, out=ac[0])            # a, c in [0, 2]: nothing overflows
+    c = np.divide(c11, cs, out=ac[1])
     halves = 0.5 * cov[1:3]
     b = halves[0] + halves[1]
     b /= cs                                      # (0.5 c01 + 0.5 c10) / cs
@@ -228,6 +232,17 @@ def _r2_minus_mean2(r, mx, my):
     return dd.add(dd.add(r2, (-x2[0], -x2[1])), (-y2[0], -y2[1]))[0]
 
 
+def on_rows(values: np.ndarray, n: int) -> np.ndarray:
+    """
+    Return one value per case (columns) repeated on ``n`` rows: (n, cases), contiguous.
+
+    Elementwise operations on same-shape contiguous arrays run numpy's plain loops; an
+    operand broadcast against (nodes, cases) goes through buffered iteration instead,
+    several times slower per element.  Copying whole rows is cheap.
+    """
+    return np.repeat(values[None, :], n, axis=0)
+
+
 def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
                d0: np.ndarray, cases: np.ndarray) -> np.ndarray:
     """
@@ -238,7 +253,8 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
     (error eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t``
     is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` hold one value per case.
     """
-    hmm = h - m1
+    hmm = on_rows(m1, len(h))
+    np.subtract(h, hmm, out=hmm)
     if cases.any():
         tc = t[:, cases]
         hpm = h[:, cases] + m1[cases]
@@ -263,22 +279,27 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     a slice or mask of the columns); the callers leave it out only where b < -8.5 at every
     node, Phi(-8.5) = 1e-17.
     """
-    hmm *= sign * (-_SQRT1_2 / s1)
+    n = len(h)
+    hmm *= on_rows(sign * (-_SQRT1_2 / s1), n)
     val = erfc(hmm, out=hmm)
     if reflected is False:
         return val
     columns = isinstance(reflected, slice)
     if reflected is True or (not columns and reflected.all()):
-        hb = h + m1
-        hb *= _SQRT1_2 / s1
+        hb = on_rows(m1, n)
+        hb += h                                  # h + m1
+        hb *= on_rows(_SQRT1_2 / s1, n)
         refl = erfc(hb, out=hb)
         if (sign < 0).any():
-            refl *= sign
+            refl *= on_rows(sign, n)
         val -= refl
     elif columns or reflected.any():
-        hb = h[:, reflected] + m1[reflected]
-        hb *= _SQRT1_2 / s1[reflected]
-        val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)
+        hb = on_rows(m1[reflected], n)
+        hb += h[:, reflected]                    # h + m1
+        hb *= on_rows(_SQRT1_2 / s1[reflected], n)
+        refl = erfc(hb, out=hb)
+        refl *= on_rows(sign[reflected], n)
+        val[:, reflected] -= refl
     return val
 
 

@@ -62,7 +62,7 @@ import functools
 import numpy as np
 from scipy.special import gammainc, gammaincc, gammaln, ndtr
 
-from .disc_geometry import Geometry, h_minus_m1, twice_inner_factor
+from .disc_geometry import Geometry, h_minus_m1, on_rows, twice_inner_factor
 
 __all__ = ['admission_table', 'choose_rules', 'disc_radius', 'error_bound', 'grid_index',
            'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'reflected_term_needed',
@@ -354,7 +354,8 @@ def hermite_integral(geo: Geometry, rule: HermiteRule,
     it last, so that they are a view.  Nodes along the rows, cases along the columns (long
     contiguous inner loops).
     """
-    t = rule.x[:, None] * geo.s2
+    t = on_rows(geo.s2, rule.n)
+    t *= rule.x[:, None]                         # x_i s2_j
     h = _half_chord(geo, t)
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
     if reflected is None:
@@ -381,9 +382,15 @@ def reflected_term_needed(geo: Geometry, last_node: float | np.ndarray) -> np.nd
 
 def _half_chord(geo: Geometry, t: np.ndarray) -> np.ndarray:
     """Return h = sqrt((r - m2 - t)(r + m2 + t)) at y - m2 = t, from the accurate r - m2."""
-    h = geo.d_top - t
-    top = geo.r + geo.m2
-    top = top + t                                # (r + m2) + t, broadcast to t's shape
+    if t.ndim == 1:
+        h = geo.d_top - t
+        top = geo.r + geo.m2
+        top += t
+    else:                                        # nodes x cases: same-shape operands
+        h = on_rows(geo.d_top, len(t))
+        h -= t
+        top = on_rows(geo.r + geo.m2, len(t))
+        top += t                                 # (r + m2) + t
     h *= top
     return np.sqrt(h, out=h)
 

@@ -141,8 +141,10 @@ def straight_leg_planes(headings: np.ndarray, speeds: np.ndarray, model: Diffusi
     entry, which is what the probability needs, without the 3x3 blocks.
     """
     tau = np.asarray(tau, dtype=float)
-    distance = np.asarray(speeds, dtype=float)[:, None] * tau[None, :]
-    variance = model.body_variance_planes(np.broadcast_to(tau, distance.shape), distance)
+    speeds = np.asarray(speeds, dtype=float)
+    tau_rows = np.repeat(tau[None, :], len(speeds), axis=0)     # (M, N), contiguous
+    distance = tau_rows * speeds[:, None]
+    variance = model.body_variance_planes(tau_rows, distance)
     return rotated_diagonal_planes(np.asarray(headings, dtype=float)[:, None], variance)
 
 
@@ -159,7 +161,12 @@ def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.nd
     """
     c, s = np.cos(headings), np.sin(headings)
     va, vc, vv = variance
-    out = np.empty((5,) + np.broadcast_shapes(np.shape(c), va.shape))
+    shape = np.broadcast_shapes(np.shape(c), va.shape)
+    if np.shape(c) != shape and va.shape == shape:
+        # Copied to the variances' shape once: broadcast operands would take numpy's
+        # buffered iteration in each of the products below, several times slower.
+        c, s = (np.ascontiguousarray(np.broadcast_to(x, shape)) for x in (c, s))
+    out = np.empty((5,) + shape)
     out[0] = va * c * c + vc * s * s
     out[1] = out[2] = (va - vc) * s * c
     out[3] = va * s * s + vc * c * c

@@ -85,10 +85,15 @@ class Encounter:
         Written over the drone's planes (the callers' temporaries), which must have the
         full shape.
         """
-        # The covariance every course shares: the CA's and the sighting's.
-        drone_cov += self.ca_cov[:, None, rows]
-        drone_cov += self.sighting_cov
-        return np.subtract(self.ca_mean[:, None, rows], drone_mean, out=drone_mean), drone_cov
+        # The covariance every course shares: the CA's and the sighting's.  The CA's planes
+        # repeated per course and the sighting's plane by plane: no operand is broadcast
+        # (numpy's buffered iteration is several times slower per element).
+        courses = drone_cov.shape[1]
+        drone_cov += np.repeat(self.ca_cov[:, None, rows], courses, axis=1)
+        for plane, extra in zip(drone_cov, self.sighting_cov.ravel().tolist()):
+            plane += extra
+        ca_mean = np.repeat(self.ca_mean[:, None, rows], courses, axis=1)
+        return np.subtract(ca_mean, drone_mean, out=drone_mean), drone_cov
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
@@ -119,7 +124,11 @@ class Encounter:
         model = self.scenario.drone.uncertainty
         for courses, rows in self._blocks(len(v)):
             tau = self.tau[rows]
-            mean = start + v[courses].T[:, :, None] * tau              # planes (3, M, n)
+            tau_rows = np.repeat(tau[None, :], len(v[courses]), axis=0)   # (M, n)
+            mean = np.empty((3,) + tau_rows.shape)                       # planes (3, M, n)
+            for plane, velocity, origin in zip(mean, v[courses].T, start.ravel().tolist()):
+                np.multiply(tau_rows, velocity[:, None], out=plane)
+                plane += origin                                          # start + v tau
             cov = straight_leg_planes(heading[courses], speed[courses], model, tau)
             yield _Cases(courses, slice(self.ground + rows.start, self.ground + rows.stop),
                          *self._relative(mean, cov, rows))

@@ -116,7 +116,9 @@ def disc_probability_of_planes(mean: np.ndarray, cov: np.ndarray,
     ``mean`` (2, m) holds x, y and ``cov`` (4, m) xx, xy, yx, yy; ``radius`` is a scalar
     or has shape (m,).  The same checks and errors as :func:`disc_probability`.
     """
-    radius = np.broadcast_to(np.asarray(radius, dtype=float), mean.shape[1:])
+    radius = np.asarray(radius, dtype=float)     # a scalar stays one: no broadcast operand
+    if radius.ndim:
+        radius = np.broadcast_to(radius, mean.shape[1:])
     if not (np.isfinite(mean).all() and np.isfinite(cov).all()
             and np.isfinite(radius).all()):
         raise ValueError('disc_probability: mean, cov and radius must be finite')
@@ -133,21 +135,23 @@ def _check_cov(cov):
     ``big``, so that nothing overflows.
     """
     c00, c01, c10, c11 = cov
-    variances = cov[::3]                         # xx, yy
     asym = c01 - c10
     np.abs(asym, out=asym)
-    if (asym > _SYM_TOL * np.abs(variances).max(axis=0)).any():
+    scale = np.maximum(np.abs(c00), np.abs(c11))
+    scale *= _SYM_TOL
+    if (asym > scale).any():
         raise ValueError('disc_probability: cov must be symmetric')
-    if (variances < 0).any():
+    if (c00 < 0).any() or (c11 < 0).any():
         raise ValueError('disc_probability: cov is not positive semi-definite '
                          '(negative variance)')
     big = np.maximum(c00, c11)
     positive = big > 0
     if not positive.all():
         big = np.where(positive, big, 1.0)
-    a, c = variances / big
-    b = cov[1:3] / big
-    b = b[0] + b[1]
+    a = c00 / big
+    c = c11 / big
+    b = c01 / big
+    b += c10 / big
     b *= 0.5                                     # 0.5 (c01 / big + c10 / big)
     # det = lam1 lam2 >= -tol lam1**2 (with lam1 <= 2 big); the rounding error of det is
     # far below the tolerance.
@@ -179,7 +183,8 @@ def _trivial(mean, radius, a, b, c, big):
     s1 *= sbig
     away = dist > 0
     if away.all():
-        ux, uy = mean / dist
+        ux = mx / dist
+        uy = my / dist
     else:
         with np.errstate(divide='ignore', invalid='ignore'):
             ux = np.where(away, mx / dist, 1.0)
@@ -214,7 +219,8 @@ def _disc_probability_flat(mean, cov, radius):
     if idx.size == 0:
         return out
     geo = principal_axes_of_planes(take_columns(mean, idx), take_columns(cov, idx),
-                                   np.take(radius, idx))
+                                   np.take(radius, idx) if radius.ndim
+                                   else np.full(idx.size, radius))
     line = geo.line
     if line.any():
         out[idx[line]] = _line_probability(geo.take(line))

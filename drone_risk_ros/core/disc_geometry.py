@@ -24,7 +24,7 @@ from scipy.special import erfc, ndtr
 
 from . import double_double as dd
 
-__all__ = ['finish', 'Geometry', 'h_minus_m1', 'on_rows', 'principal_axes',
+__all__ = ['by_rows', 'finish', 'Geometry', 'h_minus_m1', 'principal_axes',
            'principal_axes_of_planes', 'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
@@ -33,6 +33,8 @@ QUOTIENT_SIGMA = 1e-2
 # A covariance with s2 <= 1e-24 s1 min(s1/r, 1) is treated as rank 1 (the line formula is then
 # exact to 1e-12; see disc_probability).
 _LINE_ASPECT = 1e-24
+# From this many cases on, by_rows loops over the node rows (below, one broadcast call).
+_ROW_LOOP_CASES = 512
 
 
 class Geometry:
@@ -139,7 +141,7 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     mean along the major axis.
     """
     # Row by row into stacked arrays: stacked, the double-double splits take one pass each;
-    # row by row, no operand is broadcast (see on_rows).
+    # row by row, no operand is broadcast (see by_rows).
     rows = np.empty((8, mean.shape[1]))          # the rows of the Geometry, filled in place
     r_row, m1_row, m2_row, s1_row, s2_row, d_top_row, d0_row, dist_row = rows
     rs = _pow2_scale(radius)                     # r in [1, 2)
@@ -232,15 +234,27 @@ def _r2_minus_mean2(r, mx, my):
     return dd.add(dd.add(r2, (-x2[0], -x2[1])), (-y2[0], -y2[1]))[0]
 
 
-def on_rows(values: np.ndarray, n: int) -> np.ndarray:
+def by_rows(ufunc: np.ufunc, first: np.ndarray, second: np.ndarray,
+            out: np.ndarray) -> np.ndarray:
     """
-    Return one value per case (columns) repeated on ``n`` rows: (n, cases), contiguous.
+    Return ``ufunc(first, second, out=out)`` on (nodes, cases), operands 2-D or per case.
 
-    Elementwise operations on same-shape contiguous arrays run numpy's plain loops; an
-    operand broadcast against (nodes, cases) goes through buffered iteration instead,
-    several times slower per element.  Copying whole rows is cheap.
+    An operand of one column holds one value per node.  The same values as the one
+    broadcast call: numpy iterates a broadcast operand through buffers, several times
+    slower per element, so for many cases the rows go one by one, each a contiguous loop.
     """
-    return np.repeat(values[None, :], n, axis=0)
+    if out.shape[-1] < _ROW_LOOP_CASES:
+        return ufunc(first, second, out=out)
+    for a, b, row in zip(_rows_of(first, len(out)), _rows_of(second, len(out)), out):
+        ufunc(a, b, out=row)
+    return out
+
+
+def _rows_of(operand: np.ndarray, rows: int):
+    """Return the rows of a by_rows operand: itself 2-D, a scalar per node, or per case."""
+    if np.ndim(operand) < 2:
+        return (operand,) * rows
+    return operand[:, 0].tolist() if operand.shape[1] == 1 else operand
 
 
 def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
@@ -253,8 +267,7 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
     (error eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t``
     is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` hold one value per case.
     """
-    hmm = on_rows(m1, len(h))
-    np.subtract(h, hmm, out=hmm)
+    hmm = by_rows(np.subtract, h, m1, np.empty_like(h))
     if cases.any():
         tc = t[:, cases]
         hpm = h[:, cases] + m1[cases]
@@ -279,26 +292,24 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     a slice or mask of the columns); the callers leave it out only where b < -8.5 at every
     node, Phi(-8.5) = 1e-17.
     """
-    n = len(h)
-    hmm *= on_rows(sign * (-_SQRT1_2 / s1), n)
+    by_rows(np.multiply, hmm, sign * (-_SQRT1_2 / s1), hmm)
     val = erfc(hmm, out=hmm)
     if reflected is False:
         return val
     columns = isinstance(reflected, slice)
     if reflected is True or (not columns and reflected.all()):
-        hb = on_rows(m1, n)
-        hb += h                                  # h + m1
-        hb *= on_rows(_SQRT1_2 / s1, n)
+        hb = by_rows(np.add, h, m1, np.empty_like(h))
+        by_rows(np.multiply, hb, _SQRT1_2 / s1, hb)
         refl = erfc(hb, out=hb)
         if (sign < 0).any():
-            refl *= on_rows(sign, n)
+            by_rows(np.multiply, refl, sign, refl)
         val -= refl
     elif columns or reflected.any():
-        hb = on_rows(m1[reflected], n)
-        hb += h[:, reflected]                    # h + m1
-        hb *= on_rows(_SQRT1_2 / s1[reflected], n)
+        part = h[:, reflected]
+        hb = by_rows(np.add, part, m1[reflected], np.empty(part.shape))
+        by_rows(np.multiply, hb, _SQRT1_2 / s1[reflected], hb)
         refl = erfc(hb, out=hb)
-        refl *= on_rows(sign[reflected], n)
+        by_rows(np.multiply, refl, sign[reflected], refl)
         val[:, reflected] -= refl
     return val
 

@@ -62,7 +62,7 @@ import functools
 import numpy as np
 from scipy.special import gammainc, gammaincc, gammaln, ndtr
 
-from .disc_geometry import Geometry, h_minus_m1, on_rows, twice_inner_factor
+from .disc_geometry import by_rows, Geometry, h_minus_m1, twice_inner_factor
 
 __all__ = ['admission_table', 'choose_rules', 'disc_radius', 'error_bound', 'grid_index',
            'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'reflected_term_needed',
@@ -354,8 +354,7 @@ def hermite_integral(geo: Geometry, rule: HermiteRule,
     it last, so that they are a view.  Nodes along the rows, cases along the columns (long
     contiguous inner loops).
     """
-    t = on_rows(geo.s2, rule.n)
-    t *= rule.x[:, None]                         # x_i s2_j
+    t = by_rows(np.multiply, rule.x[:, None], geo.s2, np.empty((rule.n, len(geo))))
     h = _half_chord(geo, t)
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
     if reflected is None:
@@ -386,11 +385,9 @@ def _half_chord(geo: Geometry, t: np.ndarray) -> np.ndarray:
         h = geo.d_top - t
         top = geo.r + geo.m2
         top += t
-    else:                                        # nodes x cases: same-shape operands
-        h = on_rows(geo.d_top, len(t))
-        h -= t
-        top = on_rows(geo.r + geo.m2, len(t))
-        top += t                                 # (r + m2) + t
+    else:                                        # nodes x cases
+        h = by_rows(np.subtract, geo.d_top, t, np.empty_like(t))
+        top = by_rows(np.add, geo.r + geo.m2, t, np.empty_like(t))
     h *= top
     return np.sqrt(h, out=h)
 

@@ -42,29 +42,51 @@ class Geometry:
     Cases in their principal frame, one column each (scaled so that r is in [1, 2)).
 
     Rows: r, m1, m2, s1, s2, d_top = r - m2, d0 = r**2 - |mean|**2 (NaN where no formula
-    uses it: only the rank-1 and the quotient rows need it) and dist = |mean|.
+    uses it: only the rank-1 and the quotient rows need it) and dist = |mean|.  The masks and
+    signs derived from them are computed once and shared with the slices of the cases
+    (``take`` with a slice), so they must not be modified.
     """
 
-    def __init__(self, rows: np.ndarray):
+    def __init__(self, rows: np.ndarray, derived: dict | None = None):
         self.rows = rows
         (self.r, self.m1, self.m2, self.s1, self.s2, self.d_top, self.d0,
          self.dist) = rows
+        self._derived = {} if derived is None else derived
 
     def __len__(self) -> int:
         return self.rows.shape[1]
 
     def take(self, index: np.ndarray | slice) -> Geometry:
         """Return the cases selected by ``index`` (boolean mask, indices or a slice: a view)."""
+        if isinstance(index, slice):
+            return Geometry(self.rows[:, index],
+                            {name: value[index] for name, value in self._derived.items()})
         return Geometry(take_columns(self.rows, index))
+
+    def with_derived_rows(self) -> Geometry:
+        """Return this geometry with ``sign`` and ``quotient`` computed: its slices share them."""
+        for name in ('sign', 'quotient'):
+            getattr(self, name)
+        return self
+
+    def _once(self, name: str, compute) -> np.ndarray:
+        """Return the derived row ``name``, computed on first use."""
+        value = self._derived.get(name)
+        if value is None:
+            value = self._derived[name] = compute()
+        return value
 
     @property
     def inside(self) -> np.ndarray:
         """Return whether the mean is inside the disc (the quadratures integrate 1 - F)."""
-        return self.dist < self.r
+        return self._once('inside', lambda: self.dist < self.r)
 
     @property
     def sign(self) -> np.ndarray:
         """Return -1.0 where the mean is inside the disc, else 1.0 (see ``inside``)."""
+        return self._once('sign', self._sign)
+
+    def _sign(self) -> np.ndarray:
         sign = self.inside.astype(float)
         sign *= -2.0
         sign += 1.0
@@ -78,7 +100,7 @@ class Geometry:
     @property
     def quotient(self) -> np.ndarray:
         """Return whether h - m1 is also formed as a quotient, where s1 is small against r."""
-        return self.s1 < QUOTIENT_SIGMA * self.r
+        return self._once('quotient', lambda: self.s1 < QUOTIENT_SIGMA * self.r)
 
 
 def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:

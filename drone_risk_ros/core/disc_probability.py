@@ -253,7 +253,7 @@ def _quadrature(geo: Geometry, out: np.ndarray, idx: np.ndarray) -> None:
     key = 2 * rule
     key += reflected
     order = np.argsort(key, kind='stable')
-    ranked, reflected = geo.take(order), reflected[order]
+    ranked, reflected = geo.take(order).with_derived_rows(), reflected[order]
     ends = np.searchsorted(rule[order], _RULE_BOUNDS)
     total = np.empty(len(geo))
     for k, (lo, hi) in enumerate(zip(ends[:-1].tolist(), ends[1:].tolist()), start=-1):

@@ -24,8 +24,8 @@ from scipy.special import erfc, ndtr
 
 from . import double_double as dd
 
-__all__ = ['finish', 'Geometry', 'h_minus_m1', 'principal_axes', 'principal_axes_of_planes',
-           'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
+__all__ = ['by_rows', 'finish', 'Geometry', 'h_minus_m1', 'principal_axes',
+           'principal_axes_of_planes', 'QUOTIENT_SIGMA', 'take_columns', 'twice_inner_factor']
 
 _SQRT1_2 = np.sqrt(0.5)
 # Below s1 = 0.01 r, h - m1 is also formed as the quotient (h**2 - m1**2)/(h + m1).
@@ -33,6 +33,8 @@ QUOTIENT_SIGMA = 1e-2
 # A covariance with s2 <= 1e-24 s1 min(s1/r, 1) is treated as rank 1 (the line formula is then
 # exact to 1e-12; see disc_probability).
 _LINE_ASPECT = 1e-24
+# From this many cases on, by_rows loops over the node rows (below, one broadcast call).
+_ROW_LOOP_CASES = 512
 
 
 class Geometry:
@@ -40,25 +42,55 @@ class Geometry:
     Cases in their principal frame, one column each (scaled so that r is in [1, 2)).
 
     Rows: r, m1, m2, s1, s2, d_top = r - m2, d0 = r**2 - |mean|**2 (NaN where no formula
-    uses it: only the rank-1 and the quotient rows need it) and dist = |mean|.
+    uses it: only the rank-1 and the quotient rows need it) and dist = |mean|.  The masks and
+    signs derived from them are computed once and shared with the slices of the cases
+    (``take`` with a slice), so they must not be modified.
     """
 
-    def __init__(self, rows: np.ndarray):
+    def __init__(self, rows: np.ndarray, derived: dict | None = None):
         self.rows = rows
         (self.r, self.m1, self.m2, self.s1, self.s2, self.d_top, self.d0,
          self.dist) = rows
+        self._derived = {} if derived is None else derived
 
     def __len__(self) -> int:
         return self.rows.shape[1]
 
     def take(self, index: np.ndarray | slice) -> Geometry:
         """Return the cases selected by ``index`` (boolean mask, indices or a slice: a view)."""
+        if isinstance(index, slice):
+            return Geometry(self.rows[:, index],
+                            {name: value[index] for name, value in self._derived.items()})
         return Geometry(take_columns(self.rows, index))
+
+    def with_derived_rows(self) -> Geometry:
+        """Return this geometry with ``sign`` and ``quotient`` computed: its slices share them."""
+        for name in ('sign', 'quotient'):
+            getattr(self, name)
+        return self
+
+    def _once(self, name: str, compute) -> np.ndarray:
+        """Return the derived row ``name``, computed on first use."""
+        value = self._derived.get(name)
+        if value is None:
+            value = self._derived[name] = compute()
+        return value
 
     @property
     def inside(self) -> np.ndarray:
         """Return whether the mean is inside the disc (the quadratures integrate 1 - F)."""
-        return self.dist < self.r
+        return self._once('inside', lambda: self.dist < self.r)
+
+    @property
+    def sign(self) -> np.ndarray:
+        """Return -1.0 where the mean is inside the disc, else 1.0 (see ``inside``)."""
+        return self._once('sign', self._sign)
+
+    def _sign(self) -> np.ndarray:
+        sign = self.inside.astype(float)
+        sign *= -2.0
+        sign += 1.0
+        return sign
 
     @property
     def line(self) -> np.ndarray:
@@ -68,7 +100,7 @@ class Geometry:
     @property
     def quotient(self) -> np.ndarray:
         """Return whether h - m1 is also formed as a quotient, where s1 is small against r."""
-        return self.s1 < QUOTIENT_SIGMA * self.r
+        return self._once('quotient', lambda: self.s1 < QUOTIENT_SIGMA * self.r)
 
 
 def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:
@@ -87,11 +119,22 @@ def take_columns(rows: np.ndarray, index: np.ndarray | slice) -> np.ndarray:
 
 
 def _is_line(r, s1, s2):
-    return s2 <= _LINE_ASPECT * s1 * np.minimum(s1 / r, 1.0)
+    bound = _LINE_ASPECT * s1
+    line = s2 <= bound
+    if line.any():                               # (the factor below is at most 1)
+        bound *= np.minimum(s1 / r, 1.0)
+        line = s2 <= bound
+    return line
+
+
+_EXPONENT_BITS = 0x7FF0000000000000
+_SMALLEST_NORMAL = np.finfo(float).tiny
 
 
 def _pow2_scale(x: np.ndarray) -> np.ndarray:
-    """Return the power of two in (x/2, x] for x > 0 (exact rescaling)."""
+    """Return the power of two in (x/2, x] for finite x > 0 (exact rescaling)."""
+    if x.min() >= _SMALLEST_NORMAL:              # normal: x with its mantissa bits cleared
+        return np.bitwise_and(x.view(np.int64), _EXPONENT_BITS).view(float)
     return np.ldexp(0.5, np.frexp(x)[1])
 
 
@@ -119,49 +162,90 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     are its product with the mean and its length.  An exactly round covariance takes the
     mean along the major axis.
     """
+    # Row by row into stacked arrays: stacked, the double-double splits take one pass each;
+    # row by row, no operand is broadcast (see by_rows).
+    rows = np.empty((8, mean.shape[1]))          # the rows of the Geometry, filled in place
+    r_row, m1_row, m2_row, s1_row, s2_row, d_top_row, d0_row, dist_row = rows
     rs = _pow2_scale(radius)                     # r in [1, 2)
-    r = radius / rs
-    mx = mean[0] / rs
-    my = mean[1] / rs
-    c00, c01, c10, c11 = cov
+    r = np.divide(radius, rs, out=r_row)
+    mxy = np.empty((2, len(r)))
+    mx = np.divide(mean[0], rs, out=mxy[0])
+    my = np.divide(mean[1], rs, out=mxy[1])
+    c00, _, _, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
-    a = c00 / cs
-    c = c11 / cs
-    b = (0.5 * c01 + 0.5 * c10) / cs
-    half_diff = 0.5 * (a - c)                    # a, c in [0, 2]: nothing overflows
-    lam1 = 0.5 * (a + c) + np.sqrt(half_diff * half_diff + b * b)
-    ac = dd.two_prod(a, c)
-    bb = dd.two_square(b)
-    det = (ac[0] - bb[0]) + (ac[1] - bb[1])
-    lam2 = np.minimum(np.maximum(det / lam1, 0.0), lam1)   # rounding below 0: 0
-    scale = np.sqrt(cs) / rs
-    s1 = np.sqrt(lam1) * scale
-    s2 = np.sqrt(lam2) * scale
+    ac = np.empty_like(mxy)
+    a = np.divide(c00, cs, out=ac[0])            # a, c in [0, 2]: nothing overflows
+    c = np.divide(c11, cs, out=ac[1])
+    halves = 0.5 * cov[1:3]
+    b = halves[0] + halves[1]
+    b /= cs                                      # (0.5 c01 + 0.5 c10) / cs
+    b_parts = dd.split(b)
+    bb = dd.two_square(b, b_parts)
+    lam1 = a - c
+    lam1 *= 0.5
+    lam1 *= lam1
+    lam1 += bb[0]                                # bb[0] = b * b
+    np.sqrt(lam1, out=lam1)
+    lam1 += 0.5 * (a + c)
+    ac_high, ac_low = dd.split(ac)              # both splits in one pass
+    prod = dd.two_prod(a, c, (ac_high[0], ac_low[0]), (ac_high[1], ac_low[1]))
+    det = prod[0] - bb[0]
+    det += prod[1] - bb[1]
+    lam2 = det
+    lam2 /= lam1
+    np.maximum(lam2, 0.0, out=lam2)              # rounding below 0: 0
+    np.minimum(lam2, lam1, out=lam2)
+    scale = np.sqrt(cs)
+    scale /= rs
+    s1 = np.sqrt(lam1, out=s1_row)
+    s1 *= scale
+    s2 = np.sqrt(lam2, out=s2_row)
+    s2 *= scale
 
     # In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
     # (b, w) with w = lam2 - (a or c) exact as a double-double.
     first = a >= c
-    p = np.where(first, mx, my)
-    q = np.where(first, my, mx)
-    w = dd.two_sum(lam2, -np.where(first, a, c))
-    proj = dd.add(dd.two_prod(b, p), dd.mul_double(w, q))      # mean . (b, w)
-    norm = dd.sqrt(dd.add(bb, dd.square(w)))                   # |(b, w)|
-    round_ = norm[0] == 0.0                      # isotropic: any frame
-    safe = np.where(round_, 1.0, norm[0])
-    sgn = np.where(proj[0] < 0, -1.0, 1.0)
-    m2h, m2l = dd.div((sgn * proj[0], sgn * proj[1]), (safe, norm[1]))
-    dist = np.sqrt(mx * mx + my * my)            # |mean| < 2e18 r here: no overflow
-    m1 = np.abs(p * w[0] - q * b) / safe
-    if np.any(round_):
-        m2h, m2l = np.where(round_, 0.0, m2h), np.where(round_, 0.0, m2l)
-        m1 = np.where(round_, dist, m1)
+    pq = np.where(first, mxy, mxy[::-1])
+    p, q = pq
+    pq_high, pq_low = dd.split(pq)
+    on_axis = np.where(first, a, c)
+    w = dd.two_sum(lam2, np.negative(on_axis, out=on_axis))
+    w_parts = dd.split(w[0])
+    proj = dd.add(dd.two_prod(b, p, b_parts, (pq_high[0], pq_low[0])),
+                  dd.mul_double(w, q, w_parts, (pq_high[1], pq_low[1])))     # mean . (b, w)
+    norm = dd.sqrt(dd.add(bb, dd.square(w, w_parts)))                         # |(b, w)|
+    isotropic = not norm[0].all()                # round: any frame
+    if isotropic:
+        round_ = norm[0] == 0.0
+        safe = np.where(round_, 1.0, norm[0])
+    else:
+        safe = norm[0]
+    negative = proj[0] < 0                       # m2 >= 0: flip the eigenvector there
+    if negative.any():
+        for part in proj:
+            np.negative(part, out=part, where=negative)
+    m2h, m2l = dd.div(proj, (safe, norm[1]))
+    squares = mxy * mxy
+    dist = np.add(squares[0], squares[1], out=dist_row)
+    np.sqrt(dist, out=dist)                      # |mean| < 2e18 r here: no overflow
+    m1 = np.multiply(p, w[0], out=m1_row)
+    m1 -= q * b
+    np.abs(m1, out=m1)
+    m1 /= safe
+    if isotropic:
+        m2h[round_] = 0.0
+        m2l[round_] = 0.0
+        m1[round_] = dist[round_]
+    m2_row[...] = m2h
     top, err = dd.two_sum(r, -m2h)
-    d_top = top + (err - m2l)                    # r - m2
-    d0 = np.full(r.shape, np.nan)
-    need = (s1 < QUOTIENT_SIGMA * r) | _is_line(r, s1, s2)
-    if np.any(need):
-        d0[need] = _r2_minus_mean2(r[need], mx[need], my[need])
-    return Geometry(np.stack([r, m1, m2h, s1, s2, d_top, d0, dist]))
+    err -= m2l
+    np.add(top, err, out=d_top_row)              # r - m2
+    d0_row.fill(np.nan)
+    need = s1 < QUOTIENT_SIGMA * r
+    need |= _is_line(r, s1, s2)
+    if need.any():
+        d0_row[need] = _r2_minus_mean2(r[need], mx[need], my[need])
+    return Geometry(rows)
 
 
 def _r2_minus_mean2(r, mx, my):
@@ -170,6 +254,29 @@ def _r2_minus_mean2(r, mx, my):
     x2 = dd.two_square(mx)
     y2 = dd.two_square(my)
     return dd.add(dd.add(r2, (-x2[0], -x2[1])), (-y2[0], -y2[1]))[0]
+
+
+def by_rows(ufunc: np.ufunc, first: np.ndarray, second: np.ndarray,
+            out: np.ndarray) -> np.ndarray:
+    """
+    Return ``ufunc(first, second, out=out)`` on (nodes, cases), operands 2-D or per case.
+
+    An operand of one column holds one value per node.  The same values as the one
+    broadcast call: numpy iterates a broadcast operand through buffers, several times
+    slower per element, so for many cases the rows go one by one, each a contiguous loop.
+    """
+    if out.shape[-1] < _ROW_LOOP_CASES:
+        return ufunc(first, second, out=out)
+    for a, b, row in zip(_rows_of(first, len(out)), _rows_of(second, len(out)), out):
+        ufunc(a, b, out=row)
+    return out
+
+
+def _rows_of(operand: np.ndarray, rows: int):
+    """Return the rows of a by_rows operand: itself 2-D, a scalar per node, or per case."""
+    if np.ndim(operand) < 2:
+        return (operand,) * rows
+    return operand[:, 0].tolist() if operand.shape[1] == 1 else operand
 
 
 def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
@@ -182,8 +289,8 @@ def h_minus_m1(h: np.ndarray, t: np.ndarray, m1: np.ndarray, m2: np.ndarray,
     (error eps (|d0| + |t| (2 m2 + |t|))) at the nodes where that is more accurate.  ``t``
     is y - m2 at the nodes; ``m1``, ``m2``, ``d0`` hold one value per case.
     """
-    hmm = h - m1
-    if np.any(cases):
+    hmm = by_rows(np.subtract, h, m1, np.empty_like(h))
+    if cases.any():
         tc = t[:, cases]
         hpm = h[:, cases] + m1[cases]
         tq = tc * (2.0 * m2[cases] + tc)
@@ -207,20 +314,25 @@ def twice_inner_factor(h: np.ndarray, hmm: np.ndarray, m1: np.ndarray, s1: np.nd
     a slice or mask of the columns); the callers leave it out only where b < -8.5 at every
     node, Phi(-8.5) = 1e-17.
     """
-    hmm *= sign * (-_SQRT1_2 / s1)
+    by_rows(np.multiply, hmm, sign * (-_SQRT1_2 / s1), hmm)
     val = erfc(hmm, out=hmm)
+    if reflected is False:
+        return val
     columns = isinstance(reflected, slice)
-    if reflected is True or (not columns and np.all(reflected)):
-        hb = h + m1
-        hb *= _SQRT1_2 / s1
+    if reflected is True or (not columns and reflected.all()):
+        hb = by_rows(np.add, h, m1, np.empty_like(h))
+        by_rows(np.multiply, hb, _SQRT1_2 / s1, hb)
         refl = erfc(hb, out=hb)
-        if np.any(sign < 0):
-            refl *= sign
+        if (sign < 0).any():
+            by_rows(np.multiply, refl, sign, refl)
         val -= refl
-    elif columns or np.any(reflected):
-        hb = h[:, reflected] + m1[reflected]
-        hb *= _SQRT1_2 / s1[reflected]
-        val[:, reflected] -= sign[reflected] * erfc(hb, out=hb)
+    elif columns or reflected.any():
+        part = h[:, reflected]
+        hb = by_rows(np.add, part, m1[reflected], np.empty(part.shape))
+        by_rows(np.multiply, hb, _SQRT1_2 / s1[reflected], hb)
+        refl = erfc(hb, out=hb)
+        by_rows(np.multiply, refl, sign[reflected], refl)
+        val[:, reflected] -= refl
     return val
 
 
@@ -231,8 +343,17 @@ def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
     Inside, P = 1 - P(|y| > r) - total; the result is clipped to [0, 1].
     """
     p = total.copy()
-    inside = geo.inside
-    if np.any(inside):
-        d_top, r, m2, s2 = geo.d_top[inside], geo.r[inside], geo.m2[inside], geo.s2[inside]
-        p[inside] = 1.0 - (ndtr(-d_top / s2) + ndtr(-(r + m2) / s2)) - total[inside]
-    return np.clip(p, 0.0, 1.0, out=p)
+    inside = np.flatnonzero(geo.inside)          # (indices: gathered faster than by a mask)
+    if inside.size:
+        d_top, r, m2, s2 = (row.take(inside) for row in (geo.d_top, geo.r, geo.m2, geo.s2))
+        beyond = -d_top
+        beyond /= s2
+        below = r + m2
+        np.negative(below, out=below)
+        below /= s2
+        beyond = ndtr(beyond, out=beyond)
+        beyond += ndtr(below, out=below)         # P(|y| > r)
+        np.subtract(1.0, beyond, out=beyond)
+        beyond -= total.take(inside)
+        p[inside] = beyond
+    return p.clip(0.0, 1.0, out=p)

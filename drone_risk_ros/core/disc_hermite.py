@@ -62,7 +62,7 @@ import functools
 import numpy as np
 from scipy.special import gammainc, gammaincc, gammaln, ndtr
 
-from .disc_geometry import Geometry, h_minus_m1, twice_inner_factor
+from .disc_geometry import by_rows, Geometry, h_minus_m1, twice_inner_factor
 
 __all__ = ['admission_table', 'choose_rules', 'disc_radius', 'error_bound', 'grid_index',
            'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'reflected_term_needed',
@@ -79,6 +79,7 @@ _GRID_SIZE = 52             # up to rho = 24.96: _RHO_CAP rounds down to the las
 _LOG_M_STEP = 0.05          # log M is rounded up to this step for the rule lookup
 _EXTRA_TERMS = 40           # terms j = n .. n + 40 of kappa summed, the rest bounded
 _B_CUT = 8.5                # Phi(-8.5) = 1e-17: the reflected inner term is left out below
+_SQRT_2_OVER_PI = np.sqrt(2.0 / np.pi)
 
 
 @dataclass(frozen=True)
@@ -218,8 +219,13 @@ def grid_rho() -> np.ndarray:
 def grid_index(rho: np.ndarray) -> np.ndarray:
     """Return the grid point below each rho (-1 below the grid, clipped at its top)."""
     with np.errstate(divide='ignore', invalid='ignore'):        # lowered against rounding
-        k = np.floor(np.log(rho * ((1.0 - 1e-12) / _GRID_START)) * (1.0 / _GRID_STEP))
-    return np.where(k >= 0, np.minimum(k, _GRID_SIZE - 1), -1).astype(np.intp)
+        k = rho * ((1.0 - 1e-12) / _GRID_START)
+        np.log(k, out=k)
+        k *= 1.0 / _GRID_STEP
+        np.floor(k, out=k)
+    np.minimum(k, _GRID_SIZE - 1, out=k)
+    np.fmax(k, -1.0, out=k)                      # below the grid, or no log (NaN): -1
+    return k.astype(np.intp)
 
 
 def log_sup_inner_factor(geo: Geometry, delta: np.ndarray) -> np.ndarray:
@@ -230,15 +236,50 @@ def log_sup_inner_factor(geo: Geometry, delta: np.ndarray) -> np.ndarray:
     """
     r, m1, m2, s1 = geo.r, geo.m1, geo.m2, geo.s1
     with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        cos = 2.0 * delta / (m2 + np.sqrt(m2 * m2 + 8.0 * delta * delta))   # <= 1/sqrt(2)
-        yv = (m2 + delta * cos) * delta * np.sqrt(1.0 - cos * cos)
-        im2 = np.minimum(yv, yv * yv / ((geo.d_top - delta) * (r + m2 + delta)))
-        h_max = np.sqrt(np.minimum(r * r + 2.0 * delta * delta, (r + delta) ** 2 - m2 * m2))
-        inv_var = 0.5 / (s1 * s1)
-        x = im2 * inv_var                        # X and K of the module docstring
-        k = np.maximum(m1 - h_max, 0.0) ** 2 * inv_var
-        near = np.where(m1 < h_max, x + np.log1p(np.exp(-x)), x - k)      # log(e**x + 1)
-        return np.minimum(near, np.log(np.sqrt(2.0 / np.pi) * h_max / s1) + x - k)
+        m2_sq = m2 * m2
+        cos = 8.0 * delta
+        cos *= delta
+        cos += m2_sq
+        np.sqrt(cos, out=cos)
+        cos += m2
+        np.divide(2.0 * delta, cos, out=cos)     # <= 1/sqrt(2)
+        yv = delta * cos
+        yv += m2
+        yv *= delta
+        sin = cos * cos
+        np.subtract(1.0, sin, out=sin)
+        yv *= np.sqrt(sin, out=sin)              # (m2 + delta cos) delta sin
+        im2 = geo.d_top - delta
+        im2 *= (r + m2) + delta
+        np.divide(yv * yv, im2, out=im2)
+        np.minimum(yv, im2, out=im2)
+        h_max = 2.0 * delta
+        h_max *= delta
+        h_max += r * r
+        reach = r + delta
+        reach *= reach
+        reach -= m2_sq
+        np.minimum(h_max, reach, out=h_max)
+        np.sqrt(h_max, out=h_max)
+        inv_var = s1 * s1
+        np.divide(0.5, inv_var, out=inv_var)
+        x = im2                                  # X and K of the module docstring
+        x *= inv_var
+        k = m1 - h_max
+        np.maximum(k, 0.0, out=k)
+        k *= k
+        k *= inv_var
+        near = x - k
+        close = np.flatnonzero(m1 < h_max)       # there log(e**x + 1), only where needed
+        if close.size:
+            x_close = x.take(close)
+            near[close] = x_close + np.log1p(np.exp(-x_close))
+        bound = _SQRT_2_OVER_PI * h_max
+        bound /= s1
+        np.log(bound, out=bound)
+        bound += x
+        bound -= k
+        return np.minimum(near, bound, out=near)
 
 
 def _choice_table(admission: np.ndarray) -> tuple[np.ndarray, float]:
@@ -262,17 +303,34 @@ def _choice_table(admission: np.ndarray) -> tuple[np.ndarray, float]:
     return table, low
 
 
+def _lookup_table(choice: np.ndarray) -> np.ndarray:
+    """
+    Return ``choice`` as the answers of ``choose_rules``, with a first row for grid index -1.
+
+    Entries len(RULES) (no rule) become -1 (the panels), and so does the row added for the
+    disc radii below the grid; the row of grid index k is then k + 1.
+    """
+    table = np.where(choice < len(RULES), choice, -1).astype(np.int8)
+    return np.concatenate([np.full((1, choice.shape[1]), -1, np.int8), table])
+
+
 def choose_rules(geo: Geometry) -> np.ndarray:
     """Return per case the index into RULES of the fewest nodes proven, or -1 (panels)."""
     delta = disc_radius(geo)
-    grid = grid_index(delta / geo.s2)
-    with np.errstate(invalid='ignore'):
-        step = np.ceil((log_sup_inner_factor(geo, delta) - _CHOICE_LOW) / _LOG_M_STEP)
-    usable = (grid >= 0) & (step == step)        # rho >= the grid start, finite bound
+    row = grid_index(delta / geo.s2)
     width = _CHOICE.shape[1]
-    step = np.where(usable, np.clip(step, 0, width - 1), width - 1).astype(np.intp)
-    first = _CHOICE.ravel()[np.maximum(grid, 0) * width + step]
-    return np.where(first < len(RULES), first, -1)
+    with np.errstate(invalid='ignore'):
+        step = log_sup_inner_factor(geo, delta)
+        step -= _CHOICE_LOW
+        step /= _LOG_M_STEP
+        np.ceil(step, out=step)
+    # No finite bound (NaN): the last column, no rule; below the grid (row -1): no rule.
+    np.fmin(step, width - 1, out=step)
+    np.maximum(step, 0, out=step)
+    row += 1
+    row *= width
+    row += step.astype(np.intp)
+    return _LOOKUP.ravel().take(row)
 
 
 def disc_radius(geo: Geometry) -> np.ndarray:
@@ -296,14 +354,13 @@ def hermite_integral(geo: Geometry, rule: HermiteRule,
     it last, so that they are a view.  Nodes along the rows, cases along the columns (long
     contiguous inner loops).
     """
-    t = rule.x[:, None] * geo.s2
-    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
+    t = by_rows(np.multiply, rule.x[:, None], geo.s2, np.empty((rule.n, len(geo))))
+    h = _half_chord(geo, t)
     hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
     if reflected is None:
         reflected = reflected_term_needed(geo, rule.x[-1])
     reflected = _as_last_columns(reflected)
-    sign = np.where(geo.inside, -1.0, 1.0)
-    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, sign, reflected)
+    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, geo.sign, reflected)
     # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
     return 0.5 * np.einsum('j,ji->i', rule.w, val)
 
@@ -316,9 +373,23 @@ def reflected_term_needed(geo: Geometry, last_node: float | np.ndarray) -> np.nd
     concave in y, so smallest at the outermost node on the side of the edge nearer to m2.
     The same arithmetic as the nodes of ``hermite_integral``.
     """
-    t = last_node * geo.s2
-    h = np.sqrt((geo.d_top - t) * ((geo.r + geo.m2) + t))
-    return (h + geo.m1) / geo.s1 < _B_CUT
+    h = _half_chord(geo, last_node * geo.s2)
+    h += geo.m1
+    h /= geo.s1
+    return h < _B_CUT
+
+
+def _half_chord(geo: Geometry, t: np.ndarray) -> np.ndarray:
+    """Return h = sqrt((r - m2 - t)(r + m2 + t)) at y - m2 = t, from the accurate r - m2."""
+    if t.ndim == 1:
+        h = geo.d_top - t
+        top = geo.r + geo.m2
+        top += t
+    else:                                        # nodes x cases
+        h = by_rows(np.subtract, geo.d_top, t, np.empty_like(t))
+        top = by_rows(np.add, geo.r + geo.m2, t, np.empty_like(t))
+    h *= top
+    return np.sqrt(h, out=h)
 
 
 def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
@@ -326,8 +397,9 @@ def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
     start = mask.size - np.count_nonzero(mask)
     if start == mask.size:
         return False
-    return slice(start, None) if np.all(mask[start:]) else mask
+    return slice(start, None) if mask[start:].all() else mask
 
 
 _RULE_ERRORS = _rule_errors()
 _CHOICE, _CHOICE_LOW = _choice_table(admission_table())
+_LOOKUP = _lookup_table(_CHOICE)

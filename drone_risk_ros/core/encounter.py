@@ -14,7 +14,7 @@ from typing import Iterator, NamedTuple
 
 import numpy as np
 
-from .diffusion import noise_covariance, straight_leg_planes
+from .diffusion import noise_covariance_planes, straight_leg_planes
 from .probability import collision_probability_of_planes, covariance_planes
 from .scenario import CollisionZone, Scenario, Sighting
 from .time_grid import output_times, sample_range, sample_times
@@ -50,11 +50,12 @@ class AircraftGrid:
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
         self.cov_planes = np.empty((5, len(self.times)))
+        initial = covariance_planes(aircraft.initial_covariance)[:, None]
         for i in range(0, len(self.times), BLOCK_CASES):
             rows = slice(i, i + BLOCK_CASES)
-            self.cov_planes[:, rows] = covariance_planes(
-                aircraft.initial_covariance
-                + noise_covariance(plan.trajectory, aircraft.uncertainty, 0.0, self.times[rows]))
+            np.add(initial, noise_covariance_planes(plan.trajectory, aircraft.uncertainty, 0.0,
+                                                    self.times[rows]),
+                   out=self.cov_planes[:, rows])
 
 
 class Encounter:
@@ -78,11 +79,21 @@ class Encounter:
 
     def _relative(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                   rows: slice) -> tuple[np.ndarray, np.ndarray]:
-        """Return the relative mean (3, M, n) and covariance (5, M, n) planes of courses."""
-        # The covariance every course shares: the CA's and the sighting's.
-        cov = drone_cov + self.ca_cov[:, None, rows]
-        cov += self.sighting_cov
-        return self.ca_mean[:, None, rows] - drone_mean, cov
+        """
+        Return the relative mean (3, M, n) and covariance (5, M, n) planes of courses.
+
+        Written over the drone's planes (the callers' temporaries), which must have the
+        full shape.
+        """
+        # The covariance every course shares: the CA's and the sighting's.  The CA's planes
+        # repeated per course and the sighting's plane by plane: no operand is broadcast
+        # (numpy's buffered iteration is several times slower per element).
+        courses = drone_cov.shape[1]
+        drone_cov += np.repeat(self.ca_cov[:, None, rows], courses, axis=1)
+        for plane, extra in zip(drone_cov, self.sighting_cov.ravel().tolist()):
+            plane += extra
+        ca_mean = np.repeat(self.ca_mean[:, None, rows], courses, axis=1)
+        return np.subtract(ca_mean, drone_mean, out=drone_mean), drone_cov
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
@@ -113,7 +124,11 @@ class Encounter:
         model = self.scenario.drone.uncertainty
         for courses, rows in self._blocks(len(v)):
             tau = self.tau[rows]
-            mean = start + v[courses].T[:, :, None] * tau              # planes (3, M, n)
+            tau_rows = np.repeat(tau[None, :], len(v[courses]), axis=0)   # (M, n)
+            mean = np.empty((3,) + tau_rows.shape)                       # planes (3, M, n)
+            for plane, velocity, origin in zip(mean, v[courses].T, start.ravel().tolist()):
+                np.multiply(tau_rows, velocity[:, None], out=plane)
+                plane += origin                                          # start + v tau
             cov = straight_leg_planes(heading[courses], speed[courses], model, tau)
             yield _Cases(courses, slice(self.ground + rows.start, self.ground + rows.stop),
                          *self._relative(mean, cov, rows))
@@ -129,7 +144,7 @@ class Encounter:
         model = self.scenario.drone.uncertainty
         for _, rows in self._blocks(1):
             t = times[rows]
-            cov = covariance_planes(noise_covariance(path, model, self.sighting.t, t))
+            cov = noise_covariance_planes(path, model, self.sighting.t, t)
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
                 path.position(t).T[:, None, :], cov[:, None, :], rows)[0]
         return out

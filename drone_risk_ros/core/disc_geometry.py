@@ -169,16 +169,45 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     rs = _pow2_scale(radius)                     # r in [1, 2)
     r = np.divide(radius, rs, out=r_row)
     mxy = np.empty((2, len(r)))
-    mx = np.divide(mean[0], rs, out=mxy[0])
-    my = np.divide(mean[1], rs, out=mxy[1])
+    np.divide(mean[0], rs, out=mxy[0])
+    np.divide(mean[1], rs, out=mxy[1])
+    ac, b, cs = _scaled_covariance(cov)
+    lam1, lam2, b_parts, bb = _eigenvalues(ac, b)
+    scale = np.sqrt(cs)
+    scale /= rs
+    s1 = np.sqrt(lam1, out=s1_row)
+    s1 *= scale
+    s2 = np.sqrt(lam2, out=s2_row)
+    s2 *= scale
+    m2h, m2l = _mean_in_frame(mxy, ac, b, b_parts, bb, lam2, m1_row, dist_row)
+    m2_row[...] = m2h
+    top, err = dd.two_sum(r, -m2h)
+    err -= m2l
+    np.add(top, err, out=d_top_row)              # r - m2
+    d0_row.fill(np.nan)
+    need = s1 < QUOTIENT_SIGMA * r
+    need |= _is_line(r, s1, s2)
+    if need.any():
+        d0_row[need] = _r2_minus_mean2(r[need], mxy[0][need], mxy[1][need])
+    return Geometry(rows)
+
+
+def _scaled_covariance(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the rows a, c (2, m) and b of the covariance over its power-of-two scale cs."""
     c00, _, _, c11 = cov
     cs = _pow2_scale(np.maximum(c00, c11))
-    ac = np.empty_like(mxy)
-    a = np.divide(c00, cs, out=ac[0])            # a, c in [0, 2]: nothing overflows
-    c = np.divide(c11, cs, out=ac[1])
+    ac = np.empty((2, len(cs)))
+    np.divide(c00, cs, out=ac[0])                # a, c in [0, 2]: nothing overflows
+    np.divide(c11, cs, out=ac[1])
     halves = 0.5 * cov[1:3]
     b = halves[0] + halves[1]
     b /= cs                                      # (0.5 c01 + 0.5 c10) / cs
+    return ac, b, cs
+
+
+def _eigenvalues(ac: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Return lam1 >= lam2 >= 0 of [[a, b], [b, c]], the splits of b and b*b (double-double)."""
+    a, c = ac
     b_parts = dd.split(b)
     bb = dd.two_square(b, b_parts)
     lam1 = a - c
@@ -195,15 +224,19 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
     lam2 /= lam1
     np.maximum(lam2, 0.0, out=lam2)              # rounding below 0: 0
     np.minimum(lam2, lam1, out=lam2)
-    scale = np.sqrt(cs)
-    scale /= rs
-    s1 = np.sqrt(lam1, out=s1_row)
-    s1 *= scale
-    s2 = np.sqrt(lam2, out=s2_row)
-    s2 *= scale
+    return lam1, lam2, b_parts, bb
 
-    # In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
-    # (b, w) with w = lam2 - (a or c) exact as a double-double.
+
+def _mean_in_frame(mxy: np.ndarray, ac: np.ndarray, b: np.ndarray, b_parts: tuple,
+                   bb: tuple, lam2: np.ndarray, m1_row: np.ndarray, dist_row: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Write |m1| and |mean| into their rows; return m2 >= 0 as a double-double.
+
+    In the coordinates (p, q) = (x, y) if a >= c, else (y, x), the minor eigenvector is
+    (b, w) with w = lam2 - (a or c) exact as a double-double.
+    """
+    a, c = ac
     first = a >= c
     pq = np.where(first, mxy, mxy[::-1])
     p, q = pq
@@ -236,16 +269,7 @@ def principal_axes_of_planes(mean: np.ndarray, cov: np.ndarray,
         m2h[round_] = 0.0
         m2l[round_] = 0.0
         m1[round_] = dist[round_]
-    m2_row[...] = m2h
-    top, err = dd.two_sum(r, -m2h)
-    err -= m2l
-    np.add(top, err, out=d_top_row)              # r - m2
-    d0_row.fill(np.nan)
-    need = s1 < QUOTIENT_SIGMA * r
-    need |= _is_line(r, s1, s2)
-    if need.any():
-        d0_row[need] = _r2_minus_mean2(r[need], mx[need], my[need])
-    return Geometry(rows)
+    return m2h, m2l
 
 
 def _r2_minus_mean2(r, mx, my):

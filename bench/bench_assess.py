@@ -179,6 +179,9 @@ def report(info: dict, runs: int, cases: list[dict], shares: dict, profiled: flo
               f'dozen vectors of one chunk ({DEFAULT_CHUNK} samples), for any number of times.',
               '- The errors fall as 1/sqrt(n) and stay within a few binomial sigma, as an '
               'independent MC must.',
+              '- Every run assesses the same Scenario object, so what its flight plan caches '
+              "(the segments' coefficients, directions and largest speed, about 50 us) is "
+              "computed once, as in the node; the CA's grid is built again in every call.",
               f'- Peak resident memory of this benchmark process (MC-200k included): '
               f'{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB.',
               '- Wall times on this shared 2-core machine vary with the other jobs; CPU '

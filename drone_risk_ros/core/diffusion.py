@@ -148,16 +148,11 @@ def straight_leg_planes(headings: np.ndarray, speeds: np.ndarray, model: Diffusi
     return rotated_diagonal_planes(np.asarray(headings, dtype=float)[:, None], variance)
 
 
-def rotated_diagonal(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
-    """``R(heading) diag(variance) R^T`` written out; shapes broadcast, (..., 3, 3) out."""
-    return planes_to_matrices(rotated_diagonal_planes(headings, np.moveaxis(variance, -1, 0)))
-
-
 def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
     """
-    Return the entries xx, xy, yx, yy, zz of ``rotated_diagonal``, shape (5, ...).
+    Return the entries xx, xy, yx, yy, zz of ``R(heading) diag(variance) R^T``: (5, ...).
 
-    ``variance`` is given axis first, as (3, ...).
+    ``variance`` is given axis first, as (3, ...); the shapes broadcast.
     """
     c, s = np.cos(headings), np.sin(headings)
     va, vc, vv = variance

@@ -5,8 +5,8 @@ from drone_risk_ros.core.planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, DronePerformance, ENVELOPE,
     plan_courses,
 )
-from drone_risk_ros.core.reach import norm
 from drone_risk_ros.core.tolerance_pieces import switch_values
+from drone_risk_ros.core.trajectory import norm
 import numpy as np
 import pytest
 

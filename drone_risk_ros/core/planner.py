@@ -35,12 +35,12 @@ import numpy as np
 from .collision_roots import CollisionQuartics
 from .flight_plan import FlightPlan
 from .reach import (
-    DronePerformance, norm, reach_distance_rate, reach_offset, signed_reach_distance,
+    DronePerformance, reach_distance_rate, reach_offset, signed_reach_distance,
 )
 from .root_finding import (
     first_passage, least_on_grid, local_minima, safe_newton, zoom_minima,
 )
-from .trajectory import PiecewiseTrajectory
+from .trajectory import norm, PiecewiseTrajectory
 
 COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .trajectory import norm
+
 
 @dataclass(frozen=True)
 class DronePerformance:
@@ -43,19 +45,6 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
     return np.where(outside > 0, outside, np.maximum(radial, vertical))
 
 
-def norm(rows: np.ndarray) -> np.ndarray:
-    """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
-    if rows.shape[-1] == 3 and rows.size >= 3 * _LONG:
-        # The sum over a length-3 axis adds (x^2 + y^2) + z^2, one short loop per row: on
-        # many rows the same sums component by component run as three long loops.
-        x, y, z = rows[..., 0], rows[..., 1], rows[..., 2]
-        return np.sqrt((x * x + y * y) + z * z)
-    return np.sqrt((rows * rows).sum(axis=-1))
-
-
-_LONG = 64      # rows from which norm() sums component by component
-
-
 def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
                         drone: DronePerformance) -> tuple[np.ndarray, np.ndarray]:
     """Return the signed reach distance and its rate of change (the CA at ``velocity``)."""
@@ -84,7 +73,7 @@ def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> n
     """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
     tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
     h = rel[..., :2]
-    hn = np.sqrt((h * h).sum(axis=-1, keepdims=True))      # np.linalg.norm, without its wrapper
+    hn = norm(h)[..., None]
     reach = np.minimum(hn, drone.speed * tau[..., None])
     hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
     # minimum(maximum()) is what np.clip computes, without its Python-level overhead.

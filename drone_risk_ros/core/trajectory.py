@@ -123,8 +123,8 @@ class PiecewiseTrajectory:
     def max_speed(self) -> float:
         """Return the largest speed on the path (the extremes are at the segments' ends)."""
         ends = np.append(np.diff(self.start_times), 0.0)
-        end_speeds = _norm(self.velocities + self.accelerations * ends[:, None])
-        return max(float(np.max(_norm(self.velocities))), float(np.max(end_speeds)))
+        end_speeds = norm(self.velocities + self.accelerations * ends[:, None])
+        return max(float(np.max(norm(self.velocities))), float(np.max(end_speeds)))
 
     @cached_property
     def _flown(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,9 +153,17 @@ def _components_last(rows: np.ndarray) -> np.ndarray:
     return rows.transpose(tuple(range(1, rows.ndim)) + (0,)).copy()
 
 
-def _norm(rows: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row, the formula of :func:`.reach.norm`."""
+def norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (quicker than np.linalg.norm for 3-vectors)."""
+    if rows.shape[-1] == 3 and rows.size >= 3 * _LONG:
+        # The sum over a length-3 axis adds (x^2 + y^2) + z^2, one short loop per row: on
+        # many rows the same sums component by component run as three long loops.
+        x, y, z = rows[..., 0], rows[..., 1], rows[..., 2]
+        return np.sqrt((x * x + y * y) + z * z)
     return np.sqrt((rows * rows).sum(axis=-1))
+
+
+_LONG = 64      # rows from which norm() sums component by component
 
 
 def unit_rows(primary: np.ndarray, fallback: np.ndarray) -> np.ndarray:

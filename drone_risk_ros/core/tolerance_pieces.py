@@ -271,18 +271,25 @@ def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
                    lo: np.ndarray, hi: np.ndarray, sign: np.ndarray, f_lo: np.ndarray,
                    f_hi: np.ndarray) -> np.ndarray:
     """Refine every switch bracket at once; return its passage's level at each switch."""
-    n = np.arange(len(lo))
-    # Only the switching functions of some bracket are evaluated: which, and the flat
-    # index of each bracket's own in their (rows, brackets) array.
-    rows = tuple(sorted(set(row.tolist())))
-    own = np.searchsorted(rows, row) * len(lo) + n
+    rows, own_row = _asked(row)
+    passages, own_passage = _asked(passage)
 
     def signed(times: np.ndarray) -> np.ndarray:
         rel = planner.plan.position(times, planner.x_d)
-        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own)
+        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own_row)
 
     t = regula_falsi(signed, lo, hi, f_lo, f_hi)
-    passages = tuple(sorted(set(passage.tolist())))
     values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s,
                                     passages)
-    return values.take(np.searchsorted(passages, passage) * len(lo) + n)
+    return values.take(own_passage)
+
+
+def _asked(labels: np.ndarray) -> tuple[tuple[int, ...], np.ndarray]:
+    """
+    Return the distinct labels (rows to evaluate), and each bracket's own flat index.
+
+    Only the functions some bracket needs are evaluated, as the rows of a (rows, brackets)
+    array; bracket i reads its own at row ``labels[i]``, column i.
+    """
+    rows = tuple(sorted(set(labels.tolist())))
+    return rows, np.searchsorted(rows, labels) * len(labels) + np.arange(len(labels))

@@ -173,7 +173,7 @@ class CoursePlanner:
                 0.5 * _COARSE * self.fine_step())
             wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
                                [self.max_tolerance]])
-            cells = np.flatnonzero((low <= wanted).any(axis=0))
+            cells = (low <= wanted).any(axis=0).nonzero()[0]
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
                 rel_x = self.plan.position(extra, self.x_d)
@@ -230,7 +230,7 @@ class CoursePlanner:
             mine = passage == k
             self._grids[k] = (passage_grid(*_inserted(t, zt[mine], (values[k], zv[mine]),
                                                       (rel, rel_z.compress(mine, axis=0))))
-                              if mine.any() else passage_grid(t, values[k], rel))
+                              if np.count_nonzero(mine) else passage_grid(t, values[k], rel))
 
     def collision_margin(self) -> float:
         """
@@ -284,7 +284,7 @@ class CoursePlanner:
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        if not ok.all():
+        if np.count_nonzero(ok) < ok.size:
             env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
             vel[~ok], target_t[~ok] = env_v, env_t
             segment[~ok], ca_at[~ok] = env_segment, env_at
@@ -304,7 +304,7 @@ class CoursePlanner:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
         t_c = np.full(np.shape(tol), np.nan)
         may = self._may_collide(tol)
-        if may.any():
+        if np.count_nonzero(may):
             if self._quartics is None:
                 self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
                                                    self.drone.speed, self.horizon)
@@ -326,11 +326,11 @@ class CoursePlanner:
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
         inner = hit & (first > 0)
-        if inner.any():
+        if np.count_nonzero(inner):
             k = first[inner]
             times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
                                                 dist[k - 1] - tol[inner], dist[k] - tol[inner])
-        if not hit.all():
+        if np.count_nonzero(hit) < hit.size:
             times[~hit] = self.closest_time()
         tau = times - self.t_s
         segment, ca_at = self.plan.trajectory.segment_and_position(times)

@@ -36,7 +36,7 @@ def local_minima(values: np.ndarray) -> np.ndarray:
     """Interior indices where the grid values have a (discrete) local minimum."""
     v = values
     inner = (v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & ((v[1:-1] < v[:-2]) | (v[1:-1] < v[2:]))
-    return np.flatnonzero(inner) + 1
+    return inner.nonzero()[0] + 1
 
 
 def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray,
@@ -53,27 +53,31 @@ def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.n
     a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     fa = f(a) if f_lo is None else np.asarray(f_lo, dtype=float)
     fb = f(b) if f_hi is None else np.asarray(f_hi, dtype=float)
+    # The ends and their values as rows (0: a, outside; 1: b, inside), each moved by one
+    # where; ``moved`` holds the rows that moved in the last step that moved any.
+    ends, values = np.stack((a, b)), np.stack((fa, fb))
     true_fb = fb
-    last = np.zeros(a.shape, dtype=int)   # +1: b moved last, -1: a moved last
+    moved = np.zeros(ends.shape, dtype=bool)
+    move = np.empty(ends.shape, dtype=bool)
     for _ in range(MAX_ITERATIONS):
+        a, b = ends
+        fa, fb = values
         width = b - a
         done = (width <= 1e-12) | (np.abs(true_fb) <= 1e-9)
-        if done.all():
+        if np.count_nonzero(done) == done.size:
             break
         # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
         c = np.minimum(np.maximum(b - fb * width / np.where(done, -1.0, fb - fa), a), b)
         fc = f(c)
-        active = ~done
-        inside = (fc <= 0) & active
-        outside = (fc > 0) & active
+        np.greater(fc, 0, out=move[0])
+        np.less_equal(fc, 0, out=move[1])
+        move &= ~done
         # Illinois: when the same end is kept twice, halve its value.
-        fa = np.where(inside & (last == 1), 0.5 * fa, fa)
-        fb = np.where(outside & (last == -1), 0.5 * fb, fb)
-        b, fb, true_fb = (np.where(inside, c, b), np.where(inside, fc, fb),
-                          np.where(inside, fc, true_fb))
-        a, fa = np.where(outside, c, a), np.where(outside, fc, fa)
-        last = np.where(inside, 1, np.where(outside, -1, last))
-    return b
+        values = np.where((move & moved)[::-1], 0.5 * values, values)
+        ends, values = np.where(move, c, ends), np.where(move, fc, values)
+        true_fb = np.where(move[1], fc, true_fb)
+        moved = np.where(move[0] | move[1], move, moved)
+    return ends[1]
 
 
 def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np.ndarray,
@@ -97,7 +101,8 @@ def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np
         outside = fx > 0
         a, b = np.where(outside, x, a), np.where(outside, b, x)
         found = np.abs(fx) <= 1e-9
-        if (found | (b - a <= 1e-12)).all():
+        stop = found | (b - a <= 1e-12)
+        if np.count_nonzero(stop) == stop.size:
             break
         # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
         ratio = np.divide(fx, dfx, out=no_step.copy(), where=dfx != 0)

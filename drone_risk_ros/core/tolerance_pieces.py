@@ -50,7 +50,7 @@ class Piece:
     @property
     def middle(self) -> Courses:
         """Return the course at the middle of the piece."""
-        return self.courses.subset(np.flatnonzero(self.x == 0.0))
+        return self.courses.subset((self.x == 0.0).nonzero()[0])
 
 
 class Split(NamedTuple):
@@ -73,7 +73,7 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float,
     half = 0.5 * np.diff(levels)[:, None]
     wanted = (0.5 * (levels[:-1] + levels[1:]))[:, None] + half * nodes
     planned = planner.plan_courses(np.concatenate((wanted.ravel(), [0.0, r_min])), use_cc)
-    n, middle = len(nodes), int(np.flatnonzero(nodes == 0.0)[0])
+    n, middle = len(nodes), int((nodes == 0.0).nonzero()[0][0])
     pieces: list[Piece] = []
     for i in range(len(levels) - 1):
         courses = planned.subset(np.arange(i * n, (i + 1) * n))
@@ -155,7 +155,7 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
     levels, source = levels[order], source[order]
     # Levels that agree to rounding are one, with the sources of all.
     new = np.concatenate(([True], np.diff(levels) > 1e-12 * max(r_min, 1.0)))
-    bits = np.bitwise_or.reduceat(source, np.flatnonzero(new))
+    bits = np.bitwise_or.reduceat(source, new.nonzero()[0])
     levels = levels[new]
     levels[-1] = r_min
     bits[-1] |= _END
@@ -237,26 +237,26 @@ def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
     t, values = grid.t, grid.values
     record = records(values, grid.running)
     # At t0, the least value, and records followed by a rise then a lower record (jumps).
-    idx = np.flatnonzero(record)
+    idx = record.nonzero()[0]
     levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]
     # Consecutive grid points on the passage whose regime differs: the switch between.
     pair = record[:-1] & record[1:]
     bounds = planner.plan.trajectory.start_times
     seg = np.searchsorted(bounds, t, side='right')
     changed = pair & (seg[1:] != seg[:-1])
-    if changed.any():
+    if np.count_nonzero(changed):
         b = bounds[seg[1:][changed] - 1]
         levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
                                              b - planner.t_s, (k,))[0])
     # The limit states at both ends of each such pair (only there: the passage is short).
-    i = np.flatnonzero(pair)
+    i = pair.nonzero()[0]
     ends = np.concatenate((i, i + 1))
     switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s,
                            SWITCH_ROWS[k])
     state = switch > 0
     before, after = state[:, :len(i)], state[:, len(i):]
     pending = []
-    for j in np.flatnonzero((before != after).any(axis=1)):
+    for j in (before != after).any(axis=1).nonzero()[0]:
         flips = before[j] != after[j]
         f = i[flips]
         sign = np.where(before[j][flips], 1.0, -1.0)

@@ -98,7 +98,7 @@ class PiecewiseTrajectory:
         v = rows[3:6] + rows[9:12] * tau
         # Whether each time lies before the first segment (the vehicle stands still there).
         before = np.asarray(t, dtype=float) < self._starts[0]
-        return np.where(before, 0.0, v) if before.any() else v
+        return np.where(before, 0.0, v) if np.count_nonzero(before) else v
 
     def headings(self) -> np.ndarray:
         """

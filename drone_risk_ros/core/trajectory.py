@@ -37,17 +37,23 @@ class PiecewiseTrajectory:
 
     def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Segment index of ``t`` and the time into it, both 0 before the first segment."""
-        t = np.asarray(t, dtype=float)
+        k = self._segment(t)
+        return k, self._into(t, self.start_times.take(k))
+
+    def _segment(self, t: np.ndarray | float) -> np.ndarray:
+        """Index of the segment that holds each time, 0 before the first."""
         # Searching the later starts gives the index already clamped at 0, and a time held
-        # at the first start has 0 time into it: no correction of either is needed.
-        first, later = self._starts
-        k = later.searchsorted(t, side='right')
-        return k, np.maximum(t, first) - self.start_times.take(k)
+        # at the first start has 0 time into it (see :meth:`_into`): no correction needed.
+        return self._starts[1].searchsorted(t, side='right')
+
+    def _into(self, t: np.ndarray | float, start: np.ndarray) -> np.ndarray:
+        """Time into the segments that start at ``start`` (0 before the first segment)."""
+        return np.maximum(t, self._starts[0]) - start
 
     @cached_property
-    def _starts(self) -> tuple[float, np.ndarray]:
-        """Return the first segment's start and the later segments' starts."""
-        return float(self.start_times[0]), self.start_times[1:]
+    def _starts(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the first segment's start (0-d: quicker in ufuncs) and the later starts."""
+        return self.start_times[:1].reshape(()), self.start_times[1:]
 
     # Evaluated component by component: the segments' coefficients are gathered (take:
     # several times quicker than fancy indexing) as rows of all the times, so numpy's
@@ -63,8 +69,8 @@ class PiecewiseTrajectory:
 
     @cached_property
     def _position_columns(self) -> np.ndarray:
-        """Return the rows of :attr:`_columns` that positions use: (9, K)."""
-        return self._columns[:9]
+        """Position, velocity, half acceleration by component, then the start time: (10, K)."""
+        return np.ascontiguousarray(np.concatenate((self._columns[:9], self.start_times[None])))
 
     def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                  ) -> np.ndarray:
@@ -74,10 +80,12 @@ class PiecewiseTrajectory:
     def segment_and_position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                              ) -> tuple[np.ndarray, np.ndarray]:
         """Return the segment that holds each time (0 before the first) and the position."""
-        k, tau = self._local(t)
-        position = _position_rows(self._position_columns.take(k, axis=1), tau)
+        k = self._segment(t)
+        rows = self._position_columns.take(k, axis=1)
+        tau = self._into(t, rows[9])
+        position = _position_rows(rows, tau)
         if origin is not None:
-            position -= np.reshape(origin, (3,) + (1,) * tau.ndim)
+            position -= origin.reshape((3,) + (1,) * tau.ndim)
         return k, _components_last(position)
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
@@ -97,7 +105,7 @@ class PiecewiseTrajectory:
         """Velocity by component from gathered coefficients; zero before the first segment."""
         v = rows[3:6] + rows[9:12] * tau
         # Whether each time lies before the first segment (the vehicle stands still there).
-        before = np.asarray(t, dtype=float) < self._starts[0]
+        before = np.less(t, self._starts[0])
         return np.where(before, 0.0, v) if np.count_nonzero(before) else v
 
     def headings(self) -> np.ndarray:

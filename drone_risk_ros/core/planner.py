@@ -73,6 +73,14 @@ class Courses:
                        self.target_times.take(index), self.miss_distances.take(index),
                        self.angles_deg.take(index), tuple(self.modes[i] for i in index))
 
+    def rows(self, start: int, stop: int) -> 'Courses':
+        """Return the courses from ``start`` up to ``stop``, as views (no copies)."""
+        part = slice(start, stop)
+        return Courses(self.start_time, self.start, self.tolerances[part],
+                       self.velocities[part], self.collision_times[part],
+                       self.target_times[part], self.miss_distances[part],
+                       self.angles_deg[part], self.modes[part])
+
     @staticmethod
     def concatenate(parts: list['Courses']) -> 'Courses':
         """Join course sets planned from the same sighting."""

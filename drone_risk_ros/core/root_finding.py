@@ -159,8 +159,10 @@ def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, index: 
         better = v_k <= best_v
         best_t = np.where(better, t_k, best_t)
         best_v = np.where(better, v_k, best_v)
-        a, b = t.take(np.maximum(k - 1, first)), t.take(np.minimum(k + 1, final))
+        # The points beside the best, both in one take: rows a and b of the next bracket.
+        a, b = t.take(np.minimum(np.maximum(k + _BESIDE, first), final))
     return best_t, best_v
 
 
 _ZOOM_STEPS = np.linspace(0.0, 1.0, ZOOM_POINTS)     # each bracket's points, as fractions
+_BESIDE = np.array([[-1], [1]])                       # the offsets of the points beside one

@@ -76,7 +76,7 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float,
     n, middle = len(nodes), int((nodes == 0.0).nonzero()[0][0])
     pieces: list[Piece] = []
     for i in range(len(levels) - 1):
-        courses = planned.subset(np.arange(i * n, (i + 1) * n))
+        courses = planned.rows(i * n, (i + 1) * n)
         constant = (courses.modes[middle] == CLOSEST_APPROACH
                     or bool(courses.target_times[middle] == planner.t0))
         last = pieces[-1] if pieces else None
@@ -86,12 +86,12 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float,
             pieces[-1] = Piece(last.lo, float(levels[i + 1]), True, last.x, last.courses)
             continue
         if constant:
-            courses = courses.subset(np.array([middle]))
+            courses = courses.rows(middle, middle + 1)
         pieces.append(Piece(float(levels[i]), float(levels[i + 1]), constant,
                             np.zeros(1) if constant else np.asarray(nodes, dtype=float),
                             courses))
-    return Split(pieces, planned.subset(np.arange(len(planned.tolerances) - 2,
-                                                  len(planned.tolerances))))
+    total = len(planned.tolerances)
+    return Split(pieces, planned.rows(total - 2, total))
 
 
 def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:

@@ -187,7 +187,7 @@ def _plan(pieces: list[_Piece], planner: CoursePlanner, collision_course: bool) 
     for p, x in zip(pieces, new):
         if not len(x):
             continue
-        part = planned.subset(np.arange(start, start + len(x)))
+        part = planned.rows(start, start + len(x))
         start += len(x)
         xs = np.concatenate((x, p.course_x))
         joined = part if p.courses is None else Courses.concatenate([part, p.courses])

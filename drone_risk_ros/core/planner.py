@@ -185,10 +185,9 @@ class CoursePlanner:
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
                 rel_x = self.plan.position(extra, self.x_d)
-                t, rel, values = _inserted(
-                    t, extra, (rel, rel_x),
-                    (values.T, self.passage_values(rel_x, extra - self.t_s).T))
-                values = values.T
+                values_x = self.passage_values(rel_x, extra - self.t_s)
+                t, order = _merged_times(t, extra)
+                rel, values = _merged_rows(order, rel, rel_x), _merged(order, values, values_x)
             self._samples = t, rel, values
         return self._samples
 
@@ -236,9 +235,12 @@ class CoursePlanner:
         rel_z = self.plan.position(zt, self.x_d)
         for k in todo:
             mine = passage == k
-            self._grids[k] = (passage_grid(*_inserted(t, zt[mine], (values[k], zv[mine]),
-                                                      (rel, rel_z.compress(mine, axis=0))))
-                              if np.count_nonzero(mine) else passage_grid(t, values[k], rel))
+            if not np.count_nonzero(mine):
+                self._grids[k] = passage_grid(t, values[k], rel)
+                continue
+            times, order = _merged_times(t, zt[mine])
+            self._grids[k] = passage_grid(times, _merged(order, values[k], zv[mine]),
+                                          _merged_rows(order, rel, rel_z.compress(mine, axis=0)))
 
     def collision_margin(self) -> float:
         """
@@ -371,19 +373,27 @@ def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
             + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
-def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.ndarray]
-              ) -> tuple[np.ndarray, ...]:
+def _merged_times(t: np.ndarray, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    Insert points into time-ordered samples: the merged times, then each merged column.
+    Insert times into time-ordered samples: the merged times, and the order that merges.
 
-    ``columns`` are (old, new) pairs of arrays whose first axis runs over the samples at
-    ``t`` and at ``t_new``.  Equal times keep the old point first.
+    ``order`` indexes the concatenation of old and new samples (see :func:`_merged`); equal
+    times keep the old point first.
     """
     times = np.concatenate((t, t_new))
     order = np.argsort(times, kind='stable')
+    return times.take(order), order
+
+
+def _merged(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Merge samples along the last axis (values, one row per passage) in ``order``."""
+    return np.concatenate((old, new), axis=-1).take(order, axis=-1)
+
+
+def _merged_rows(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Merge samples that are rows (CA offsets, one row per sample) in ``order``."""
     # take, not fancy indexing: it copies whole rows at once, several times quicker.
-    return (times.take(order),
-            *(np.concatenate((old, new)).take(order, axis=0) for old, new in columns))
+    return np.concatenate((old, new)).take(order, axis=0)
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:

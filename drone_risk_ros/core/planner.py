@@ -73,6 +73,14 @@ class Courses:
                        self.target_times.take(index), self.miss_distances.take(index),
                        self.angles_deg.take(index), tuple(self.modes[i] for i in index))
 
+    def rows(self, start: int, stop: int) -> 'Courses':
+        """Return the courses from ``start`` up to ``stop``, as views (no copies)."""
+        part = slice(start, stop)
+        return Courses(self.start_time, self.start, self.tolerances[part],
+                       self.velocities[part], self.collision_times[part],
+                       self.target_times[part], self.miss_distances[part],
+                       self.angles_deg[part], self.modes[part])
+
     @staticmethod
     def concatenate(parts: list['Courses']) -> 'Courses':
         """Join course sets planned from the same sighting."""
@@ -173,14 +181,13 @@ class CoursePlanner:
                 0.5 * _COARSE * self.fine_step())
             wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
                                [self.max_tolerance]])
-            cells = np.flatnonzero((low <= wanted).any(axis=0))
+            cells = (low <= wanted).any(axis=0).nonzero()[0]
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
                 rel_x = self.plan.position(extra, self.x_d)
-                t, rel, values = _inserted(
-                    t, extra, (rel, rel_x),
-                    (values.T, self.passage_values(rel_x, extra - self.t_s).T))
-                values = values.T
+                values_x = self.passage_values(rel_x, extra - self.t_s)
+                t, order = _merged_times(t, extra)
+                rel, values = _merged_rows(order, rel, rel_x), _merged(order, values, values_x)
             self._samples = t, rel, values
         return self._samples
 
@@ -228,9 +235,12 @@ class CoursePlanner:
         rel_z = self.plan.position(zt, self.x_d)
         for k in todo:
             mine = passage == k
-            self._grids[k] = (passage_grid(*_inserted(t, zt[mine], (values[k], zv[mine]),
-                                                      (rel, rel_z.compress(mine, axis=0))))
-                              if mine.any() else passage_grid(t, values[k], rel))
+            if not np.count_nonzero(mine):
+                self._grids[k] = passage_grid(t, values[k], rel)
+                continue
+            times, order = _merged_times(t, zt[mine])
+            self._grids[k] = passage_grid(times, _merged(order, values[k], zv[mine]),
+                                          _merged_rows(order, rel, rel_z.compress(mine, axis=0)))
 
     def collision_margin(self) -> float:
         """
@@ -284,7 +294,7 @@ class CoursePlanner:
         vz = vel[:, 2]
         ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
         modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        if not ok.all():
+        if np.count_nonzero(ok) < ok.size:
             env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
             vel[~ok], target_t[~ok] = env_v, env_t
             segment[~ok], ca_at[~ok] = env_segment, env_at
@@ -304,7 +314,7 @@ class CoursePlanner:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
         t_c = np.full(np.shape(tol), np.nan)
         may = self._may_collide(tol)
-        if may.any():
+        if np.count_nonzero(may):
             if self._quartics is None:
                 self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
                                                    self.drone.speed, self.horizon)
@@ -326,11 +336,11 @@ class CoursePlanner:
         hit = first < len(grid)
         times = np.full(tol.shape, self.t0)
         inner = hit & (first > 0)
-        if inner.any():
+        if np.count_nonzero(inner):
             k = first[inner]
             times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
                                                 dist[k - 1] - tol[inner], dist[k] - tol[inner])
-        if not hit.all():
+        if np.count_nonzero(hit) < hit.size:
             times[~hit] = self.closest_time()
         tau = times - self.t_s
         segment, ca_at = self.plan.trajectory.segment_and_position(times)
@@ -363,19 +373,27 @@ def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
             + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
-def _inserted(t: np.ndarray, t_new: np.ndarray, *columns: tuple[np.ndarray, np.ndarray]
-              ) -> tuple[np.ndarray, ...]:
+def _merged_times(t: np.ndarray, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
-    Insert points into time-ordered samples: the merged times, then each merged column.
+    Insert times into time-ordered samples: the merged times, and the order that merges.
 
-    ``columns`` are (old, new) pairs of arrays whose first axis runs over the samples at
-    ``t`` and at ``t_new``.  Equal times keep the old point first.
+    ``order`` indexes the concatenation of old and new samples (see :func:`_merged`); equal
+    times keep the old point first.
     """
     times = np.concatenate((t, t_new))
     order = np.argsort(times, kind='stable')
+    return times.take(order), order
+
+
+def _merged(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Merge samples along the last axis (values, one row per passage) in ``order``."""
+    return np.concatenate((old, new), axis=-1).take(order, axis=-1)
+
+
+def _merged_rows(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Merge samples that are rows (CA offsets, one row per sample) in ``order``."""
     # take, not fancy indexing: it copies whole rows at once, several times quicker.
-    return (times.take(order),
-            *(np.concatenate((old, new)).take(order, axis=0) for old, new in columns))
+    return np.concatenate((old, new)).take(order, axis=0)
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:

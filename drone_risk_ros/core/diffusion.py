@@ -161,12 +161,28 @@ def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.nd
         # Copied to the variances' shape once: broadcast operands would take numpy's
         # buffered iteration in each of the products below, several times slower.
         c, s = (np.ascontiguousarray(np.broadcast_to(x, shape)) for x in (c, s))
+    # Each plane computed in place: the same operations as va * c * c + vc * s * s and so
+    # on, without a temporary copied into it.
     out = np.empty((5,) + shape)
-    out[0] = va * c * c + vc * s * s
-    out[1] = out[2] = (va - vc) * s * c
-    out[3] = va * s * s + vc * c * c
-    out[4] = vv
+    xx, xy, yx, yy, zz = out
+    _add_weighted_squares(va, c, vc, s, xx)
+    np.subtract(va, vc, out=xy)
+    xy *= s
+    xy *= c
+    yx[...] = xy
+    _add_weighted_squares(va, s, vc, c, yy)
+    zz[...] = vv
     return out
+
+
+def _add_weighted_squares(p: np.ndarray, x: np.ndarray, q: np.ndarray, y: np.ndarray,
+                          out: np.ndarray) -> None:
+    """Write p * x * x + q * y * y into ``out`` (evaluated in that order)."""
+    np.multiply(p, x, out=out)
+    out *= x
+    qyy = q * y
+    qyy *= y
+    out += qyy
 
 
 def planes_to_matrices(planes: np.ndarray) -> np.ndarray:

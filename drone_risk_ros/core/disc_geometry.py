@@ -364,9 +364,10 @@ def finish(geo: Geometry, total: np.ndarray) -> np.ndarray:
     """
     Return P from the integral over the chord of F, or of 1 - F where the mean is inside.
 
-    Inside, P = 1 - P(|y| > r) - total; the result is clipped to [0, 1].
+    Inside, P = 1 - P(|y| > r) - total; the result is clipped to [0, 1].  It is written
+    over ``total`` (the callers' temporary: no copy).
     """
-    p = total.copy()
+    p = total
     inside = np.flatnonzero(geo.inside)          # (indices: gathered faster than by a mask)
     if inside.size:
         d_top, r, m2, s2 = (row.take(inside) for row in (geo.d_top, geo.r, geo.m2, geo.s2))

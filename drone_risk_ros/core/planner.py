@@ -185,9 +185,9 @@ class CoursePlanner:
             extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
             if len(extra):
                 rel_x = self.plan.position(extra, self.x_d)
-                values_x = self.passage_values(rel_x, extra - self.t_s)
-                t, order = _merged_times(t, extra)
-                rel, values = _merged_rows(order, rel, rel_x), _merged(order, values, values_x)
+                t, values, rel = _inserted(t, extra, values,
+                                           self.passage_values(rel_x, extra - self.t_s),
+                                           rel, rel_x)
             self._samples = t, rel, values
         return self._samples
 
@@ -238,9 +238,8 @@ class CoursePlanner:
             if not np.count_nonzero(mine):
                 self._grids[k] = passage_grid(t, values[k], rel)
                 continue
-            times, order = _merged_times(t, zt[mine])
-            self._grids[k] = passage_grid(times, _merged(order, values[k], zv[mine]),
-                                          _merged_rows(order, rel, rel_z.compress(mine, axis=0)))
+            self._grids[k] = passage_grid(*_inserted(t, zt[mine], values[k], zv[mine],
+                                                     rel, rel_z.compress(mine, axis=0)))
 
     def collision_margin(self) -> float:
         """
@@ -373,27 +372,19 @@ def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
             + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
-def _merged_times(t: np.ndarray, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _inserted(t: np.ndarray, t_new: np.ndarray, values: np.ndarray, values_new: np.ndarray,
+              rel: np.ndarray, rel_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
-    Insert times into time-ordered samples: the merged times, and the order that merges.
+    Insert samples into time-ordered ones: the merged times, values and CA offsets.
 
-    ``order`` indexes the concatenation of old and new samples (see :func:`_merged`); equal
-    times keep the old point first.
+    The values have the samples along their last axis (a row per passage), the offsets
+    one row per sample.  Equal times keep the old point first.
     """
     times = np.concatenate((t, t_new))
     order = np.argsort(times, kind='stable')
-    return times.take(order), order
-
-
-def _merged(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
-    """Merge samples along the last axis (values, one row per passage) in ``order``."""
-    return np.concatenate((old, new), axis=-1).take(order, axis=-1)
-
-
-def _merged_rows(order: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
-    """Merge samples that are rows (CA offsets, one row per sample) in ``order``."""
     # take, not fancy indexing: it copies whole rows at once, several times quicker.
-    return np.concatenate((old, new)).take(order, axis=0)
+    return (times.take(order), np.concatenate((values, values_new), axis=-1).take(order, axis=-1),
+            np.concatenate((rel, rel_new)).take(order, axis=0))
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:

@@ -282,10 +282,13 @@ def test_circular_against_noncentral_chi_square(sigma):
     """
     Circular covariance: P = F_ncx2(r^2/s^2; 2, |m|^2/s^2) = 1 - Q_1(|m|/s, r/s).
 
-    (scipy's ncx2 returns NaN for a noncentrality near 1e12: sigma/r stops at 1e-5 here.)
+    (scipy's ncx2 returns NaN for a noncentrality near 1e12: sigma/r stops at 1e-5 here.
+    scipy 1.15 and older, Ubuntu noble's 1.11 among them, raise OverflowError for a
+    noncentrality above about 340 (18.5 sigmas) at a small r / sigma: the point far away
+    is 12 sigmas out, beyond the 9 at which P_H is pruned to 0.)
     """
     r = 1.0
-    dist = np.array([0.0, 0.5, 1 - 3 * sigma, 1.0, 1 + 3 * sigma, 2.0, 50 * sigma])
+    dist = np.array([0.0, 0.5, 1 - 3 * sigma, 1.0, 1 + 3 * sigma, 2.0, 12 * sigma])
     dist = dist[dist >= 0]
     ang = np.linspace(0.1, 6.0, dist.size)
     mean = np.stack([dist * np.cos(ang), dist * np.sin(ang)], axis=-1)

@@ -15,7 +15,9 @@
 # Variables: PYTHON (interpreter that creates the venv; ROS Jazzy wheels exist for CPython
 # 3.10-3.13), VENV (venv directory), PYTEST_ARGS (extra pytest arguments; for `make test` each
 # word is handed to pytest on its own), DEMO_ARGS, TEST_ROS_DOMAIN_ID (fixed ROS domain for the
-# tests instead of one derived from the PID), COLCON_WS (the scratch colcon workspace).
+# tests instead of one derived from the PID), COLCON_WS (the scratch colcon workspace),
+# CONSTRAINTS (a pip constraints file for the venv: constraints-noble.txt holds the library
+# versions of Ubuntu noble, Jazzy's platform; use it with a venv of its own, see the file).
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -25,6 +27,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PYTEST_ARGS ?=
 DEMO_ARGS ?=
+CONSTRAINTS ?=
 PACKAGE := drone_risk_ros
 # colcon's build/, install/ and log/ for `make test`. Hidden, so that ament_flake8, ament_pep257,
 # pytest and colcon's own package search pass it by; a .gitignore inside keeps it out of git.
@@ -35,7 +38,8 @@ STAMP := $(VENV)/.drone_risk_ros.stamp
 # drone_risk_ros/__init__.py too: an editable install made before the package existed maps
 # nothing (setuptools' editable finder records the top-level packages found at install time).
 SETUP_INPUTS := setup.py setup.cfg package.xml requirements-ros.txt requirements-dev.txt \
-	$(wildcard drone_risk_ros/__init__.py)
+	$(wildcard drone_risk_ros/__init__.py) $(CONSTRAINTS)
+PIP_CONSTRAINTS := $(if $(CONSTRAINTS),-c "$(CONSTRAINTS)",)
 
 # Tests talk over DDS: a domain of their own (derived from the recipe shell's PID, 1..100, so
 # that parallel runs on one machine do not see each other) and no discovery beyond localhost.
@@ -68,8 +72,8 @@ _venv-setup:
 		$(PYTHON) -m venv "$(VENV)"; \
 		"$(VPY)" -m pip install --quiet --upgrade pip; \
 	fi
-	"$(VPY)" -m pip install --quiet -r requirements-ros.txt -r requirements-dev.txt
-	"$(VPY)" -m pip install --quiet -e .
+	"$(VPY)" -m pip install --quiet -r requirements-ros.txt -r requirements-dev.txt $(PIP_CONSTRAINTS)
+	"$(VPY)" -m pip install --quiet -e . $(PIP_CONSTRAINTS)
 
 # lint has run the checks of test/test_flake8.py and test/test_pep257.py already: the test run
 # of `make test` leaves those two out (`make pytest`, `make colcon-test` and a plain

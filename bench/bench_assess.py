@@ -27,6 +27,7 @@ import time
 from drone_risk_ros.core import assess, Assessor, load_scenario
 from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
+from scipy.special import erfc
 
 from bench_report import machine, publish  # noqa: I100 - bench/ on path
 
@@ -44,6 +45,9 @@ CASES = {
 }
 TARGETED = 3
 TARGET_MS = 5.0
+#: The machine-speed probes' sizes (see time_assess).
+PROBE_CALLS = 1000
+PROBE_ELEMENTS = 50_000
 
 
 def with_method(scenario, method: str):
@@ -71,9 +75,32 @@ def round_robin(calls: list, runs: int) -> np.ndarray:
     return cpu
 
 
-def time_assess(scenarios: list, runs: int) -> np.ndarray:
-    """CPU times (s) of ``runs`` calls of assess per scenario (round robin): (S, runs)."""
-    return round_robin([functools.partial(assess, s) for s in scenarios], runs)
+def _small_calls(small: np.ndarray) -> None:
+    """Run PROBE_CALLS ufunc calls on a small array: the per-call cost the planning pays."""
+    for _ in range(PROBE_CALLS):
+        np.add(small, small, out=small)
+
+
+def time_assess(scenarios: list, runs: int) -> tuple[np.ndarray, np.ndarray]:
+    """
+    CPU times (s) of ``runs`` calls of assess per scenario (S, runs), and of the probes (2, runs).
+
+    The machine-speed probes (small ufunc calls; erfc on an array, where P spends most of its
+    element work) run in the same round robin: they tell how fast the shared machine was
+    while the cases were timed.
+    """
+    probes = [functools.partial(_small_calls, np.zeros(10)),
+              functools.partial(erfc, np.full(PROBE_ELEMENTS, 0.5), out=np.empty(PROBE_ELEMENTS))]
+    cpu = round_robin([functools.partial(assess, s) for s in scenarios] + probes, runs)
+    return cpu[:-2], cpu[-2:]
+
+
+def probe_figures(cpu: np.ndarray) -> dict:
+    """Return the probes' figures: us per small ufunc call (median, p10, p90), ns per erfc."""
+    call_us = cpu[0] / PROBE_CALLS * 1e6
+    p10, median, p90 = np.percentile(call_us, [10, 50, 90])
+    return {'call_us': float(median), 'call_us_p10': float(p10), 'call_us_p90': float(p90),
+            'erfc_ns': float(np.median(cpu[1])) / PROBE_ELEMENTS * 1e9}
 
 
 def time_sightings(scenario, runs: int) -> list[float]:
@@ -117,12 +144,17 @@ def breakdown(scenario, runs: int = 20) -> tuple[dict, float]:
     return shares, total / runs
 
 
-def time_cases(runs: int) -> list[dict]:
-    """Median CPU time of each case, with the quadrature and with the paper's mean."""
+def time_cases(runs: int) -> tuple[list[dict], dict]:
+    """
+    Return each case's CPU times, with the quadrature and with the paper's mean.
+
+    And the probes' figures of the quadrature's round robin.
+    """
     scenarios = [load_scenario(source) for source in CASES.values()]
     papers = [with_method(scenario, 'paper') for scenario in scenarios]
-    quadrature = np.median(time_assess(scenarios, runs), axis=1)
-    paper = np.median(time_assess(papers, max(runs // 10, 5)), axis=1)
+    cpu, probes = time_assess(scenarios, runs)
+    p10, quadrature, p90 = np.percentile(cpu, [10, 50, 90], axis=1)
+    paper = np.median(time_assess(papers, max(runs // 10, 5))[0], axis=1)
     out = []
     for k, label in enumerate(CASES):
         result = assess(scenarios[k])
@@ -133,12 +165,14 @@ def time_cases(runs: int) -> list[dict]:
             'courses': [u.trajectories for u in result.updates],
             'modes': sorted({m for u in result.updates for m in u.courses.modes}),
             'median_ms': float(quadrature[k]) * 1e3,
+            'p10_ms': float(p10[k]) * 1e3,
+            'p90_ms': float(p90[k]) * 1e3,
             'paper_courses': [u.trajectories for u in assess(papers[k]).updates],
             'paper_median_ms': float(paper[k]) * 1e3,
         })
         if len(result.updates) > 1:
             out[-1]['each_ms'] = time_sightings(scenarios[k], max(runs // 2, 5))
-    return out
+    return out, probe_figures(probes)
 
 
 def table3(scenario, analytic, samples: tuple[int, ...]) -> list[tuple]:
@@ -158,8 +192,8 @@ def table3(scenario, analytic, samples: tuple[int, ...]) -> list[tuple]:
     return rows
 
 
-def report(info: dict, runs: int, cases: list[dict], shares: dict, profiled: float,
-           rows: list[tuple], ratio: float, mc50: tuple) -> str:
+def report(info: dict, runs: int, cases: list[dict], probes: dict, shares: dict,
+           profiled: float, rows: list[tuple], ratio: float, mc50: tuple) -> str:
     """Return the markdown section."""
     lines = [
         SECTION, '',
@@ -170,14 +204,20 @@ def report(info: dict, runs: int, cases: list[dict], shares: dict, profiled: flo
         'timed in turn (round robin); '
         '0.1 s output step, horizon the end of the take-off (69.9 s).', '',
         f'(a) `assess` (target: median <= {TARGET_MS:g} ms for the first three):', '',
-        '| encounter | sightings | samples | courses (M) | modes | median | '
+        '| encounter | sightings | samples | courses (M) | modes | median | p10-p90 | '
         'paper Eq. 19-20: M | its median |',
-        '|---|---:|---:|---|---|---:|---|---:|']
+        '|---|---:|---:|---|---|---:|---:|---|---:|']
     for c in cases:
         lines.append(f'| {c["case"]} | {c["sightings"]} | {c["samples"]} | '
                      f'{", ".join(map(str, c["courses"]))} | {", ".join(c["modes"])} | '
-                     f'{c["median_ms"]:.2f} ms | {", ".join(map(str, c["paper_courses"]))}'
+                     f'{c["median_ms"]:.2f} ms | {c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms | '
+                     f'{", ".join(map(str, c["paper_courses"]))}'
                      f' | {c["paper_median_ms"]:.1f} ms |')
+    lines += ['', f'Machine speed while the cases ran (probes timed in the same round robin): '
+              f'a ufunc call on ten elements {probes["call_us"]:.2f} us (p10-p90 '
+              f'{probes["call_us_p10"]:.2f}-{probes["call_us_p90"]:.2f} us), erfc '
+              f'{probes["erfc_ns"]:.1f} ns per element. Most of `assess` is such calls, so '
+              'its times move with the first figure from run to run.']
     for c in (c for c in cases if 'each_ms' in c):
         lines += ['', f'{c["case"]}, each sighting alone (`Assessor.update`, the CA\'s grid '
                   f'built once for all): {", ".join(f"{ms:.2f}" for ms in c["each_ms"])} ms.']
@@ -222,16 +262,16 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     info = machine()
-    cases = time_cases(args.runs)
+    cases, probes = time_cases(args.runs)
     scenario = load_scenario({})
     analytic = assess(scenario)
     shares, profiled = breakdown(scenario)
     rows = table3(scenario, analytic, tuple(int(x) for x in args.samples.split(',')))
     mc50 = next((r for r in rows if r[0] == 50_000), rows[-1])
     ratio = mc50[3] / (cases[0]['median_ms'] * 1e-3)
-    text = report(info, args.runs, cases, shares, profiled, rows, ratio, mc50)
+    text = report(info, args.runs, cases, probes, shares, profiled, rows, ratio, mc50)
     publish(SECTION, text, args.record, 'assess', {
-        'machine': info, 'cases': cases[:TARGETED], 'target_ms': TARGET_MS,
+        'machine': info, 'cases': cases[:TARGETED], 'probes': probes, 'target_ms': TARGET_MS,
         'mc_samples': mc50[0], 'mc_seconds': mc50[3], 'ratio': ratio})
     return 0
 

@@ -35,6 +35,7 @@ from nav_msgs.msg import Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
@@ -195,15 +196,28 @@ class DroneRiskNode(Node):
         self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
         self._log_departure()
 
+    def _publisher(self, msg_type: Any, topic: str, qos: Any) -> Any:
+        """
+        Create a publisher without rclpy's default QoS-event handlers.
+
+        Each handler is a waitable that rclpy's executor adds to its wait set, in Python, on
+        every wake-up: the outputs' 14 handlers nearly doubled the cost of a wake-up (see
+        docs/node.md).  An incompatible subscriber is still reported in its own process
+        (``ros2 topic echo`` does so); the subscriptions keep their handlers, so that a
+        detection stack publishing with an incompatible QoS or type is reported here.
+        """
+        return self.create_publisher(msg_type, topic, qos, event_callbacks=(
+            PublisherEventCallbacks(use_default_callbacks=False)))
+
     def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
-        self._series_pub = self.create_publisher(Float64MultiArray, 'collision_probability',
-                                                 RESULT_QOS)
-        self._risk_pub = self.create_publisher(JointTrajectory, 'track_risk', RESULT_QOS)
-        self._status_pub = self.create_publisher(DiagnosticArray, 'track_status', RESULT_QOS)
-        self._peak_pub = self.create_publisher(Float64, 'peak', RESULT_QOS)
-        self._alert_pub = self.create_publisher(Bool, 'alert', LATCHED_QOS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
-        self._markers_pub = self.create_publisher(MarkerArray, 'markers', RESULT_QOS)
+        self._series_pub = self._publisher(Float64MultiArray, 'collision_probability',
+                                           RESULT_QOS)
+        self._risk_pub = self._publisher(JointTrajectory, 'track_risk', RESULT_QOS)
+        self._status_pub = self._publisher(DiagnosticArray, 'track_status', RESULT_QOS)
+        self._peak_pub = self._publisher(Float64, 'peak', RESULT_QOS)
+        self._alert_pub = self._publisher(Bool, 'alert', LATCHED_QOS)
+        self._diag_pub = self._publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
+        self._markers_pub = self._publisher(MarkerArray, 'markers', RESULT_QOS)
         for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
                                          (PointStamped, 'sightings', _point_fix),
                                          (PoseWithCovarianceStamped,

@@ -9,6 +9,7 @@ answer against the core's prediction.
 """
 
 import math
+import time
 from typing import Optional, Sequence
 
 from drone_risk_ros import ros_convert
@@ -23,8 +24,11 @@ from node_harness import predicted
 from node_harness import Probe
 from node_harness import scenario_for
 from node_harness import wait_for
+from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
+from rclpy.event_handler import SubscriptionEventCallbacks
+from std_msgs.msg import Float64
 
 DOMAIN = domain_id(2)
 NS = 1_000_000_000
@@ -299,3 +303,31 @@ def test_warnings_are_logged(session):
     # The counts add up: every fix received was accepted or refused, once.
     assert int(values['received']) == int(values['accepted']) + fixes
     assert int(values['plans_received']) == int(values['plans_accepted']) + plans
+
+
+def test_qos_mismatches_are_reported_where_they_can_be_fixed(session):
+    """
+    A flight plan published volatile is logged by the node; a subscriber it cannot serve is not.
+
+    The node's subscriptions keep rclpy's QoS-event handlers; its publishers have none, so an
+    incompatible subscriber learns of it in its own process only.
+    """
+    probe, node = session.probe, session.node
+    offered = []
+    # Transient local asked of the volatile `peak`; volatile offered to the latched plan.
+    sub = probe.node.create_subscription(
+        Float64, 'peak', lambda _: None, ros_convert.LATCHED_QOS,
+        event_callbacks=SubscriptionEventCallbacks(incompatible_qos=offered.append))
+    pub = probe.node.create_publisher(PathMsg, 'flight_plan', ros_convert.RESULT_QOS)
+    try:
+        def reported() -> bool:
+            return bool(offered) and any(
+                'flight_plan' in line and 'offering incompatible QoS' in line
+                for line in node.output().splitlines())
+        wait_for(reported, what='both ends of the mismatches reported')
+        time.sleep(0.5)      # the node's own event for `peak`, had it one, comes as soon
+        assert 'requesting incompatible QoS' not in node.output()
+        assert node.alive()
+    finally:
+        probe.node.destroy_publisher(pub)
+        probe.node.destroy_subscription(sub)

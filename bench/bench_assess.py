@@ -86,8 +86,7 @@ def time_assess(scenarios: list, runs: int) -> tuple[np.ndarray, np.ndarray]:
     CPU times (s) of ``runs`` calls of assess per scenario (S, runs), and of the probes (2, runs).
 
     The machine-speed probes (small ufunc calls; erfc on an array, where P spends most of its
-    element work) run in the same round robin: they tell how fast the shared machine was
-    while the cases were timed.
+    element work) run in the same round robin, so that runs can be compared by them.
     """
     probes = [functools.partial(_small_calls, np.zeros(10)),
               functools.partial(erfc, np.full(PROBE_ELEMENTS, 0.5), out=np.empty(PROBE_ELEMENTS))]
@@ -213,11 +212,10 @@ def report(info: dict, runs: int, cases: list[dict], probes: dict, shares: dict,
                      f'{c["median_ms"]:.2f} ms | {c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms | '
                      f'{", ".join(map(str, c["paper_courses"]))}'
                      f' | {c["paper_median_ms"]:.1f} ms |')
-    lines += ['', f'Machine speed while the cases ran (probes timed in the same round robin): '
-              f'a ufunc call on ten elements {probes["call_us"]:.2f} us (p10-p90 '
+    lines += ['', 'Probes timed in the same round robin, to compare runs by: a ufunc call on '
+              f'ten elements {probes["call_us"]:.2f} us (p10-p90 '
               f'{probes["call_us_p10"]:.2f}-{probes["call_us_p90"]:.2f} us), erfc '
-              f'{probes["erfc_ns"]:.1f} ns per element. Most of `assess` is such calls, so '
-              'its times move with the first figure from run to run.']
+              f'{probes["erfc_ns"]:.1f} ns per element.']
     for c in (c for c in cases if 'each_ms' in c):
         lines += ['', f'{c["case"]}, each sighting alone (`Assessor.update`, the CA\'s grid '
                   f'built once for all): {", ".join(f"{ms:.2f}" for ms in c["each_ms"])} ms.']

@@ -17,6 +17,7 @@ from drone_risk_ros.core import load_scenario
 from drone_risk_ros.input_guard import PLAN_REASONS
 from drone_risk_ros.input_guard import SIGHTING_REASONS
 from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from nav_msgs.msg import Path as PathMsg
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
@@ -24,7 +25,6 @@ from node_harness import predicted
 from node_harness import Probe
 from node_harness import scenario_for
 from node_harness import wait_for
-from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
 from rclpy.event_handler import SubscriptionEventCallbacks

@@ -45,7 +45,7 @@ CASES = {
 }
 TARGETED = 3
 TARGET_MS = 5.0
-#: The machine-speed probes' sizes (see time_assess).
+#: The machine-speed probes' sizes (see probe_calls).
 PROBE_CALLS = 1000
 PROBE_ELEMENTS = 50_000
 
@@ -81,25 +81,31 @@ def _small_calls(small: np.ndarray) -> None:
         np.add(small, small, out=small)
 
 
-def time_assess(scenarios: list, runs: int) -> tuple[np.ndarray, np.ndarray]:
-    """
-    CPU times (s) of ``runs`` calls of assess per scenario (S, runs), and of the probes (2, runs).
+def time_assess(scenarios: list, runs: int, also: tuple = ()) -> np.ndarray:
+    """CPU times (s) of ``runs`` calls of assess per scenario, then of ``also``, round robin."""
+    return round_robin([functools.partial(assess, s) for s in scenarios] + list(also), runs)
 
-    The machine-speed probes (small ufunc calls; erfc on an array, where P spends most of its
-    element work) run in the same round robin, so that runs can be compared by them.
+
+def probe_calls() -> tuple:
     """
-    probes = [functools.partial(_small_calls, np.zeros(10)),
-              functools.partial(erfc, np.full(PROBE_ELEMENTS, 0.5), out=np.empty(PROBE_ELEMENTS))]
-    cpu = round_robin([functools.partial(assess, s) for s in scenarios] + probes, runs)
-    return cpu[:-2], cpu[-2:]
+    Return the machine-speed probes: small ufunc calls, erfc on an array.
+
+    Two of the costs ``assess`` pays (P spends most of its element work in erfc); timed in
+    the same round robin as the cases, so that runs can be compared by them.
+    """
+    return (functools.partial(_small_calls, np.zeros(10)),
+            functools.partial(erfc, np.full(PROBE_ELEMENTS, 0.5), out=np.empty(PROBE_ELEMENTS)))
 
 
 def probe_figures(cpu: np.ndarray) -> dict:
-    """Return the probes' figures: us per small ufunc call (median, p10, p90), ns per erfc."""
+    """Return the probes' figures from their CPU times (2, runs), and their text."""
     call_us = cpu[0] / PROBE_CALLS * 1e6
     p10, median, p90 = np.percentile(call_us, [10, 50, 90])
+    erfc_ns = float(np.median(cpu[1])) / PROBE_ELEMENTS * 1e9
     return {'call_us': float(median), 'call_us_p10': float(p10), 'call_us_p90': float(p90),
-            'erfc_ns': float(np.median(cpu[1])) / PROBE_ELEMENTS * 1e9}
+            'erfc_ns': erfc_ns,
+            'text': f'a ufunc call on ten elements {median:.2f} us (p10-p90 {p10:.2f}-'
+                    f'{p90:.2f} us), erfc {erfc_ns:.1f} ns per element'}
 
 
 def time_sightings(scenario, runs: int) -> list[float]:
@@ -151,9 +157,10 @@ def time_cases(runs: int) -> tuple[list[dict], dict]:
     """
     scenarios = [load_scenario(source) for source in CASES.values()]
     papers = [with_method(scenario, 'paper') for scenario in scenarios]
-    cpu, probes = time_assess(scenarios, runs)
+    cpu = time_assess(scenarios, runs, probe_calls())
+    cpu, probes = cpu[:len(scenarios)], probe_figures(cpu[len(scenarios):])
     p10, quadrature, p90 = np.percentile(cpu, [10, 50, 90], axis=1)
-    paper = np.median(time_assess(papers, max(runs // 10, 5))[0], axis=1)
+    paper = np.median(time_assess(papers, max(runs // 10, 5)), axis=1)
     out = []
     for k, label in enumerate(CASES):
         result = assess(scenarios[k])
@@ -171,7 +178,7 @@ def time_cases(runs: int) -> tuple[list[dict], dict]:
         })
         if len(result.updates) > 1:
             out[-1]['each_ms'] = time_sightings(scenarios[k], max(runs // 2, 5))
-    return out, probe_figures(probes)
+    return out, probes
 
 
 def table3(scenario, analytic, samples: tuple[int, ...]) -> list[tuple]:
@@ -212,10 +219,7 @@ def report(info: dict, runs: int, cases: list[dict], probes: dict, shares: dict,
                      f'{c["median_ms"]:.2f} ms | {c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms | '
                      f'{", ".join(map(str, c["paper_courses"]))}'
                      f' | {c["paper_median_ms"]:.1f} ms |')
-    lines += ['', 'Probes timed in the same round robin, to compare runs by: a ufunc call on '
-              f'ten elements {probes["call_us"]:.2f} us (p10-p90 '
-              f'{probes["call_us_p10"]:.2f}-{probes["call_us_p90"]:.2f} us), erfc '
-              f'{probes["erfc_ns"]:.1f} ns per element.']
+    lines += ['', f'Probes timed in the same round robin, to compare runs by: {probes["text"]}.']
     for c in (c for c in cases if 'each_ms' in c):
         lines += ['', f'{c["case"]}, each sighting alone (`Assessor.update`, the CA\'s grid '
                   f'built once for all): {", ".join(f"{ms:.2f}" for ms in c["each_ms"])} ms.']

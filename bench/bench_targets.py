@@ -43,11 +43,8 @@ def assess_rows(data: Optional[dict]) -> list[Row]:
          c['median_ms'] <= limit) for c in data['cases']]
     rows.append((f'MC-{data["mc_samples"] // 1000}k at least 1000x slower than assess',
                  f'{data["ratio"]:.0f}x ({data["mc_seconds"]:.2f} s)', data['ratio'] >= 1000))
-    probes = data['probes']
-    rows.append(('machine speed while assess was timed (no target)',
-                 f'a ten-element ufunc call {probes["call_us"]:.2f} us (p10-p90 '
-                 f'{probes["call_us_p10"]:.2f}-{probes["call_us_p90"]:.2f} us); erfc '
-                 f'{probes["erfc_ns"]:.1f} ns per element', None))
+    rows.append(('machine speed while assess was timed (no target)', data['probes']['text'],
+                 None))
     return rows
 
 

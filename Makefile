@@ -152,7 +152,7 @@ lint: $(STAMP)
 
 demo: $(STAMP)
 	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
-		"$(VPY)" -m drone_risk_ros.demo $(DEMO_ARGS)
+		"$(VPY)" -m drone_risk_ros.tools.demo $(DEMO_ARGS)
 
 # Each benchmark records its section of docs/benchmarks.md (BENCH_ARGS=  to only print);
 # bench_targets.py runs last (alphabetical) and puts every target beside its measurement.

@@ -53,10 +53,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'drone-risk = drone_risk_ros.cli:main',
-            'drone_risk_node = drone_risk_ros.node:main',
-            'drone-risk-replay = drone_risk_ros.replay:main',
-            'drone-risk-monitor = drone_risk_ros.monitor:main',
+            'drone-risk = drone_risk_ros.tools.cli:main',
+            'drone_risk_node = drone_risk_ros.ros.node:main',
+            'drone-risk-replay = drone_risk_ros.tools.replay:main',
+            'drone-risk-monitor = drone_risk_ros.tools.monitor:main',
         ],
     },
 )

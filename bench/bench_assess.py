@@ -24,8 +24,9 @@ import resource
 import sys
 import time
 
-from drone_risk_ros.core import assess, Assessor, load_scenario
-from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess, Assessor
+from drone_risk_ros.core.series.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
 from scipy.special import erfc
 

@@ -32,8 +32,9 @@ import sys
 import tempfile
 import time
 
-from drone_risk_ros.core import disc_geometry, disc_hermite
-from drone_risk_ros.core.disc_probability import _check_cov, _trivial, disc_probability
+from drone_risk_ros.core.probability import disc_geometry
+from drone_risk_ros.core.probability import hermite as disc_hermite
+from drone_risk_ros.core.probability.disc import _check_cov, _trivial, disc_probability
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -84,10 +85,11 @@ def scenario_workload(courses: int = 9):
     where the CA is airborne and the vertical probability is above NEGLIGIBLE (the cases
     collision_probability hands to disc_probability).
     """
-    from drone_risk_ros.core import load_scenario, output_times
-    from drone_risk_ros.core.diffusion import noise_covariance, straight_leg_covariance
-    from drone_risk_ros.core.planner import CoursePlanner, DronePerformance
-    from drone_risk_ros.core.probability import NEGLIGIBLE, vertical_probability
+    from drone_risk_ros import load_scenario
+    from drone_risk_ros.core import output_times
+    from drone_risk_ros.core.vehicles.diffusion import noise_covariance, straight_leg_covariance
+    from drone_risk_ros.core.planning.planner import CoursePlanner, DronePerformance
+    from drone_risk_ros.core.probability.cylinder import NEGLIGIBLE, vertical_probability
 
     s = load_scenario({})
     sighting, drone, aircraft = s.drone.sightings[0], s.drone, s.aircraft
@@ -113,8 +115,9 @@ def scenario_workload(courses: int = 9):
 def assess_cases():
     """Collect the (mean, cov, radius) of every P_H call of one default-scenario assess."""
     try:
-        from drone_risk_ros.core import assess, load_scenario
-        import drone_risk_ros.core.probability as probability
+        from drone_risk_ros import load_scenario
+        from drone_risk_ros.core import assess
+        import drone_risk_ros.core.probability.cylinder as probability
     except ImportError:
         return None
     calls = []
@@ -154,8 +157,8 @@ def paths(mean, cov, radius):
 _BASELINE = """
 import sys, time
 import numpy as np
-import drone_risk_ros.core.disc_probability as module
-from drone_risk_ros.core.disc_probability import disc_probability
+import drone_risk_ros.core.probability.disc as module
+from drone_risk_ros.core.probability.disc import disc_probability
 print(module.__file__)
 z = np.load(sys.argv[1])
 args = (z['mean'], z['cov'], z['radius'])

@@ -41,16 +41,18 @@ import threading
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ is on sys.path
 from diagnostic_msgs.msg import DiagnosticArray
-from drone_risk_ros import ros_convert
+from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Assessor
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.demo import stop_process
-from drone_risk_ros.input_guard import stamp_from_text
-from drone_risk_ros.input_guard import stamp_text
-from drone_risk_ros.monitor import Pairing
-from drone_risk_ros.ros_convert import LATCHED_QOS
-from drone_risk_ros.ros_convert import RESULT_QOS
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.ros.convert import LATCHED_QOS
+from drone_risk_ros.ros.convert import RESULT_QOS
+from drone_risk_ros.tools.demo import stop_process
+from drone_risk_ros.tools.monitor import Pairing
+from drone_risk_ros.tracking.fix_assessment import make_sighting
+from drone_risk_ros.tracking.stamps import stamp_from_text
+from drone_risk_ros.tracking.stamps import stamp_text
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
@@ -60,8 +62,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-
-from bench_report import machine, replace_section, RESULTS  # noqa: I100 - bench/ is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 NS = 1_000_000_000
@@ -201,7 +201,7 @@ class Probe:
 def start_node(domain: int, log: Optional[Path] = None) -> subprocess.Popen:
     """Start drone_risk_node (packaged defaults, wall clock, short track timeout)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    args = [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', '-p',
+    args = [sys.executable, '-m', 'drone_risk_ros.ros.node', '--ros-args', '-p',
             f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'warn' if log else 'error']
     if log is None:
         return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
@@ -350,8 +350,8 @@ def core_reference(plan: str, liftoff_ns: int, sent: Sent, samples: int = 30) ->
     keys = list(sent)[:: max(1, len(sent) // samples)]
     times = []
     for n, key in enumerate(keys):
-        sighting = ros_convert.make_sighting((key[1] - liftoff_ns) / NS, sent[key][1], None,
-                                             scenario.drone.sighting_covariance)
+        sighting = make_sighting((key[1] - liftoff_ns) / NS, sent[key][1], None,
+                                 scenario.drone.sighting_covariance)
         t0 = time.perf_counter()
         assessor.update(sighting)
         if n:                       # the first builds the CA's grid: the node's warm-up

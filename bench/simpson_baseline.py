@@ -1,7 +1,7 @@
 """
 The paper's composite-Simpson P_H (Eq. 33-36): the baseline of bench_disc_probability.py.
 
-Not used by the product (drone_risk_ros.core.disc_probability replaces it).  The covariance
+Not used by the product (drone_risk_ros.core.probability.disc replaces it).  The covariance
 is rotated to its principal axes (sigma_x the larger, Eq. 30-32), the disc centre (a, b)
 is the mean in that frame, and the outer variable x' runs over [a - r, a + r] in 2w equal
 steps s = r / w (Eq. 35) with the inner integral (Eq. 34) in closed form:
@@ -67,7 +67,7 @@ def simpson_disc_probability(mean: np.ndarray, cov: np.ndarray, radius, interval
 
 
 if __name__ == '__main__':
-    from drone_risk_ros.core.disc_probability import disc_probability
+    from drone_risk_ros.core.probability.disc import disc_probability
 
     m = np.array([400.0, 250.0])
     c = np.array([[150.0 ** 2, 2000.0], [2000.0, 40.0 ** 2]])

@@ -5,7 +5,7 @@ Regenerate docs/figures/*.png, our versions of the paper's Sec. 4 figures.
 Every picture comes from a scenario of examples/ (or a variant of one built here: the
 drone's climb/descent limits lifted, the updates left out, the paper's printed X_D1 of
 Fig. 14(c), the minimum collision zone of Fig. 4), assessed with the package's own
-``assess`` and drawn with ``drone_risk_ros.plotting``.  docs/paper-reproduction.md
+``assess`` and drawn with ``drone_risk_ros.tools.plotting``.  docs/paper-reproduction.md
 explains each one and quotes the numbers that ``--summary`` prints.
 
     python docs/make_figures.py              # write docs/figures/*.png
@@ -44,7 +44,7 @@ if str(ROOT) not in sys.path:           # run from a source checkout without ins
 from drone_risk_ros.core import (  # noqa: E402  (after the path set-up above)
     assess, Assessment, build_scenario, read_scenario_dict, Scenario,
 )
-from drone_risk_ros.plotting import plot_assessment, plot_series  # noqa: E402
+from drone_risk_ros.tools.plotting import plot_assessment, plot_series  # noqa: E402
 import numpy as np  # noqa: E402
 
 EXAMPLES = ROOT / 'examples'

@@ -13,11 +13,11 @@ MEMORY_CAP = 2 * 2 ** 30
 
 
 def drone_risk_command() -> list[str]:
-    """Return the installed console script, or ``python -m drone_risk_ros.cli``."""
+    """Return the installed console script, or ``python -m drone_risk_ros.tools.cli``."""
     script = Path(sys.executable).with_name('drone-risk')
     if script.is_file() and os.access(script, os.X_OK):
         return [str(script)]
-    return [sys.executable, '-m', 'drone_risk_ros.cli']
+    return [sys.executable, '-m', 'drone_risk_ros.tools.cli']
 
 
 def _cap_memory() -> None:  # pragma: no cover - runs in the child process

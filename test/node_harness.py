@@ -1,7 +1,7 @@
 """
 Shared helpers of the node's integration tests: the node as a process, and a probe node.
 
-The node under test runs as a separate process (``python -m drone_risk_ros.node``); the test
+The node under test runs as a separate process (``python -m drone_risk_ros.ros.node``); the test
 talks to it through a probe node in its own rclpy Context and domain, spun by a background
 executor thread. Every wait is a bounded poll; nothing asserts on timing.
 """
@@ -16,11 +16,11 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
-from drone_risk_ros import ros_convert
-from drone_risk_ros.demo import stop_process
-from drone_risk_ros.input_guard import stamp_from_text
-from drone_risk_ros.ros_convert import LATCHED_QOS
-from drone_risk_ros.ros_convert import RESULT_QOS
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.ros.convert import LATCHED_QOS
+from drone_risk_ros.ros.convert import RESULT_QOS
+from drone_risk_ros.tools.demo import stop_process
+from drone_risk_ros.tracking.stamps import stamp_from_text
 from geometry_msgs.msg import PointStamped
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
@@ -81,12 +81,12 @@ def wait_for(condition: Callable[[], Any], timeout: float = WAIT, what: str = 'c
 
 
 class NodeProcess:
-    """``python -m drone_risk_ros.node`` with parameters, stderr kept in a file."""
+    """``python -m drone_risk_ros.ros.node`` with parameters, stderr kept in a file."""
 
     def __init__(self, domain: int, params: Dict[str, Any], log: Path,
                  extra: Sequence[str] = ()) -> None:
         """Start the node."""
-        args = [sys.executable, '-m', 'drone_risk_ros.node', '--ros-args']
+        args = [sys.executable, '-m', 'drone_risk_ros.ros.node', '--ros-args']
         for name, value in params.items():
             args += ['-p', f'{name}:={_param_text(value)}']
         args += list(extra)
@@ -466,7 +466,7 @@ def scenario_for(sightings: Sequence[Tuple[float, Sequence[float], Optional[np.n
 def predicted(scenario: Dict[str, Any]) -> Any:
     """``drone-risk assess`` on the scenario: core.load_scenario + core.assess."""
     from drone_risk_ros.core import assess
-    from drone_risk_ros.core import load_scenario
+    from drone_risk_ros import load_scenario
     return assess(load_scenario(scenario))
 
 

@@ -2,10 +2,10 @@
 
 import math
 
-from drone_risk_ros.alerting import alert_sequence
-from drone_risk_ros.alerting import alert_tracks
-from drone_risk_ros.alerting import AlertState
-from drone_risk_ros.alerting import check_thresholds
+from drone_risk_ros.tracking.alerting import alert_sequence
+from drone_risk_ros.tracking.alerting import alert_tracks
+from drone_risk_ros.tracking.alerting import AlertState
+from drone_risk_ros.tracking.alerting import check_thresholds
 import pytest
 
 

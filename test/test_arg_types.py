@@ -2,7 +2,7 @@
 
 import argparse
 
-from drone_risk_ros import arg_types, cli, demo
+from drone_risk_ros.tools import arg_types, cli, demo
 import pytest
 
 

@@ -3,10 +3,11 @@
 import dataclasses
 import warnings
 
-from drone_risk_ros.core import assess, assess_sighting, load_scenario, output_times
-from drone_risk_ros.core import encounter
-from drone_risk_ros.core.assessment import Assessor
-from drone_risk_ros.core.families import tolerance_levels
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess, assess_sighting, output_times
+from drone_risk_ros.core.series import encounter
+from drone_risk_ros.core.series.assessment import Assessor
+from drone_risk_ros.core.series.families import tolerance_levels
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -2,7 +2,7 @@
 The ``drone-risk`` command line: assess, --json, --plot, validate, exit status.
 
 Run in-process through ``cli.main`` and, at least once, as a subprocess through the installed
-console script (``python -m drone_risk_ros.cli`` where there is none).
+console script (``python -m drone_risk_ros.tools.cli`` where there is none).
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from types import SimpleNamespace
 from typing import Any
 
 from cli_harness import drone_risk_command
-from drone_risk_ros import cli
-from drone_risk_ros.core import assess, load_scenario
-from drone_risk_ros.paths import default_scenario_path
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess
+from drone_risk_ros.share import default_scenario_path
+from drone_risk_ros.tools import cli
 import numpy as np
 import pytest
 
@@ -127,7 +128,7 @@ def test_console_script_json_and_plot(default_path: Path, default_reference: dic
 
 
 def test_python_m_entry_point(tmp_path: Path) -> None:
-    proc = _run([sys.executable, '-m', 'drone_risk_ros.cli'],
+    proc = _run([sys.executable, '-m', 'drone_risk_ros.tools.cli'],
                 ['assess', str(tmp_path / 'missing.yaml')], tmp_path)
     assert proc.returncode == 2
     assert proc.stdout == ''
@@ -177,12 +178,12 @@ def test_plot_into_missing_directory(coarse_path: Path, tmp_path: Path,
 def test_plot_without_plotting_module(coarse_path: Path, tmp_path: Path,
                                       monkeypatch: pytest.MonkeyPatch,
                                       capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setitem(sys.modules, 'drone_risk_ros.plotting', None)   # import fails
+    monkeypatch.setitem(sys.modules, 'drone_risk_ros.tools.plotting', None)   # import fails
     status = cli.main(['assess', str(coarse_path), '--plot', str(tmp_path / 'p.png')])
     out, err = capsys.readouterr()
     assert status == 2 and out == ''
     assert len(err.splitlines()) == 1
-    assert 'drone_risk_ros.plotting' in err and '--plot' in err
+    assert 'drone_risk_ros.tools.plotting' in err and '--plot' in err
 
 
 def test_no_sightings(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -270,7 +271,7 @@ def test_validate_arithmetic(coarse_path: Path, monkeypatch: pytest.MonkeyPatch,
                                standard_error=np.sqrt(mc * (1 - mc) / samples),
                                samples=samples, seconds=0.25)
 
-    monkeypatch.setattr(cli, '_monte_carlo_function', lambda: fake_monte_carlo)
+    monkeypatch.setattr(cli, 'monte_carlo', fake_monte_carlo)
     status = cli.main(['validate', str(coarse_path), '--samples', '100,1e3', '--seed', '7',
                        '--json'])
     out, err = capsys.readouterr()

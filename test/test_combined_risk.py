@@ -2,10 +2,10 @@
 
 from dataclasses import dataclass
 
+from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Assessor
-from drone_risk_ros.core import load_scenario
 from drone_risk_ros.core import Sighting
-from drone_risk_ros.core.combined_risk import combine
+from drone_risk_ros.core.series.combined_risk import combine
 import numpy as np
 import pytest
 

@@ -1,12 +1,12 @@
 """Error covariance growth and P_V against independent numerical integration."""
 
 from drone_risk_ros.core import FlightPlan, Phase
-from drone_risk_ros.core.diffusion import (
+from drone_risk_ros.core.probability.cylinder import collision_probability, vertical_probability
+from drone_risk_ros.core.vehicles.diffusion import (
     BrownianDiffusion, noise_covariance, PaielliErzbergerDiffusion, rotations,
     straight_leg_covariance,
 )
-from drone_risk_ros.core.probability import collision_probability, vertical_probability
-from drone_risk_ros.core.trajectory import constant_velocity
+from drone_risk_ros.core.vehicles.trajectory import constant_velocity
 import numpy as np
 from optional_deps import OPTIONAL_MODULES
 import pytest

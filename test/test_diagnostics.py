@@ -3,16 +3,16 @@
 import dataclasses
 import math
 
-from drone_risk_ros.diagnostics import combined_status
-from drone_risk_ros.diagnostics import Counts
-from drone_risk_ros.diagnostics import ERROR
-from drone_risk_ros.diagnostics import node_status
-from drone_risk_ros.diagnostics import NodeReport
-from drone_risk_ros.diagnostics import OK
-from drone_risk_ros.diagnostics import track_status
-from drone_risk_ros.diagnostics import TrackReport
-from drone_risk_ros.diagnostics import WARN
-from drone_risk_ros.input_guard import REASONS
+from drone_risk_ros.tracking.diagnostics import combined_status
+from drone_risk_ros.tracking.diagnostics import Counts
+from drone_risk_ros.tracking.diagnostics import ERROR
+from drone_risk_ros.tracking.diagnostics import node_status
+from drone_risk_ros.tracking.diagnostics import NodeReport
+from drone_risk_ros.tracking.diagnostics import OK
+from drone_risk_ros.tracking.diagnostics import track_status
+from drone_risk_ros.tracking.diagnostics import TrackReport
+from drone_risk_ros.tracking.diagnostics import WARN
+from drone_risk_ros.tracking.input_guard import REASONS
 import pytest
 
 NS = 1_000_000_000

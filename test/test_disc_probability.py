@@ -17,9 +17,10 @@ from fractions import Fraction
 import functools
 import math
 
-from drone_risk_ros.core import disc_geometry, disc_hermite, double_double as dd
-from drone_risk_ros.core.disc_panels import panel_integral
-from drone_risk_ros.core.disc_probability import disc_probability
+from drone_risk_ros.core.probability import disc_geometry, double_double as dd
+from drone_risk_ros.core.probability import hermite as disc_hermite
+from drone_risk_ros.core.probability.disc import disc_probability
+from drone_risk_ros.core.probability.panels import panel_integral
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

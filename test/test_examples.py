@@ -13,11 +13,9 @@ from functools import lru_cache
 import json
 from pathlib import Path
 
-from drone_risk_ros.core import (
-    assess, assess_sighting, Assessment, build_scenario, load_scenario, read_scenario_dict,
-    Scenario,
-)
-from drone_risk_ros.core.trajectory import piecewise_velocity
+from drone_risk_ros import load_scenario, read_scenario_dict
+from drone_risk_ros.core import assess, assess_sighting, Assessment, build_scenario, Scenario
+from drone_risk_ros.core.vehicles.trajectory import piecewise_velocity
 import numpy as np
 import pytest
 

@@ -1,13 +1,13 @@
 """Queued fixes assessed together: each as alone, failures kept to their fix."""
 
+from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Assessor
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.fix_assessment import assess_fixes
-from drone_risk_ros.ros_convert import make_sighting
-from drone_risk_ros.track_table import ASSESSED
-from drone_risk_ros.track_table import BEYOND_HORIZON
-from drone_risk_ros.track_table import FAILED
-from drone_risk_ros.track_table import Fix
+from drone_risk_ros.tracking.fix_assessment import assess_fixes
+from drone_risk_ros.tracking.fix_assessment import make_sighting
+from drone_risk_ros.tracking.track_table import ASSESSED
+from drone_risk_ros.tracking.track_table import BEYOND_HORIZON
+from drone_risk_ros.tracking.track_table import FAILED
+from drone_risk_ros.tracking.track_table import Fix
 import numpy as np
 import pytest
 

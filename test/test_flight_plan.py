@@ -1,6 +1,7 @@
 """The CA flight plan: closed-form positions against numerical integration."""
 
-from drone_risk_ros.core import FlightPlan, load_scenario, Phase
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import FlightPlan, Phase
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

@@ -17,10 +17,11 @@ import sys
 from typing import Callable, NamedTuple
 
 from cli_harness import check_one_line_error, run_drone_risk
-from drone_risk_ros.core import load_scenario, sample_count, ScenarioError
-from drone_risk_ros.core import scenario_file
-from drone_risk_ros.core.limits import (MAX_DEPTH, MAX_FILE_BYTES, MAX_LIST_ITEMS,
-                                        MAX_NUMBER_CHARS, MAX_YAML_VALUES)
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import sample_count, ScenarioError
+from drone_risk_ros.core.scenario import yaml_file as scenario_file
+from drone_risk_ros.core.scenario.limits import (MAX_DEPTH, MAX_FILE_BYTES, MAX_LIST_ITEMS,
+                                                 MAX_NUMBER_CHARS, MAX_YAML_VALUES)
 import pytest
 
 pytestmark = pytest.mark.skipif(sys.platform != 'linux', reason='address-space cap needs Linux')

@@ -3,24 +3,24 @@
 import dataclasses
 import math
 
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.core.limits import MAX_LIST_ITEMS
-from drone_risk_ros.input_guard import check_covariance
-from drone_risk_ros.input_guard import check_flight_plan
-from drone_risk_ros.input_guard import check_horizon
-from drone_risk_ros.input_guard import check_phases
-from drone_risk_ros.input_guard import check_plan_size
-from drone_risk_ros.input_guard import check_sighting
-from drone_risk_ros.input_guard import check_work
-from drone_risk_ros.input_guard import GuardLimits
-from drone_risk_ros.input_guard import InputGuard
-from drone_risk_ros.input_guard import PHASE_POSITION_TOLERANCE
-from drone_risk_ros.input_guard import PLAN_REASONS
-from drone_risk_ros.input_guard import REASONS
-from drone_risk_ros.input_guard import Refusal
-from drone_risk_ros.input_guard import SIGHTING_REASONS
-from drone_risk_ros.input_guard import stamp_from_text
-from drone_risk_ros.input_guard import stamp_text
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core.scenario.limits import MAX_LIST_ITEMS
+from drone_risk_ros.tracking.input_guard import check_covariance
+from drone_risk_ros.tracking.input_guard import check_flight_plan
+from drone_risk_ros.tracking.input_guard import check_horizon
+from drone_risk_ros.tracking.input_guard import check_phases
+from drone_risk_ros.tracking.input_guard import check_plan_size
+from drone_risk_ros.tracking.input_guard import check_sighting
+from drone_risk_ros.tracking.input_guard import check_work
+from drone_risk_ros.tracking.input_guard import GuardLimits
+from drone_risk_ros.tracking.input_guard import InputGuard
+from drone_risk_ros.tracking.input_guard import PHASE_POSITION_TOLERANCE
+from drone_risk_ros.tracking.input_guard import PLAN_REASONS
+from drone_risk_ros.tracking.input_guard import REASONS
+from drone_risk_ros.tracking.input_guard import Refusal
+from drone_risk_ros.tracking.input_guard import SIGHTING_REASONS
+from drone_risk_ros.tracking.stamps import stamp_from_text
+from drone_risk_ros.tracking.stamps import stamp_text
 import numpy as np
 import pytest
 

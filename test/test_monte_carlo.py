@@ -10,12 +10,14 @@ import dataclasses
 import functools
 import tracemalloc
 
-from drone_risk_ros.core import assess, load_scenario
-from drone_risk_ros.core.diffusion import (
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess
+from drone_risk_ros.core.series.monte_carlo import (monte_carlo, MonteCarloResult,
+                                                    relative_positions)
+from drone_risk_ros.core.vehicles.diffusion import (
     BrownianDiffusion, noise_covariance, straight_leg_covariance,
 )
-from drone_risk_ros.core.monte_carlo import monte_carlo, MonteCarloResult, relative_positions
-from drone_risk_ros.core.trajectory import piecewise_velocity
+from drone_risk_ros.core.vehicles.trajectory import piecewise_velocity
 import numpy as np
 import pytest
 

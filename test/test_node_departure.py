@@ -8,10 +8,10 @@ config/default_scenario.yaml then gives exactly the scenario's result, for the f
 before it too.
 """
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.input_guard import stamp_text
-from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking.stamps import stamp_text
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess

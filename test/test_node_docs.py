@@ -1,8 +1,8 @@
 """docs/node.md stays true: every parameter with its type, default and range; every reason."""
 
-from drone_risk_ros import node_params
-from drone_risk_ros.core import read_scenario_dict
-from drone_risk_ros.input_guard import REASONS
+from drone_risk_ros import read_scenario_dict
+from drone_risk_ros.ros import params as node_params
+from drone_risk_ros.tracking.input_guard import REASONS
 from node_harness import ROOT
 import pytest
 

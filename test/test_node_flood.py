@@ -12,10 +12,10 @@ few seconds before the test.
 
 import time
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.diagnostics import WARN
-from drone_risk_ros.track_table import ANONYMOUS_TRACK
-from drone_risk_ros.track_table import BACKLOG
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking.diagnostics import WARN
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
+from drone_risk_ros.tracking.track_table import BACKLOG
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess

@@ -11,11 +11,11 @@ answered with the core's numbers.
 import struct
 import time
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.input_guard import stamp_from_text
-from drone_risk_ros.input_guard import stamp_text
-from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking.stamps import stamp_from_text
+from drone_risk_ros.tracking.stamps import stamp_text
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
 from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import predicted

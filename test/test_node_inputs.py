@@ -12,11 +12,11 @@ import math
 import time
 from typing import Optional, Sequence
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.input_guard import PLAN_REASONS
-from drone_risk_ros.input_guard import SIGHTING_REASONS
-from drone_risk_ros.track_table import ANONYMOUS_TRACK
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking.input_guard import PLAN_REASONS
+from drone_risk_ros.tracking.input_guard import SIGHTING_REASONS
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
 from nav_msgs.msg import Path as PathMsg
 from node_harness import assert_series_equal
 from node_harness import domain_id

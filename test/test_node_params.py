@@ -136,7 +136,7 @@ def test_frame_change_drops_the_tracks_and_retracts_their_risk(live):
 
 
 def _run_node(*args, timeout=60):
-    return subprocess.run([sys.executable, '-m', 'drone_risk_ros.node', '--ros-args', *args],
+    return subprocess.run([sys.executable, '-m', 'drone_risk_ros.ros.node', '--ros-args', *args],
                           cwd=ROOT, timeout=timeout, capture_output=True, text=True,
                           env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN),
                                    ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))

@@ -2,14 +2,14 @@
 
 import math
 
-from drone_risk_ros import node_params
+from drone_risk_ros import load_scenario
+from drone_risk_ros import read_scenario_dict
 from drone_risk_ros.core import CHOICES
-from drone_risk_ros.core import load_scenario
 from drone_risk_ros.core import MAX_TIME
 from drone_risk_ros.core import MAX_TRAJECTORIES
 from drone_risk_ros.core import NUMBER_BOUNDS
-from drone_risk_ros.core import read_scenario_dict
 from drone_risk_ros.core import ScenarioError
+from drone_risk_ros.ros import params as node_params
 import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType
@@ -221,8 +221,8 @@ def test_node_settings(merged):
 
 def test_packaged_params_file_declares_known_parameters():
     import yaml
-    from drone_risk_ros import paths
-    data = yaml.safe_load(paths.config_file('drone_risk_node.yaml').read_text())
+    from drone_risk_ros import share
+    data = yaml.safe_load(share.config_file('drone_risk_node.yaml').read_text())
     params = data['/**/drone_risk']['ros__parameters']
 
     def flatten(tree, prefix=''):

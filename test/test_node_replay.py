@@ -18,10 +18,10 @@ import sys
 import threading
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.alerting import alert_sequence
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.monitor import MonitorView
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tools.monitor import MonitorView
+from drone_risk_ros.tracking.alerting import alert_sequence
 from nav_msgs.msg import Path as PathMsg
 from node_harness import assert_series_equal
 from node_harness import Cycle
@@ -114,7 +114,7 @@ def _fix(msg: Any) -> RecordedFix:
 
 def read_bag(bag: Path) -> Recorded:
     """Read the plan and the fixes of a bag, as recorded."""
-    from drone_risk_ros.replay import message_class
+    from drone_risk_ros.tools.replay import message_class
     liftoff_ns, waypoints, fixes = None, None, []
     with Reader(bag) as reader:
         for connection, _, data in reader.messages():
@@ -149,7 +149,7 @@ def choose_thresholds(peaks: Sequence[float]) -> Tuple[float, float]:
 def replay(bag: Path) -> None:
     """Play the bag with the replay tool (a process of its own); check that it succeeded."""
     proc = subprocess.run(
-        [sys.executable, '-m', 'drone_risk_ros.replay', str(bag), '--rate', RATE,
+        [sys.executable, '-m', 'drone_risk_ros.tools.replay', str(bag), '--rate', RATE,
          '--wait-subscribers', '30', '--quiet'],
         cwd=ROOT, env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN)), timeout=180,
         capture_output=True, text=True)
@@ -261,7 +261,7 @@ class MonitorProcess:
 
     def __init__(self, idle: float) -> None:
         self.proc = subprocess.Popen(
-            [sys.executable, '-m', 'drone_risk_ros.monitor', '--idle', str(idle)], cwd=ROOT,
+            [sys.executable, '-m', 'drone_risk_ros.tools.monitor', '--idle', str(idle)], cwd=ROOT,
             env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED='1'),
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines: List[str] = []

@@ -15,18 +15,18 @@ import subprocess
 import sys
 from typing import Any, Dict, List, Tuple
 
-from drone_risk_ros import diagnostics
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
-from drone_risk_ros.monitor import MonitorView
-from drone_risk_ros.monitor import Pairing
-from drone_risk_ros.monitor import sparkline
-from drone_risk_ros.replay import BagError
-from drone_risk_ros.replay import message_class
-from drone_risk_ros.replay import open_bag
-from drone_risk_ros.replay import qos_from_bag
-from drone_risk_ros.replay import ROSBAGS_MISSING
-from drone_risk_ros.replay import select_connections
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tools.monitor import MonitorView
+from drone_risk_ros.tools.monitor import Pairing
+from drone_risk_ros.tools.monitor import sparkline
+from drone_risk_ros.tools.replay import BagError
+from drone_risk_ros.tools.replay import message_class
+from drone_risk_ros.tools.replay import open_bag
+from drone_risk_ros.tools.replay import qos_from_bag
+from drone_risk_ros.tools.replay import ROSBAGS_MISSING
+from drone_risk_ros.tools.replay import select_connections
+from drone_risk_ros.tracking import diagnostics
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path as PathMsg
 from node_harness import domain_id
@@ -283,8 +283,8 @@ WITHOUT_ROSBAGS = ('import sys\n'
                    'sys.exit(tool.main(sys.argv[2:]))\n')
 
 
-@pytest.mark.parametrize('module, args', [('drone_risk_ros.replay', []),
-                                          ('drone_risk_ros.demo', ['--bag'])])
+@pytest.mark.parametrize('module, args', [('drone_risk_ros.tools.replay', []),
+                                          ('drone_risk_ros.tools.demo', ['--bag'])])
 def test_tools_say_that_rosbags_is_missing(module, args):
     proc = subprocess.run([sys.executable, '-c', WITHOUT_ROSBAGS, module, *args,
                            str(DATA / 'two_drones')], cwd=ROOT, capture_output=True,
@@ -301,7 +301,7 @@ def test_tools_say_that_rosbags_is_missing(module, args):
     ('--linger', 'soon', "--linger: must be a non-negative number (got 'soon')"),
 ])
 def test_replay_refuses_bad_options(option: str, value: str, message: str):
-    proc = subprocess.run([sys.executable, '-m', 'drone_risk_ros.replay', str(DATA / 'x'),
+    proc = subprocess.run([sys.executable, '-m', 'drone_risk_ros.tools.replay', str(DATA / 'x'),
                            option, value], cwd=ROOT, capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 2 and message in proc.stderr, proc.stderr
@@ -422,7 +422,7 @@ def test_demo_shows_two_drones_and_the_alert(make_bags):
     """Run make demo end to end: every track line as the core predicts; the alert on, then off."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(DEMO_DOMAIN),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    proc = subprocess.run([sys.executable, '-m', 'drone_risk_ros.demo', '--rate', '4'],
+    proc = subprocess.run([sys.executable, '-m', 'drone_risk_ros.tools.demo', '--rate', '4'],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = proc.stdout.splitlines()

@@ -17,17 +17,17 @@ import sys
 import sysconfig
 import zipfile
 
-from drone_risk_ros import paths
+from drone_risk_ros import share
 import pytest
 from source_copy import copy_source
 from source_copy import PKG
 from source_copy import ROOT
 VERSION = '0.1.0'
 CONSOLE_SCRIPTS = {
-    'drone-risk': 'drone_risk_ros.cli:main',
-    'drone_risk_node': 'drone_risk_ros.node:main',
-    'drone-risk-replay': 'drone_risk_ros.replay:main',
-    'drone-risk-monitor': 'drone_risk_ros.monitor:main',
+    'drone-risk': 'drone_risk_ros.tools.cli:main',
+    'drone_risk_node': 'drone_risk_ros.ros.node:main',
+    'drone-risk-replay': 'drone_risk_ros.tools.replay:main',
+    'drone-risk-monitor': 'drone_risk_ros.tools.monitor:main',
 }
 # What setup.py puts in data_files: (source glob, install directory under the prefix).
 DATA_FILES = [
@@ -176,51 +176,51 @@ def test_package_xml_valid():
 
 
 def test_config_found_from_source_tree():
-    assert paths.share_dir() == ROOT
-    assert paths.default_scenario_path() == ROOT / 'config' / 'default_scenario.yaml'
-    assert paths.config_file('default_scenario') == paths.default_scenario_path()
+    assert share.share_dir() == ROOT
+    assert share.default_scenario_path() == ROOT / 'config' / 'default_scenario.yaml'
+    assert share.config_file('default_scenario') == share.default_scenario_path()
     with pytest.raises(FileNotFoundError, match='default_scenario.yaml'):
-        paths.config_file('no_such_file.yaml')
+        share.config_file('no_such_file.yaml')
 
 
 def _fake_share(prefix):
-    share = prefix / 'share' / PKG
-    (share / 'config').mkdir(parents=True)
-    (share / 'config' / 'default_scenario.yaml').write_text('time_step: 0.1\n')
+    share_path = prefix / 'share' / PKG
+    (share_path / 'config').mkdir(parents=True)
+    (share_path / 'config' / 'default_scenario.yaml').write_text('time_step: 0.1\n')
     index = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages'
     index.mkdir(parents=True)
     (index / PKG).write_text('')
-    return share
+    return share_path
 
 
 def test_config_found_through_ament_index(tmp_path, monkeypatch):
     pytest.importorskip('ament_index_python')
-    share = _fake_share(tmp_path / 'install')
-    monkeypatch.setattr(paths, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
+    share_path = _fake_share(tmp_path / 'install')
+    monkeypatch.setattr(share, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
     monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path / 'install'))
-    assert paths.share_dir() == share
-    assert paths.default_scenario_path() == share / 'config' / 'default_scenario.yaml'
+    assert share.share_dir() == share_path
+    assert share.default_scenario_path() == share_path / 'config' / 'default_scenario.yaml'
 
 
 def test_config_found_through_ament_prefix_path_without_ament_index(tmp_path, monkeypatch):
-    share = _fake_share(tmp_path / 'install')
+    share_path = _fake_share(tmp_path / 'install')
     monkeypatch.setitem(sys.modules, 'ament_index_python.packages', None)  # import fails
-    monkeypatch.setattr(paths, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
+    monkeypatch.setattr(share, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
     monkeypatch.setenv('AMENT_PREFIX_PATH', os.pathsep.join(
         [str(tmp_path / 'other'), str(tmp_path / 'install')]))
-    assert paths.share_dir() == share
+    assert share.share_dir() == share_path
 
 
 def test_config_found_under_sys_prefix(tmp_path, monkeypatch):
-    share = _fake_share(tmp_path / 'venv')
-    monkeypatch.setattr(paths, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
+    share_path = _fake_share(tmp_path / 'venv')
+    monkeypatch.setattr(share, '_SOURCE_ROOT', tmp_path / 'not_a_checkout')
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     monkeypatch.setattr(sys, 'prefix', str(tmp_path / 'venv'))
-    assert paths.share_dir() == share
+    assert share.share_dir() == share_path
     monkeypatch.setattr(sys, 'prefix', str(tmp_path / 'elsewhere'))
     monkeypatch.setattr(sys, 'base_prefix', str(tmp_path / 'elsewhere'))
     with pytest.raises(FileNotFoundError, match='share directory'):
-        paths.share_dir()
+        share.share_dir()
 
 
 def test_pip_install_puts_scripts_on_path_and_finds_config(wheel, tmp_path):
@@ -246,8 +246,8 @@ def test_pip_install_puts_scripts_on_path_and_finds_config(wheel, tmp_path):
     Path(site, '_outer_env.pth').write_text(sysconfig.get_paths()['purelib'] + '\n')
     proc = subprocess.run(
         [str(python), '-c',
-         'from drone_risk_ros import paths; '
-         'print(paths.__file__); print(paths.share_dir()); print(paths.default_scenario_path())'],
+         'from drone_risk_ros import share; '
+         'print(share.__file__); print(share.share_dir()); print(share.default_scenario_path())'],
         cwd=str(tmp_path), env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout

@@ -1,12 +1,14 @@
 """Collision-course planning: speed, tolerance, earliest intercept, limits, fallbacks."""
 
-from drone_risk_ros.core import collision_roots, FlightPlan, load_scenario, Phase
-from drone_risk_ros.core.planner import (
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import FlightPlan, Phase
+from drone_risk_ros.core.planning import collision_roots
+from drone_risk_ros.core.planning.planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, DronePerformance, ENVELOPE,
     plan_courses,
 )
-from drone_risk_ros.core.tolerance_pieces import switch_values
-from drone_risk_ros.core.trajectory import norm
+from drone_risk_ros.core.planning.tolerance_pieces import switch_values
+from drone_risk_ros.core.vehicles.trajectory import norm
 import numpy as np
 import pytest
 

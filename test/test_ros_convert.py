@@ -3,9 +3,11 @@
 import math
 
 from builtin_interfaces.msg import Time
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
+from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Sighting
+from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking import stamps
+from drone_risk_ros.tracking.fix_assessment import make_sighting
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
@@ -28,9 +30,9 @@ def test_stamp_round_trip(ns):
 
 def test_time_since_liftoff_is_exact():
     liftoff = 1_767_225_600 * NS
-    assert ros_convert.seconds_since(liftoff + 22_500_000_000, liftoff) == 22.5
-    assert ros_convert.seconds_since(liftoff - 1_500_000_000, liftoff) == -1.5
-    assert ros_convert.seconds_to_ns(1_767_225_600.0) == liftoff
+    assert stamps.seconds_since(liftoff + 22_500_000_000, liftoff) == 22.5
+    assert stamps.seconds_since(liftoff - 1_500_000_000, liftoff) == -1.5
+    assert stamps.seconds_to_ns(1_767_225_600.0) == liftoff
     assert ros_convert.stamp_to_ns(Time(sec=3, nanosec=250_000_000)) == 3_250_000_000
 
 
@@ -61,12 +63,12 @@ def test_pose_with_unknown_covariance():
 
 def test_make_sighting_uses_default_covariance_when_none():
     default = load_scenario({}).drone.sighting_covariance
-    s = ros_convert.make_sighting(2.5, [1.0, 2.0, 3.0], None, default)
+    s = make_sighting(2.5, [1.0, 2.0, 3.0], None, default)
     assert isinstance(s, Sighting) and s.t == 2.5
     np.testing.assert_array_equal(s.covariance, default)
     own = np.diag([1.0, 2.0, 3.0])
     np.testing.assert_array_equal(
-        ros_convert.make_sighting(2.5, [1.0, 2.0, 3.0], own, default).covariance, own)
+        make_sighting(2.5, [1.0, 2.0, 3.0], own, default).covariance, own)
 
 
 def test_sighting_dict_is_the_scenario_format():

@@ -15,8 +15,9 @@ import sys
 from typing import NamedTuple
 
 from cli_harness import check_one_line_error, run_drone_risk
-from drone_risk_ros import cli
-from drone_risk_ros.core import load_scenario, ScenarioError
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import ScenarioError
+from drone_risk_ros.tools import cli
 import pytest
 
 PHASE = '{duration: 3.3, speed: 61.03, acceleration: 1.471, heading: 45.0, climb: 10.0}'

@@ -7,11 +7,12 @@ two M; the weights and the series they define; the regime pieces; the error cont
 
 import dataclasses
 
-from drone_risk_ros.core import assess, load_scenario, Sighting
-from drone_risk_ros.core.encounter import AircraftGrid, Encounter
-from drone_risk_ros.core.families import course_planner
-from drone_risk_ros.core.gauss_kronrod import G3, K7
-from drone_risk_ros.core.tolerance_pieces import regime, tolerance_pieces
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess, Sighting
+from drone_risk_ros.core.planning.tolerance_pieces import regime, tolerance_pieces
+from drone_risk_ros.core.series.encounter import AircraftGrid, Encounter
+from drone_risk_ros.core.series.families import course_planner
+from drone_risk_ros.core.series.gauss_kronrod import G3, K7
 import numpy as np
 import pytest
 

@@ -2,17 +2,17 @@
 
 from dataclasses import dataclass
 
-from drone_risk_ros.track_table import ANONYMOUS_TRACK
-from drone_risk_ros.track_table import ASSESSED
-from drone_risk_ros.track_table import BACKLOG
-from drone_risk_ros.track_table import BATCH
-from drone_risk_ros.track_table import BEYOND_HORIZON
-from drone_risk_ros.track_table import Fix
-from drone_risk_ros.track_table import MAX_ID_LENGTH
-from drone_risk_ros.track_table import MAX_WAIT
-from drone_risk_ros.track_table import PENDING
-from drone_risk_ros.track_table import TrackTable
-from drone_risk_ros.track_table import WAITING
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
+from drone_risk_ros.tracking.track_table import ASSESSED
+from drone_risk_ros.tracking.track_table import BACKLOG
+from drone_risk_ros.tracking.track_table import BATCH
+from drone_risk_ros.tracking.track_table import BEYOND_HORIZON
+from drone_risk_ros.tracking.track_table import Fix
+from drone_risk_ros.tracking.track_table import MAX_ID_LENGTH
+from drone_risk_ros.tracking.track_table import MAX_WAIT
+from drone_risk_ros.tracking.track_table import PENDING
+from drone_risk_ros.tracking.track_table import TrackTable
+from drone_risk_ros.tracking.track_table import WAITING
 import numpy as np
 
 NS = 1_000_000_000

@@ -13,10 +13,10 @@ import math
 from pathlib import Path
 
 from cli_harness import check_one_line_error
-from drone_risk_ros import cli
-from drone_risk_ros.core import (check_work, load_scenario, MAX_COURSE_SAMPLES, MAX_SAMPLES,
-                                 MAX_TOTAL_COURSES, MAX_TRAJECTORIES, sample_count,
-                                 ScenarioError)
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import (check_work, MAX_COURSE_SAMPLES, MAX_SAMPLES, MAX_TOTAL_COURSES,
+                                 MAX_TRAJECTORIES, sample_count, ScenarioError)
+from drone_risk_ros.tools import cli
 from hypothesis import given, strategies as st
 import pytest
 

@@ -34,8 +34,8 @@ import shutil
 import sys
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from drone_risk_ros import ros_convert
-from drone_risk_ros.core import load_scenario
+from drone_risk_ros import load_scenario
+from drone_risk_ros.ros import convert as ros_convert
 import numpy as np
 from rclpy.serialization import serialize_message
 from rosbags.interfaces import Qos

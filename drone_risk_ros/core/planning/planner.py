@@ -1,0 +1,459 @@
+"""
+Collision-course planning of the intruding drone (paper Sec. 2.2, Eq. 1-2).
+
+For a sighting ``X_D`` at ``t_s`` the collision time for tolerance ``L`` is the earliest
+``t >= t0 = max(t_s, 0)`` at which the CA is within reach:
+``|X_CA(t) - X_D| <= V (t - t_s) + L``.  After ``t0`` that is the first root of the
+equality, solved exactly per CA segment (:mod:`.collision_roots`).  A drone sighted before
+liftoff may already have the CA's first position within reach at ``t0``: then it
+intercepts at ``t0`` itself (it could wait on the departure path); the course flies
+straight at ``X_CA(t0)`` and arrives there at ``t0``, slower than ``V`` if it has time to
+spare.
+
+Where that course needs more climb or descent than the drone has, the *envelope*
+intercept is planned instead: the earliest time at which the CA comes within ``L`` of the
+cylinder the drone can reach (:mod:`.reach`), the first passage of the CA's signed
+distance to it below ``L``.  That distance is sampled on a grid of 4097 points over
+[t0, horizon] wherever, by its Lipschitz bound, it could come down to r_min (every 4th
+point elsewhere), with its local minima refined and added; the crossing is refined by
+safeguarded Newton steps to 1e-9 m (:mod:`.root_finding`).  A dip below ``L`` that lasts
+less than one grid step and shows no local minimum on the grid can be missed only if it is
+shallower than ``lipschitz * step / 2`` (about a metre with the defaults); the course is
+then classed ``closest_approach`` with a miss distance below that.  Where no intercept
+exists before the horizon, the course of closest approach is planned: the point of the
+reachable cylinder nearest the CA at the time where that distance is least (exact over all
+drone paths, since the cylinder is what any path within the envelope can reach).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .collision_roots import CollisionQuartics
+from .root_finding import (
+    first_passage, least_on_grid, local_minima, safe_newton, zoom_minima,
+)
+from ..vehicles.flight_plan import FlightPlan
+from ..vehicles.reach import (
+    DronePerformance, reach_distance_rate, reach_offset, signed_reach_distance,
+)
+from ..vehicles.trajectory import norm, PiecewiseTrajectory
+
+COLLISION_COURSE = 'collision_course'
+ENVELOPE = 'envelope'
+CLOSEST_APPROACH = 'closest_approach'
+GIVEN = 'given'
+
+_GRID_POINTS = 4097     # the finest passage grid: this many points over [t0, horizon]
+_COARSE = 4             # first sampled every _COARSE points, refined where it matters
+
+
+@dataclass(frozen=True, eq=False)
+class Courses:
+    """Planned straight courses from one sighting, one row per tolerance."""
+
+    start_time: float
+    start: np.ndarray              # (3,) the sighting position
+    tolerances: np.ndarray         # (M,)
+    velocities: np.ndarray         # (M, 3)
+    collision_times: np.ndarray    # (M,) nan for closest approach
+    target_times: np.ndarray       # (M,) collision time, or time of closest approach
+    miss_distances: np.ndarray     # (M,) distance to the CA at target_times
+    angles_deg: np.ndarray         # (M,) collision angle gamma
+    modes: tuple[str, ...]         # (M,)
+
+    def subset(self, index: np.ndarray) -> 'Courses':
+        """Return the courses at ``index``."""
+        # take: several times quicker than fancy indexing on these short arrays.
+        return Courses(self.start_time, self.start, self.tolerances.take(index),
+                       self.velocities.take(index, axis=0), self.collision_times.take(index),
+                       self.target_times.take(index), self.miss_distances.take(index),
+                       self.angles_deg.take(index), tuple(self.modes[i] for i in index))
+
+    def rows(self, start: int, stop: int) -> 'Courses':
+        """Return the courses from ``start`` up to ``stop``, as views (no copies)."""
+        part = slice(start, stop)
+        return Courses(self.start_time, self.start, self.tolerances[part],
+                       self.velocities[part], self.collision_times[part],
+                       self.target_times[part], self.miss_distances[part],
+                       self.angles_deg[part], self.modes[part])
+
+    @staticmethod
+    def concatenate(parts: list['Courses']) -> 'Courses':
+        """Join course sets planned from the same sighting."""
+        first = parts[0]
+        return Courses(first.start_time, first.start,
+                       *(np.concatenate([getattr(p, name) for p in parts]) for name in (
+                           'tolerances', 'velocities', 'collision_times', 'target_times',
+                           'miss_distances', 'angles_deg')),
+                       tuple(m for p in parts for m in p.modes))
+
+    @property
+    def mode(self) -> str:
+        """Return the most constrained mode among the courses (the update's mode)."""
+        for mode in (CLOSEST_APPROACH, ENVELOPE, COLLISION_COURSE):
+            if mode in self.modes:
+                return mode
+        return GIVEN
+
+
+class PassageGrid(NamedTuple):
+    """A passage function sampled in time: times, values, CA position relative to X_D."""
+
+    t: np.ndarray
+    values: np.ndarray
+    rel: np.ndarray
+    running: np.ndarray     # the values' running minimum, for first passages and records
+
+
+def passage_grid(t: np.ndarray, values: np.ndarray, rel: np.ndarray) -> PassageGrid:
+    """Return the passage grid of these samples, with their running minimum."""
+    return PassageGrid(t, values, rel, np.minimum.accumulate(values))
+
+
+class CoursePlanner:
+    """Plans courses from one sighting; what does not depend on L is computed once."""
+
+    def __init__(self, plan: FlightPlan, t_s: float, x_d: np.ndarray,
+                 drone: DronePerformance, horizon: float, max_tolerance: float = np.inf):
+        self.plan = plan
+        self.max_tolerance = float(max_tolerance)   # no tolerance asked for is larger
+        self.t_s = float(t_s)
+        self.t0 = max(self.t_s, 0.0)
+        self.x_d = np.asarray(x_d, dtype=float)
+        self.drone = drone
+        self.horizon = max(float(horizon), self.t0)
+        self._rate_bound = _rate_bound(plan, drone)
+        self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._grids: list[PassageGrid | None] = [None, None]
+        self._closest: float | None = None
+        self._lines: tuple[np.ndarray, np.ndarray] | None = None
+        self._quartics: CollisionQuartics | None = None
+
+    # --- the two L-independent passage functions -----------------------------------------
+
+    def passage_values(self, rel: np.ndarray, tau: np.ndarray,
+                       passages: tuple[int, ...] = (0, 1)) -> np.ndarray:
+        """
+        Return passage functions at CA offsets ``rel`` from X_D, ``tau`` after the sighting.
+
+        Passage 0: the signed distance to the reachable cylinder (envelope); 1:
+        ``|X_CA - X_D| - V tau``, the collision-course equation's left side.  One row
+        for each of ``passages`` (by default both).
+        """
+        tau = np.asarray(tau, dtype=float)
+        out = np.empty((len(passages),) + rel.shape[:-1])   # row by row: np.stack costs more
+        for i, k in enumerate(passages):
+            if k == 0:
+                out[i] = signed_reach_distance(rel, tau, self.drone)
+            else:
+                np.subtract(norm(rel), self.drone.speed * tau, out=out[i])
+        return out
+
+    def reach_distance(self, t: np.ndarray) -> np.ndarray:
+        """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
+        rel = self.plan.position(t, self.x_d)
+        return signed_reach_distance(rel, np.asarray(t) - self.t_s, self.drone)
+
+    def sphere_distance(self, t: np.ndarray) -> np.ndarray:
+        """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
+        rel = self.plan.position(t, self.x_d)
+        return norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
+
+    def passage_samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Return the times, CA offsets and both passages where they are sampled (cached).
+
+        Every _COARSE-th point of the finest grid first; then the finest grid in the cells
+        where, by the Lipschitz bound of the passages, a value at most ``max_tolerance``
+        could lie (or, for the envelope, a value at most its least one, for the closest
+        approach).  Elsewhere no passage can matter, so the rest is left out.
+        """
+        if self._samples is None:
+            fine = np.linspace(self.t0, self.horizon, _GRID_POINTS)
+            t = fine[::_COARSE]
+            rel = self.plan.position(t, self.x_d)
+            values = self.passage_values(rel, t - self.t_s)
+            low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
+                0.5 * _COARSE * self.fine_step())
+            wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
+                               [self.max_tolerance]])
+            cells = (low <= wanted).any(axis=0).nonzero()[0]
+            extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
+            if len(extra):
+                rel_x = self.plan.position(extra, self.x_d)
+                t, values, rel = _inserted(t, extra, values,
+                                           self.passage_values(rel_x, extra - self.t_s),
+                                           rel, rel_x)
+            self._samples = t, rel, values
+        return self._samples
+
+    def fine_step(self) -> float:
+        """Return the spacing of the finest passage grid (s)."""
+        return (self.horizon - self.t0) / (_GRID_POINTS - 1)
+
+    def reach_grid(self) -> PassageGrid:
+        """Return the envelope's passage function on the passage grid (cached)."""
+        return self.passage_grids(False)[0]
+
+    def sphere_grid(self) -> PassageGrid:
+        """Return the collision course's passage function on the passage grid (cached)."""
+        self._refine((1,))
+        return self._grids[1]
+
+    def passage_grids(self, collision_course: bool = True) -> list[PassageGrid]:
+        """Return the envelope's passage grid, and the collision course's if asked (cached)."""
+        wanted = (0, 1) if collision_course else (0,)
+        self._refine(wanted)
+        return [self._grids[k] for k in wanted]
+
+    def _refine(self, passages: tuple[int, ...]) -> None:
+        """
+        Cache each passage's samples with the refined points of its local minima inserted.
+
+        So a dip between two samples is seen at its true depth.  The minima of all the
+        passages not cached yet are refined in one zoom.
+        """
+        todo = [k for k in passages if self._grids[k] is None]
+        if not todo:
+            return
+        t, rel, values = self.passage_samples()
+        minima = [local_minima(values[k]) for k in todo]
+        passage = np.repeat(todo, [len(m) for m in minima])
+        index = np.concatenate(minima)
+        if len(todo) == 1:
+            f = (self.reach_distance, self.sphere_distance)[todo[0]]
+        else:
+            def f(times: np.ndarray) -> np.ndarray:
+                both = self.passage_values(self.plan.position(times, self.x_d),
+                                           times - self.t_s)
+                return np.where(passage[:, None] == 1, both[1], both[0])
+        zt, zv = zoom_minima(f, t, index, values[passage, index])
+        rel_z = self.plan.position(zt, self.x_d)
+        for k in todo:
+            mine = passage == k
+            if not np.count_nonzero(mine):
+                self._grids[k] = passage_grid(t, values[k], rel)
+                continue
+            self._grids[k] = passage_grid(*_inserted(t, zt[mine], values[k], zv[mine],
+                                                     rel, rel_z.compress(mine, axis=0)))
+
+    def collision_margin(self) -> float:
+        """
+        How far below the sampled values a passage can dip between samples, where it matters.
+
+        ``lipschitz * step / 2`` on the finest grid: elsewhere the samples are coarser, but
+        there no value can reach ``max_tolerance`` (see :meth:`passage_samples`).
+        """
+        return 0.5 * self._rate_bound * self.fine_step()
+
+    def _may_collide(self, tol: np.ndarray) -> np.ndarray:
+        """Whether a collision course may exist for each tolerance (False: certainly none)."""
+        least = float(self.passage_samples()[2][1].min())
+        return (tol >= least - self.collision_margin()) | (tol > self.max_tolerance)
+
+    # --- courses ---------------------------------------------------------------------------
+
+    def plan_courses(self, tolerances: np.ndarray, collision_course: bool = True) -> Courses:
+        """
+        One straight course per tolerance.
+
+        ``collision_course=False`` skips the collision course where the caller knows that
+        none is feasible for these tolerances (they get the envelope planning directly).
+        """
+        x_d, t_s = self.x_d, self.t_s
+        tol = np.asarray(tolerances, dtype=float)
+        if collision_course:
+            t_c, target_t, vel, segment, ca_at, modes = self._collision_or_envelope(tol)
+        else:
+            target_t, vel, closest, segment, ca_at = self._envelope_courses(tol)
+            t_c = np.where(closest, np.nan, target_t)
+            modes = tuple(CLOSEST_APPROACH if c else ENVELOPE for c in closest)
+        drone_at = x_d + vel * (target_t - t_s)[:, None]
+        miss = norm(ca_at - drone_at)
+        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
+        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, modes)
+
+    def _collision_or_envelope(self, tol: np.ndarray) -> tuple:
+        """
+        Plan each tolerance's collision course, the envelope's where that is not feasible.
+
+        Return the collision times (nan: closest approach), target times, velocities, the
+        CA's segments and positions at the target times, and the modes.
+        """
+        drone, x_d, t_s = self.drone, self.x_d, self.t_s
+        t_c = self.collision_times(tol)
+        found = np.isfinite(t_c)
+        target_t = np.where(found, t_c, self.t0)
+        segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
+        vel = course_velocity(ca_at - x_d, target_t - t_s, drone.speed)
+        vz = vel[:, 2]
+        ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
+        modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
+        if np.count_nonzero(ok) < ok.size:
+            env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
+            vel[~ok], target_t[~ok] = env_v, env_t
+            segment[~ok], ca_at[~ok] = env_segment, env_at
+            t_c[~ok] = np.where(closest, np.nan, env_t)
+            sub = modes[~ok]
+            sub[closest] = CLOSEST_APPROACH
+            modes[~ok] = sub
+        return t_c, target_t, vel, segment, ca_at, tuple(modes)
+
+    def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
+        if self._lines is None:
+            self._lines = phase_lines(self.plan.trajectory, self.x_d)
+        return self._lines
+
+    def collision_times(self, tol: np.ndarray) -> np.ndarray:
+        """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
+        t_c = np.full(np.shape(tol), np.nan)
+        may = self._may_collide(tol)
+        if np.count_nonzero(may):
+            if self._quartics is None:
+                self._quartics = CollisionQuartics(self.plan, self.t_s, self.t0, self.x_d,
+                                                   self.drone.speed, self.horizon)
+            t_c[may] = self._quartics.first_roots(tol[may])
+        # Within reach at t0 already (a sighting before liftoff): intercept at t0.  The
+        # first passage sample is at t0.
+        at_start = self.passage_samples()[2][1][0] <= tol
+        return np.where(at_start, self.t0, t_c)
+
+    def _envelope_courses(self, tol: np.ndarray) -> tuple[np.ndarray, ...]:
+        """
+        Earliest envelope intercepts (or closest approach).
+
+        Return their times, velocities, closest-approach flags, and the CA's segments and
+        positions at those times.
+        """
+        grid, dist, _, running = self.reach_grid()
+        first = first_passage(running, tol)
+        hit = first < len(grid)
+        times = np.full(tol.shape, self.t0)
+        inner = hit & (first > 0)
+        if np.count_nonzero(inner):
+            k = first[inner]
+            times[inner] = self._first_crossing(tol[inner], grid[k - 1], grid[k],
+                                                dist[k - 1] - tol[inner], dist[k] - tol[inner])
+        if np.count_nonzero(hit) < hit.size:
+            times[~hit] = self.closest_time()
+        tau = times - self.t_s
+        segment, ca_at = self.plan.trajectory.segment_and_position(times)
+        offset = reach_offset(ca_at - self.x_d, tau, self.drone)
+        safe = np.where(tau > 0, tau, 1.0)
+        velocities = np.where(tau[:, None] > 0, offset / safe[:, None], 0.0)
+        return times, velocities, ~hit, segment, ca_at
+
+    def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                        f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
+        """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
+        def f(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            position, velocity = self.plan.state(t)
+            value, rate = reach_distance_rate(position - self.x_d, velocity, t - self.t_s,
+                                              self.drone)
+            return value - tol, rate
+        return safe_newton(f, lo, hi, f_lo, f_hi)
+
+    def closest_time(self) -> float:
+        """Time of least envelope distance (cached)."""
+        if self._closest is None:
+            grid, dist = self.reach_grid()[:2]
+            self._closest = float(grid[int(np.argmin(dist))])
+        return self._closest
+
+
+def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
+    """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
+    return (plan.trajectory.max_speed + drone.speed
+            + max(drone.max_climb_rate, drone.max_descent_rate))
+
+
+def _inserted(t: np.ndarray, t_new: np.ndarray, values: np.ndarray, values_new: np.ndarray,
+              rel: np.ndarray, rel_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Insert samples into time-ordered ones: the merged times, values and CA offsets.
+
+    The values have the samples along their last axis (a row per passage), the offsets
+    one row per sample.  Equal times keep the old point first.
+    """
+    times = np.concatenate((t, t_new))
+    order = np.argsort(times, kind='stable')
+    # take, not fancy indexing: it copies whole rows at once, several times quicker.
+    return (times.take(order), np.concatenate((values, values_new), axis=-1).take(order, axis=-1),
+            np.concatenate((rel, rel_new)).take(order, axis=0))
+
+
+def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
+    """
+    Velocity of the straight course from the sighting towards ``offset`` reached at ``tau``.
+
+    Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
+    (an intercept at t0 with time to spare: the drone arrives exactly at t0).
+    """
+    length = norm(offset)[:, None]
+    tau = np.asarray(tau, dtype=float)[:, None]
+    reach = speed * tau
+    # Divided only where used: a subnormal tau would overflow elsewhere.
+    wanted = np.divide(length, tau, out=np.full(length.shape, float(speed)),
+                       where=(length <= reach) & (tau > 0))
+    unit = np.divide(offset, length, out=np.zeros(offset.shape), where=length > 0)
+    return unit * np.where(tau > 0, wanted, speed)
+
+
+def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -> Courses:
+    """
+    Describe a known drone path as a one-course family: first velocity and closest approach.
+
+    The path is not planned, so it has no tolerance and no collision time; its target time
+    and miss distance are those of its closest approach to the CA's nominal path.
+    """
+    t_s = float(path.start_times[0])
+    grid = np.linspace(max(t_s, 0.0), max(horizon, t_s, 0.0), _GRID_POINTS)
+
+    def distance(t: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(plan.position(t) - path.position(t), axis=-1)
+
+    t_best, miss = least_on_grid(distance, grid, distance(grid))
+    nan = np.array([np.nan])
+    return Courses(t_s, path.positions[0].copy(), nan, path.velocities[:1].copy(), nan,
+                   np.array([t_best]), np.array([miss]), nan, (GIVEN,))
+
+
+def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
+                 tolerances: np.ndarray, horizon: float) -> Courses:
+    """Plan one straight course per tolerance from the sighting ``(t_s, x_d)``."""
+    return CoursePlanner(plan, t_s, x_d, drone, horizon).plan_courses(tolerances)
+
+
+def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Each segment's phase line seen from ``x_d``: its unit direction, the unit perpendicular.
+
+    Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
+    """
+    u = traj.directions
+    foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
+    perp = foot - x_d
+    pn = np.linalg.norm(perp, axis=1, keepdims=True)
+    return u, np.divide(perp, pn, out=np.zeros(perp.shape), where=pn > 0)
+
+
+def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
+    """
+    Collision angle gamma (deg) of each course, paper Eq. 1.
+
+    The angle between the course and the perpendicular ``perp`` from X_D to the CA's phase
+    line (direction ``u``) that holds the target point, one row per course (see
+    :func:`phase_lines`); positive when the course leans in the CA's direction of travel.
+    """
+    vn = norm(velocities)[:, None]
+    c = np.divide(velocities, vn, out=np.zeros(velocities.shape), where=vn > 0)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    cos_g = np.minimum(np.maximum(np.einsum('mi,mi->m', c, perp), -1.0), 1.0)
+    sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
+    # A course of zero speed (the drone sighted on the CA's path) has no angle.
+    return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)

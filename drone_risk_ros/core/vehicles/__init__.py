@@ -1,0 +1,1 @@
+"""The vehicles: trajectories, the CA's flight plan, Brownian diffusion and the drone's reach."""

@@ -1,0 +1,723 @@
+"""
+drone_risk_node: drone track fixes and flight plans in, collision probability and alerts out.
+
+A thin adapter around the numerical core (docs/node.md): every track's accepted fix is
+assessed with the core's ``Assessor`` of the flight plan and parameters in force, so each
+track's series is exactly what ``drone-risk assess`` computes for that fix alone; the
+combination over the tracks is the core's too (``core.combined_risk``). The node converts
+messages, checks input, keeps per-track state (:mod:`.track_table`) and publishes.
+
+Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
+fix, queue it on its track, read a plan); one worker thread computes up to
+``track_table.BATCH`` queued fixes in one call (:mod:`.fix_assessment`), taken in rounds over
+the dirty tracks, the one served least recently first, and publishes once per fix of a track
+(fixes of different tracks share a publication). A flood never queues more than
+``track_table.BACKLOG`` fixes per track: older ones are dropped, and so are queued fixes that
+waited longer than ``track_table.MAX_WAIT`` (but the newest). (rclpy's MultiThreadedExecutor
+was measured here to take only about half of 1 kHz sightings even with an empty callback,
+the SingleThreadedExecutor all of them; see docs/node.md.) One lock guards what the
+callbacks share with the worker.
+"""
+
+import dataclasses
+import gc
+import math
+import sys
+import threading
+import time
+from typing import Any, Callable, Dict, List, Optional, Sequence, Set, Tuple
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Bool
+from std_msgs.msg import Float64
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from . import convert as ros_convert
+from . import params as node_params
+from .convert import LATCHED_QOS
+from .convert import RESULT_QOS
+from .convert import SIGHTING_QOS
+from ..core import Assessor
+from ..core import combine
+from ..core import Scenario
+from ..core import ScenarioError
+from ..share import default_scenario_path, read_scenario_dict
+from ..tracking import diagnostics
+from ..tracking.alerting import alert_tracks
+from ..tracking.alerting import AlertState
+from ..tracking.fix_assessment import assess_fixes
+from ..tracking.fix_assessment import Outcome
+from ..tracking.input_guard import check_flight_plan
+from ..tracking.input_guard import check_phases
+from ..tracking.input_guard import check_plan_size
+from ..tracking.input_guard import check_sighting
+from ..tracking.input_guard import InputGuard
+from ..tracking.input_guard import REASONS
+from ..tracking.input_guard import Refusal
+from ..tracking.stamps import seconds_since
+from ..tracking.track_table import ANONYMOUS_TRACK
+from ..tracking.track_table import Fix
+from ..tracking.track_table import Job
+from ..tracking.track_table import Track
+from ..tracking.track_table import TrackTable
+
+#: Messages of one kind (a refusal reason, a failure) are logged at most once per this many s.
+WARN_THROTTLE_S = 2.0
+#: Samples of the CA path drawn in the markers.
+CA_PATH_SAMPLES = 141
+
+# Where the departure in force comes from (the ``flight_plan`` key-value of /diagnostics).
+FROM_PATH = 'flight_plan topic'
+FROM_PHASES = 'flight_plan_phases topic'
+FROM_PARAMETER = 'liftoff_time parameter'
+NO_DEPARTURE = 'none'
+
+
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    """A flight plan received on a topic: its liftoff and its waypoints or phases."""
+
+    source: str
+    liftoff_ns: int
+    waypoints: Optional[List[Dict[str, Any]]] = None
+    phase_plan: Optional[ros_convert.PhasePlan] = None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Model:
+    """What the computations of one generation use: scenario, its Assessor, the departure."""
+
+    scenario: Scenario
+    assessor: Assessor
+    liftoff_ns: Optional[int]      # None: no departure yet
+    departure: str
+
+
+class _Throttle:
+    """At most one message per key and period (cheap, unlike a stack-inspecting throttle)."""
+
+    def __init__(self, period: float) -> None:
+        self._period = period
+        self._last: Dict[str, float] = {}
+
+    def ready(self, key: str) -> bool:
+        now = time.monotonic()
+        if now - self._last.get(key, -math.inf) < self._period:
+            return False
+        self._last[key] = now
+        return True
+
+
+# A fix as (frame_id, stamp_ns, track id, position, covariance), and whether the track id may
+# be the reserved anonymous one (only the sightings topics give it).
+_FixFields = Tuple[Tuple[str, int, str, np.ndarray, Optional[np.ndarray]], bool]
+
+
+def _track_fix(msg: Odometry) -> _FixFields:
+    return ros_convert.odometry_fields(msg), False
+
+
+def _point_fix(msg: PointStamped) -> _FixFields:
+    frame_id, stamp_ns, position, covariance = ros_convert.point_stamped_fields(msg)
+    return (frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance), True
+
+
+def _pose_fix(msg: PoseWithCovarianceStamped) -> _FixFields:
+    frame_id, stamp_ns, position, covariance = ros_convert.pose_with_covariance_fields(msg)
+    return (frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance), True
+
+
+class DroneRiskNode(Node):
+    """
+    The collision-risk node.
+
+    Spin it on a SingleThreadedExecutor (as :func:`main` does): the callbacks rely on running
+    one at a time; the lock only guards what they share with the worker thread.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        """Read the scenario and parameters, create the interfaces; raise on bad config."""
+        super().__init__('drone_risk', **kwargs)
+        self.declare_parameter('scenario', '',
+                               node_params.descriptor(node_params.SPECS_BY_NAME['scenario']))
+        path = self.get_parameter('scenario').value or str(default_scenario_path())
+        merged = read_scenario_dict(path)
+        self._base = node_params.without_sightings(merged)
+        values = node_params.declare(self, merged)
+        settings, reason = node_params.node_settings(values)
+        if settings is None:
+            raise ScenarioError(reason)
+
+        self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
+        self._values: Dict[str, Any] = values
+        self._settings = settings
+        self._plan: Optional[_Plan] = None
+        self._model = self._build_model(values, settings, None)
+        self._table = TrackTable(settings.max_tracks, settings.track_timeout_ns,
+                                 settings.on_threshold, settings.off_threshold)
+        self._guard = InputGuard(settings.limits)
+        self._alert = AlertState(settings.on_threshold, settings.off_threshold)
+        self._peak: Tuple[float, float] = (math.nan, math.nan)   # combined: probability, t
+        self._alert_ids: Tuple[str, ...] = ()
+        self._computed = self._assess_failed = self._callback_failed = 0
+        self._latest_id: Optional[str] = None
+        self._redrawn: List[str] = []       # tracks re-planned since the last publication
+        self._previous: Optional[diagnostics.Counts] = None
+        self._gone_markers: List[int] = []
+        self._recombine = False
+        self._stopping = False
+        self._candidate: Optional[Tuple[Any, ...]] = None
+        self._throttle = _Throttle(WARN_THROTTLE_S)
+        self._risk_messages = ros_convert.TrackRiskMessages()   # worker thread only
+        self._loggers = {k: self.get_logger().get_child(k)
+                         for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
+        self._create_interfaces(settings)
+        self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
+                                        daemon=True)
+        self._worker.start()
+        self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
+        self._log_departure()
+
+    def _publisher(self, msg_type: Any, topic: str, qos: Any) -> Any:
+        """
+        Create a publisher without rclpy's default QoS-event handlers.
+
+        Each handler is a waitable that rclpy's executor adds to its wait set, in Python, on
+        every wake-up: the outputs' 14 handlers nearly doubled the cost of a wake-up (see
+        docs/node.md).  An incompatible subscriber is still reported in its own process
+        (``ros2 topic echo`` does so); the subscriptions keep their handlers, so that a
+        detection stack publishing with an incompatible QoS or type is reported here.
+        """
+        return self.create_publisher(msg_type, topic, qos, event_callbacks=(
+            PublisherEventCallbacks(use_default_callbacks=False)))
+
+    def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
+        self._series_pub = self._publisher(Float64MultiArray, 'collision_probability',
+                                           RESULT_QOS)
+        self._risk_pub = self._publisher(JointTrajectory, 'track_risk', RESULT_QOS)
+        self._status_pub = self._publisher(DiagnosticArray, 'track_status', RESULT_QOS)
+        self._peak_pub = self._publisher(Float64, 'peak', RESULT_QOS)
+        self._alert_pub = self._publisher(Bool, 'alert', LATCHED_QOS)
+        self._diag_pub = self._publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
+        self._markers_pub = self._publisher(MarkerArray, 'markers', RESULT_QOS)
+        for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
+                                         (PointStamped, 'sightings', _point_fix),
+                                         (PoseWithCovarianceStamped,
+                                          'sightings_with_covariance', _pose_fix)):
+            self.create_subscription(msg_type, topic, self._fix_callback(convert),
+                                     SIGHTING_QOS)
+        # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
+        # 100,000 poses takes seconds to turn into Python objects).
+        self.create_subscription(Path, 'flight_plan', self._plan_callback(
+            lambda data: check_plan_size(ros_convert.path_pose_count(data)), Path,
+            self._plan_from_path), LATCHED_QOS, raw=True)
+        self.create_subscription(MultiDOFJointTrajectory, 'flight_plan_phases',
+                                 self._plan_callback(
+                                     lambda data: check_plan_size(
+                                         ros_convert.phases_point_count(data), end_points=1),
+                                     MultiDOFJointTrajectory, self._plan_from_phases),
+                                 LATCHED_QOS, raw=True)
+        self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._guarded('parameters',
+                                                            self._apply_parameters))
+        self._alert_pub.publish(Bool(data=False))
+
+    # --- failures and logging --------------------------------------------------------------
+
+    def _guarded(self, kind: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """Wrap a callback: a failure is logged and counted, and the node goes on."""
+        def run(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: B902 - no input may stop the node
+                self.report_failure(kind, exc)
+                return None
+        return run
+
+    def report_failure(self, kind: str, exc: BaseException) -> None:
+        """Log (throttled) and count a failure the node survived."""
+        with self._lock:
+            self._callback_failed += 1
+        if self._throttle.ready('callback_failed'):
+            self._loggers['callback_failed'].error(f'{kind} failed: {exc!r}')
+
+    def _refused(self, what: str, refusal: Refusal) -> None:
+        if self._throttle.ready(refusal.reason):
+            self._loggers[refusal.reason].warning(f'refused {what} ({refusal.reason}): '
+                                                  f'{refusal.detail}')
+
+    def _log_departure(self) -> None:
+        model = self._model
+        if model.liftoff_ns is None:
+            self._loggers['departure'].warning(
+                'no departure: fixes are kept, and assessed once a flight plan arrives on '
+                'flight_plan or flight_plan_phases, or liftoff_time is set')
+        else:
+            self.get_logger().info(
+                f'departure from the {model.departure}: liftoff at '
+                f'{seconds_since(model.liftoff_ns, 0):.3f} s, horizon '
+                f'{model.scenario.horizon:g} s')
+
+    # --- fixes -----------------------------------------------------------------------------
+
+    def _fix_callback(self, convert: Callable[[Any], _FixFields]) -> Callable[[Any], None]:
+        def callback(msg: Any) -> None:
+            try:
+                refusal = self._on_fix(*convert(msg))
+            except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
+                with self._lock:
+                    self._guard.fix(Refusal('internal_error', repr(exc)))
+                self.report_failure('fix', exc)
+                return
+            if refusal is not None:
+                self._refused('fix', refusal)
+        return callback
+
+    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool) -> Optional[Refusal]:
+        """Check one fix and keep it as its track's newest; return the refusal or None."""
+        frame_id, stamp_ns, track_id, position, covariance = fields
+        received = time.perf_counter()
+        now_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            model = self._model
+            refusal = (check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
+                                      covariance, self._table.last_stamp(track_id),
+                                      model.liftoff_ns, model.scenario.horizon)
+                       or TrackTable.check_id(track_id, reserved_ok)
+                       or self._table.admit(track_id))
+            if refusal is None:
+                self._table.accept(track_id, Fix(stamp_ns, position, covariance, received),
+                                   now_ns, waiting=model.liftoff_ns is None)
+                self._wake.notify()
+            self._guard.fix(refusal)
+        if refusal is None and model.liftoff_ns is None and self._throttle.ready('kept'):
+            self._loggers['departure'].warning(f'kept the fix of track {track_id!r}: no '
+                                               'departure to assess it against yet')
+        return refusal
+
+    # --- flight plans ----------------------------------------------------------------------
+
+    def _plan_callback(self, size: Callable[[bytes], Optional[Refusal]], msg_type: Any,
+                       convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
+                       ) -> Callable[[bytes], None]:
+        def callback(data: bytes) -> None:
+            try:
+                refusal, plan = self._read_plan(data, size, msg_type, convert)
+                if plan is not None:
+                    refusal = self._take_plan(plan)
+            except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
+                refusal = Refusal('plan_internal_error', repr(exc))
+                self.report_failure('flight plan', exc)
+            with self._lock:
+                self._guard.plan(refusal)
+            if refusal is not None:
+                self._refused('flight plan', refusal)
+        return callback
+
+    def _read_plan(self, data: bytes, size: Callable[[bytes], Optional[Refusal]],
+                   msg_type: Any,
+                   convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
+                   ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        """Size first, from the bytes; then deserialize, convert and check."""
+        try:
+            refusal = size(data)
+        except ValueError as exc:
+            return Refusal('plan_malformed', str(exc)), None
+        if refusal is not None:
+            return refusal, None
+        try:
+            msg = deserialize_message(data, msg_type)
+        except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
+            return Refusal('plan_malformed', repr(exc)), None
+        return convert(msg)
+
+    def _plan_from_path(self, msg: Path) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        frame_id, pose_frames, stamps_ns, positions = ros_convert.path_fields(msg)
+        refusal = check_flight_plan(self._guard.limits, frame_id, pose_frames, stamps_ns,
+                                    positions)
+        if refusal is not None:
+            return refusal, None
+        liftoff_ns, waypoints = ros_convert.waypoints_from_path(stamps_ns, positions)
+        return None, _Plan(FROM_PATH, liftoff_ns, waypoints=waypoints)
+
+    def _plan_from_phases(self, msg: MultiDOFJointTrajectory
+                          ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+        frame_id, liftoff_ns, times_ns, p, v, a, missing = ros_convert.phases_fields(msg)
+        refusal = check_phases(self._guard.limits, frame_id, times_ns, p, v, a, missing)
+        if refusal is not None:
+            return refusal, None
+        return None, _Plan(FROM_PHASES, liftoff_ns,
+                           phase_plan=ros_convert.PhasePlan(times_ns, p, v, a))
+
+    def _take_plan(self, plan: _Plan) -> Optional[Refusal]:
+        """Put a checked plan in force, unless the core refuses it with the parameters."""
+        try:
+            model = self._build_model(self._values, self._settings, plan)
+        except ScenarioError as exc:
+            return Refusal('plan_rejected', str(exc))
+        with self._lock:
+            self._plan = plan
+            self._new_generation(model, bool(self._table.assessed()))
+        self._log_departure()
+        return None
+
+    def _build_model(self, values: Dict[str, Any], settings: node_params.NodeSettings,
+                     plan: Optional[_Plan]) -> _Model:
+        """Build and check what the computations use; raise ScenarioError with the reason."""
+        if plan is not None:
+            scenario = node_params.evaluated_scenario(self._base, values, plan.waypoints,
+                                                      plan.phase_plan)
+            return _Model(scenario, Assessor(scenario), plan.liftoff_ns, plan.source)
+        scenario = node_params.evaluated_scenario(self._base, values)
+        if settings.liftoff_ns is None:
+            return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE)
+        return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER)
+
+    def _new_generation(self, model: _Model, published: bool) -> None:
+        """
+        Use a new model: every track is assessed again. Call with the lock held.
+
+        ``published``: whether the outputs in force hold tracks. When nothing will be
+        computed (no departure, or no track left) they are published again, empty.
+        """
+        self._model = model
+        self._table.invalidate()
+        if model.liftoff_ns is None:
+            self._table.mark_waiting()
+        if published and (model.liftoff_ns is None or not self._table.has_dirty()):
+            self._recombine = True
+        self._wake.notify()
+
+    # --- parameters ------------------------------------------------------------------------
+
+    def _check_parameters(self, params: Sequence[Parameter]) -> SetParametersResult:
+        """Refuse a change that makes no valid scenario or node settings, with the reason."""
+        # rclpy has checked types and ranges already; here the combination is checked.
+        mine = {p.name: p.value for p in params if p.name in node_params.SPECS_BY_NAME}
+        if not mine:
+            return SetParametersResult(successful=True)
+        try:
+            values = dict(self._values, **mine)
+            settings, reason = node_params.node_settings(values)
+            if settings is None:
+                return SetParametersResult(successful=False, reason=reason)
+            plan = self._kept_plan(mine, settings)
+            model = self._build_model(values, settings, plan)
+        except ScenarioError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # noqa: B902 - a bug must not stop the node
+            self.report_failure('parameter check', exc)
+            return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
+        self._candidate = (values, settings, model, plan)
+        return SetParametersResult(successful=True)
+
+    def _kept_plan(self, changes: Dict[str, Any], settings: node_params.NodeSettings
+                   ) -> Optional[_Plan]:
+        """Return the plan message that stays in force after a parameter change, if any."""
+        if settings.frame_id != self._settings.frame_id:
+            return None      # its coordinates mean nothing in the new frame
+        if 'liftoff_time' in changes and settings.liftoff_ns is not None:
+            return None      # set liftoff_time: fly the scenario's plan from then on
+        return self._plan
+
+    def _apply_parameters(self, params: Sequence[Parameter]) -> None:
+        """Take a validated change into use and assess every track again."""
+        if self._candidate is None or not any(p.name in node_params.SPECS_BY_NAME
+                                              for p in params):
+            return
+        values, settings, model, plan = self._candidate
+        self._candidate = None
+        with self._lock:
+            published = bool(self._table.assessed())
+            if settings.frame_id != self._settings.frame_id:
+                # Fixes and plans of the old frame mean nothing in the new one.
+                self._gone_markers += [t.serial for t in self._table.clear()]
+            self._values, self._settings, self._plan = values, settings, plan
+            self._guard.limits = settings.limits
+            self._alert.set_thresholds(settings.on_threshold, settings.off_threshold)
+            self._table.set_thresholds(settings.on_threshold, settings.off_threshold)
+            self._table.max_tracks = settings.max_tracks
+            self._table.timeout_ns = settings.track_timeout_ns
+            self._new_generation(model, published)
+        self.get_logger().info('parameters changed: ' + ', '.join(
+            f'{p.name}={p.value!r}' for p in params))
+
+    # --- computing -------------------------------------------------------------------------
+
+    def _work(self) -> None:
+        """Run the worker thread: compute the queued fixes a batch at a time, then publish."""
+        while True:
+            with self._wake:
+                jobs, model = self._next_jobs()
+            if model is None:
+                return
+            try:
+                if jobs:
+                    self._compute(jobs, model)
+                self._publish(model)
+            except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
+                if self._stopping or not self.context.ok():
+                    return
+                self.report_failure('worker', exc)
+
+    def _compute(self, jobs: List[Job], model: _Model) -> None:
+        """
+        Assess the jobs and store their results, publishing before a track's next result.
+
+        Each fix gets a series of its own: one publication answers the fixes of different
+        tracks, but a track's newer result waits until its older one went out.
+        """
+        outcomes = self._assess(jobs, model)
+        done = time.perf_counter()
+        unpublished: Set[str] = set()
+        for job, outcome in zip(jobs, outcomes):
+            if job.track_id in unpublished:
+                self._publish(model)
+                unpublished.clear()
+            self._finish(job, outcome, (done - job.fix.received) * 1e3)
+            unpublished.add(job.track_id)
+
+    def _next_jobs(self) -> Tuple[List[Job], Optional[_Model]]:
+        """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
+        while not self._stopping:
+            if self._model.liftoff_ns is not None:
+                jobs = self._table.take(time.perf_counter())
+                if jobs:
+                    return jobs, self._model
+            if self._recombine:
+                self._recombine = False
+                return [], self._model
+            self._wake.wait()
+        return [], None
+
+    def _assess(self, jobs: List[Job], model: _Model) -> List[Outcome]:
+        """Assess the jobs' fixes in one call (see fix_assessment)."""
+        return assess_fixes(model.assessor, model.liftoff_ns, [j.fix for j in jobs],
+                            lambda k, t, exc: self._assess_error(jobs[k].track_id, t, exc))
+
+    def _finish(self, job: Job, outcome: Outcome, compute_ms: float) -> None:
+        """Store what a job gave in its track."""
+        with self._lock:
+            track = self._table.finish(job, *outcome, compute_ms)
+            if track is not None and outcome.result is not None:
+                self._computed += 1
+                self._latest_id = track.track_id
+                self._redrawn.append(track.track_id)
+            elif track is not None:
+                self._gone_markers.append(track.serial)
+
+    def _assess_error(self, track_id: str, t: float, exc: BaseException) -> None:
+        with self._lock:
+            self._assess_failed += 1
+        if self._throttle.ready('assess_failed'):
+            self._loggers['assess_failed'].error(
+                f'assessment failed for track {track_id!r} at t = {t:.3f} s: {exc!r}')
+
+    def destroy_node(self) -> None:
+        """Stop the worker thread (after its current computation), then destroy the node."""
+        with self._wake:
+            self._stopping = True
+            self._wake.notify()
+        if self._worker.is_alive() and self._worker is not threading.current_thread():
+            self._worker.join(timeout=10.0)
+        super().destroy_node()
+
+    # --- outputs ---------------------------------------------------------------------------
+
+    def _publish(self, model: _Model) -> None:
+        """Publish the combination of the assessed tracks, their series and statuses."""
+        now_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            if model is not self._model:
+                return       # superseded: the new generation's jobs publish
+            assessed = self._table.assessed()
+            combined = combine([t.result for t in assessed]) if assessed else None
+            peak = combined.peak if combined is not None else {'t': None, 'probability': None}
+            p = peak['probability']
+            alert = self._alert.update(float(p) if p is not None else 0.0)
+            self._alert_ids = tuple(alert_tracks(alert.active, [
+                (t.track_id, t.alert.active, float(t.result.peak['probability'] or 0.0))
+                for t in assessed]))
+            self._peak = ((float(p), float(peak['t'])) if p is not None
+                          else (math.nan, math.nan))
+            report = self._report(now_ns)
+            redrawn, self._redrawn = dict.fromkeys(self._redrawn), []
+            drawn = [t for t in map(self._table.get, redrawn)
+                     if t is not None and t.result is not None]
+            gone, self._gone_markers = self._gone_markers, []
+        # Alert and peak first: whoever reacts to the series finds them already updated.
+        self._alert_pub.publish(Bool(data=alert.active))
+        self._peak_pub.publish(Float64(data=float(p) if p is not None else 0.0))
+        self._publish_series(model, report, assessed, combined, now_ns)
+        if alert.changed:
+            self.get_logger().warning(
+                f'alert {"ON" if alert.active else "off"}: combined peak {p or 0.0:.3g}'
+                + (f' at t = {peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
+                   if alert.active else ''))
+        if self._markers_pub.get_subscription_count():
+            self._publish_markers(model.scenario, drawn, gone, peak['t'], alert.active, now_ns)
+
+    def _publish_series(self, model: _Model, report: diagnostics.NodeReport,
+                        assessed: List[Track], combined: Any, now_ns: int) -> None:
+        ids = [t.track_id for t in assessed]
+        if combined is not None:
+            t, probability, each = combined.t, combined.probability, combined.each
+        else:
+            t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
+        self._series_pub.publish(ros_convert.series_msg(t, probability))
+        # One point per sample and track: a few ms to build and serialize, so only for
+        # someone listening (as the markers).
+        if self._risk_pub.get_subscription_count():
+            self._risk_pub.publish(self._risk_messages.build(
+                self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
+        newest = max((tr.result_fix.stamp_ns for tr in assessed), default=None)
+        name = self.get_name()
+        statuses = [ros_convert.diagnostic_status(
+            f'{name}: combined risk', '', *diagnostics.combined_status(
+                report, ids, float(t[0]) if t.size else math.nan, newest))]
+        statuses += [ros_convert.diagnostic_status(
+            f'{name}: track {tr.track_id}', tr.track_id,
+            *diagnostics.track_status(tr, self._settings.limits.stale_after))
+            for tr in report.tracks]
+        self._status_pub.publish(ros_convert.diagnostic_array(now_ns, statuses))
+
+    def _publish_markers(self, scenario: Scenario, drawn: List[Track], gone: List[int],
+                         peak_t: Optional[float], alert: bool, now_ns: int) -> None:
+        plan = scenario.aircraft.flight_plan
+        drones = []
+        for track in drawn:
+            courses = track.result.courses
+            ends = np.where(np.isfinite(courses.target_times), courses.target_times,
+                            scenario.horizon)
+            drones.append((track.serial, courses.start, [
+                (courses.start, courses.start + v * (end - courses.start_time))
+                for v, end in zip(courses.velocities, ends)]))
+        zone = scenario.collision_zone
+        self._markers_pub.publish(ros_convert.markers_msg(
+            now_ns, self._settings.frame_id, drones, gone,
+            plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
+            plan.position(float(peak_t)) if peak_t is not None else None,
+            zone.radius, zone.height, alert))
+
+    def _on_timer(self) -> None:
+        """Drop timed-out tracks, publish /diagnostics."""
+        now_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            gone = self._table.expire(now_ns) if now_ns > 0 else []
+            if any(t.result is not None for t in gone):
+                self._recombine = True      # their risk leaves the published combination
+                self._wake.notify()
+            self._gone_markers += [t.serial for t in gone]
+            report = self._report(now_ns)
+            previous, self._previous = self._previous, report.counts
+        for track in gone:
+            self.get_logger().info(f'track {track.track_id!r} timed out (or the clock went back): '
+                                   'dropped')
+        level, message, values = diagnostics.node_status(report, previous)
+        self._diag_pub.publish(ros_convert.diagnostic_array(now_ns, [
+            ros_convert.diagnostic_status(f'{self.get_name()}: collision risk',
+                                          self.get_fully_qualified_name(), level, message,
+                                          values)]))
+
+    def _report(self, now_ns: int) -> diagnostics.NodeReport:
+        """Collect the state for the diagnostics functions. Call with the lock held."""
+        model = self._model
+        tracks = tuple(_track_report(t, now_ns, model.liftoff_ns) for t in self._table)
+        latest = next((r for r in tracks if r.track_id == self._latest_id), None)
+        g = self._guard
+        counts = diagnostics.Counts(g.received, g.accepted, g.plans_received, g.plans_accepted,
+                                    self._computed, self._assess_failed,
+                                    self._callback_failed, dict(g.counts),
+                                    self._table.coalesced)
+        return diagnostics.NodeReport(
+            departure=model.departure, liftoff_ns=model.liftoff_ns,
+            horizon=model.scenario.horizon, alert=self._alert.active,
+            alert_tracks=self._alert_ids, peak=self._peak[0], peak_time=self._peak[1],
+            tracks=tracks, max_tracks=self._table.max_tracks,
+            tracks_dropped=self._table.dropped, counts=counts,
+            stale_after=self._settings.limits.stale_after,
+            max_trajectories=model.scenario.planning.max_trajectories, latest=latest)
+
+
+def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]
+                  ) -> diagnostics.TrackReport:
+    """One track as the diagnostics functions read it."""
+    base = diagnostics.TrackReport(
+        track.track_id, track.state, track.detail, track.fix.stamp_ns,
+        seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active)
+    result, fix = track.result, track.result_fix
+    if result is None or fix is None or liftoff_ns is None:
+        return base
+    peak = result.peak
+    return dataclasses.replace(
+        base, answers_stamp_ns=fix.stamp_ns,
+        fix_time=seconds_since(fix.stamp_ns, liftoff_ns),
+        series_start=float(result.t[0]) if len(result.t) else math.nan,
+        peak=float(peak['probability']) if peak['probability'] is not None else math.nan,
+        peak_time=float(peak['t']) if peak['t'] is not None else math.nan,
+        mode=result.mode, trajectories=result.trajectories, converged=result.converged,
+        angles=result.collision_angle_deg, waited=track.waited, compute_ms=track.compute_ms)
+
+
+def _spin(executor: SingleThreadedExecutor, node: DroneRiskNode) -> None:
+    """Spin until shutdown; a failure outside the node's callbacks is logged and counted."""
+    while executor.context.ok():
+        try:
+            executor.spin()
+            return
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: B902 - e.g. a message rclpy could not take
+            node.report_failure('executor', exc)
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the node until shut down; return 2 on a configuration error."""
+    rclpy.init(args=args)
+    node = None
+    executor = None
+    code = 0
+    try:
+        node = DroneRiskNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # What exists now (modules, rclpy, the scenario) lives as long as the node: kept out
+        # of the cyclic collector, whose full collections would otherwise traverse it all
+        # (some 50,000 objects, 5-10 ms here) in the middle of a computation.
+        gc.freeze()
+        _spin(executor, node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ScenarioError, ParameterException, FileNotFoundError) as exc:
+        rclpy.logging.get_logger('drone_risk').fatal(f'configuration error: {exc}')
+        code = 2
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

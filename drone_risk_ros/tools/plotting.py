@@ -1,0 +1,434 @@
+"""
+Pictures of an assessment: P(t), plan view and side view of the encounter.
+
+``plot_assessment`` draws one scenario's result, ``plot_series`` overlays the P(t) of
+several cases (parameter sweeps).  matplotlib is imported only inside these functions and
+only its Agg canvas is used: no display, no pyplot state, and importing this module costs
+nothing.  No ROS import here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..core import CLOSEST_APPROACH, constant_velocity, Courses, GIVEN
+
+# Output size: about 1200 x 900 px at the default dpi, well under 200 KB as PNG.
+DPI = 100
+_UPDATE_COLOURS = ('tab:red', 'tab:green', 'tab:purple', 'tab:orange', 'tab:brown',
+                   'tab:pink', 'tab:olive', 'tab:cyan')
+_CA_COLOUR = 'tab:blue'
+_TICK_STEP = 10.0      # s between the time marks on the paths
+_SERIES_STYLES = ('-', '--', '-.', ':')
+
+
+def _new_figure(width: float, height: float) -> Any:
+    """Return a matplotlib Figure drawn by the Agg canvas (no pyplot, no global backend)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(width, height), dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Any, path: str | Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI, format='png')
+
+
+def _series(value: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(t, p) from an Assessment-like object or a pair of sequences."""
+    if hasattr(value, 't') and hasattr(value, 'probability'):
+        return np.asarray(value.t, dtype=float), np.asarray(value.probability, dtype=float)
+    t, p = value
+    return np.asarray(t, dtype=float), np.asarray(p, dtype=float)
+
+
+def _log_floor(peaks: Sequence[float]) -> float:
+    top = max([p for p in peaks if p > 0], default=0.0)
+    return max(top * 1e-12, 1e-300) if top > 0 else 1e-12
+
+
+def _draw_probability(ax: Any, ax_log: Any, t: np.ndarray, p: np.ndarray, label: str,
+                      colour: str | None = None, mark_peak: bool = True,
+                      style: str = '-') -> Any:
+    """One P(t) curve on the linear and the log axes; returns the line."""
+    (line,) = ax.plot(t, p, style, color=colour, lw=1.6, label=label)
+    colour = line.get_color()
+    positive = p > 0
+    if np.any(positive):
+        ax_log.semilogy(t, np.where(positive, p, np.nan), style, color=colour, lw=1.3)
+    if mark_peak and len(t):
+        i = int(np.argmax(p))
+        ax.plot(t[i], p[i], 'o', color=colour, ms=6, mec='k', mew=0.6, zorder=5)
+        if p[i] > 0:
+            ax_log.plot(t[i], p[i], 'o', color=colour, ms=5, mec='k', mew=0.6)
+    return line
+
+
+def _finish_probability_axes(ax: Any, ax_log: Any, t_all: np.ndarray,
+                             peaks: Sequence[float]) -> None:
+    if len(t_all):
+        lo, hi = float(np.min(t_all)), float(np.max(t_all))
+        pad = 0.01 * max(hi - lo, 1.0)
+        for a in (ax, ax_log):
+            a.set_xlim(lo - pad, hi + pad)
+    top = max(peaks, default=0.0)
+    ax.set_ylim(-0.02 * max(top, 1e-3), 1.08 * max(top, 1e-3))
+    ax.set_xlabel('t (s since CA liftoff)')
+    ax.set_ylabel('collision probability P(t)')
+    ax.grid(True, alpha=0.3)
+    ax_log.set_xlabel('t (s since CA liftoff)')
+    ax_log.set_ylabel('P(t), log scale')
+    ax_log.set_yscale('log')
+    if top > 0:
+        ax_log.set_ylim(_log_floor(peaks), 2.0 * top)
+    else:
+        ax_log.text(0.5, 0.5, 'P = 0 throughout', ha='center', va='center',
+                    transform=ax_log.transAxes)
+    ax_log.grid(True, which='major', alpha=0.3)
+
+
+def plot_series(named_series: Mapping[str, Any], path: str | Path, title: str, *,
+                updates: Sequence[float] = ()) -> None:
+    """
+    Overlay the P(t) of several cases (a parameter sweep) in one PNG.
+
+    ``named_series`` maps a legend label to an Assessment (anything with ``t`` and
+    ``probability``) or to a pair ``(t, p)``.  Each curve's peak is marked and quoted in
+    the legend; colours and line styles cycle, so that coinciding curves stay visible;
+    ``updates`` are sighting times, drawn as vertical lines.  Left: linear scale, right:
+    log scale.
+    """
+    fig = _new_figure(12.0, 5.0)
+    grid = fig.add_gridspec(1, 3)
+    ax = fig.add_subplot(grid[0, :2])
+    ax_log = fig.add_subplot(grid[0, 2])
+    peaks, times = [], []
+    for k, (name, value) in enumerate(named_series.items()):
+        t, p = _series(value)
+        peak = float(np.max(p)) if len(p) else 0.0
+        when = float(t[int(np.argmax(p))]) if len(p) else float('nan')
+        # Line styles cycle too, so that curves that coincide stay visible.
+        _draw_probability(ax, ax_log, t, p, f'{name}: peak {peak:.3g} at {when:.1f} s',
+                          style=_SERIES_STYLES[k % len(_SERIES_STYLES)])
+        peaks.append(peak)
+        times.append(t)
+    for k, tu in enumerate(updates):
+        for a in (ax, ax_log):
+            a.axvline(tu, color='0.4', ls='--', lw=0.9,
+                      label='sighting / update' if (k == 0 and a is ax) else None)
+    _finish_probability_axes(ax, ax_log, np.concatenate(times) if times else np.empty(0),
+                             peaks)
+    ax.legend(loc='best', fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+# --- the encounter --------------------------------------------------------------------
+
+class _GroundTrack:
+    """
+    Distance along the CA's ground track of any horizontal point (for the side view).
+
+    The track is the CA's nominal horizontal path, sampled finely; a point is placed at
+    the arc length of its nearest point on the track, the first and last segments being
+    extended without end so that points behind liftoff or past the horizon get negative
+    or larger distances instead of piling up at the ends.
+    """
+
+    def __init__(self, xy: np.ndarray):
+        keep = np.concatenate(([True], np.linalg.norm(np.diff(xy, axis=0), axis=1) > 1e-9))
+        xy = xy[keep]
+        if len(xy) < 2:                       # the CA never moves horizontally
+            xy = np.vstack((xy[:1], xy[:1] + [1.0, 0.0]))
+        self.a = xy[:-1]
+        self.d = np.diff(xy, axis=0)
+        self.length = np.linalg.norm(self.d, axis=1)
+        self.start = np.concatenate(([0.0], np.cumsum(self.length)[:-1]))
+
+    def along(self, pts: np.ndarray) -> np.ndarray:
+        pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+        rel = pts[:, None, :] - self.a[None, :, :]                      # (N, S, 2)
+        u = np.einsum('nsi,si->ns', rel, self.d) / self.length ** 2
+        lo = np.zeros(len(self.a))
+        hi = np.ones(len(self.a))
+        lo[0], hi[-1] = -np.inf, np.inf
+        u = np.clip(u, lo, hi)
+        foot = self.a[None] + u[..., None] * self.d[None]
+        k = np.argmin(np.linalg.norm(pts[:, None, :] - foot, axis=2), axis=1)
+        n = np.arange(len(pts))
+        return self.start[k] + u[n, k] * self.length[k]
+
+
+def _drone_courses(scenario: Any, update: Any, end: float) -> list[dict[str, Any]]:
+    """
+    Return the drone's nominal paths of one update: a dict per course (or the given path).
+
+    ``main`` holds the corners of the path up to the target time (collision or closest
+    approach; the whole stretch for a known path), ``rest`` the course kept afterwards up
+    to ``end`` (or None), ``at(t)`` the drone's nominal position.
+    """
+    s = update.sighting
+    c = update.courses
+    plan = scenario.aircraft.flight_plan
+    r_min = float(scenario.min_collision_radius)
+    if update.mode == GIVEN:
+        traj = scenario.drone.trajectory
+        path = traj.path_from(s)
+        # The core gives the path's closest approach to the CA (over the update's series).
+        tt, miss = float(c.target_times[0]), float(c.miss_distances[0])
+        corners = np.concatenate(([s.t], traj.times[(traj.times > s.t) & (traj.times < end)],
+                                  [max(end, s.t)]))
+        drone_at = path.position(tt)
+        return [{'main': path.position(corners), 'rest': None, 'target_t': tt,
+                 'end_t': max(end, s.t), 'drone_at': drone_at, 'ca_at': plan.position(tt),
+                 'miss': miss, 'mode': GIVEN, 'hit': miss <= r_min, 'at': path.position}]
+    # The courses at L = 0 and L = r_min first and last, the family's between them.
+    c = Courses.concatenate([update.ends.subset(np.array([0])), c,
+                             update.ends.subset(np.array([1]))])
+    out = []
+    for m in range(len(c.tolerances)):
+        tt = float(c.target_times[m]) if np.isfinite(c.target_times[m]) else end
+        at = constant_velocity(s.t, s.position, c.velocities[m]).position
+        out.append({'main': at(np.array([s.t, tt])),
+                    'rest': at(np.array([tt, end])) if end > tt else None,
+                    'target_t': tt, 'end_t': tt, 'drone_at': at(tt),
+                    'ca_at': plan.position(tt), 'miss': float(c.miss_distances[m]),
+                    'mode': c.modes[m], 'hit': c.modes[m] != CLOSEST_APPROACH,
+                    'tolerance': float(c.tolerances[m]), 'at': at})
+    return out
+
+
+def _update_label(k: int, update: Any) -> str:
+    s = update.sighting
+    x, y, z = s.position
+    text = f'S{k + 1}: t = {s.t:g} s at ({x:.0f}, {y:.0f}, {z:.0f}) m, {update.mode}'
+    if update.mode != GIVEN:
+        lo, hi = update.collision_angle_deg
+        text += f', {update.trajectories} courses, angle [{lo:.2f}, {hi:.2f}] deg'
+    return text
+
+
+def _target_label(k: int, course: dict[str, Any]) -> str:
+    if course['hit']:
+        text = f'S{k + 1} collision, t = {course["target_t"]:.1f} s'
+        if course['mode'] == GIVEN and course['miss'] > 0.5:
+            text += f' (miss {course["miss"]:.0f} m)'
+        return text
+    what = 'closest nominal approach' if course['mode'] == GIVEN else 'closest approach'
+    return f'S{k + 1} {what}, t = {course["target_t"]:.1f} s, miss {course["miss"]:.0f} m'
+
+
+def _focus_limits(ax: Any, xs: list[float], ys: list[float], pad: float = 0.12) -> None:
+    if not xs:
+        return
+    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+    span = max(x1 - x0, y1 - y0, 50.0)
+    px, py = pad * max(x1 - x0, 0.3 * span), pad * max(y1 - y0, 0.3 * span)
+    ax.set_xlim(x0 - px, x1 + px)
+    ax.set_ylim(y0 - py, y1 + py)
+
+
+def _equal_aspect(ax: Any) -> None:
+    """Widen the shorter data range so that 1 m is as long on x as on y in this box."""
+    box = ax.get_window_extent()
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    per_px = max((x1 - x0) / box.width, (y1 - y0) / box.height)
+    xc, yc = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    ax.set_xlim(xc - 0.5 * per_px * box.width, xc + 0.5 * per_px * box.width)
+    ax.set_ylim(yc - 0.5 * per_px * box.height, yc + 0.5 * per_px * box.height)
+    ax.set_aspect('equal', adjustable='box')
+
+
+def plot_assessment(scenario: Any, assessment: Any, path: str | Path,
+                    title: str | None = None) -> None:
+    """
+    Write a PNG of one assessment: P(t), plan view and side view of the encounter.
+
+    Top: P(t) on linear and log scales, a dashed line at each sighting (update), the peak
+    marked.  Bottom left: plan view (x, y) around the encounter: the CA's nominal path
+    over the horizon with time marks every 10 s, the sightings (stars), the planned drone
+    courses of every update up to their collision or closest-approach time (tolerance
+    ``L = 0`` solid, ``L = r_min`` dash-dot, the family's courses thin; dotted: the course
+    kept afterwards, up to the next update), a known drone path over its stretch, the
+    collision (X) or closest-approach (diamond, with the miss segment) points, and the
+    collision zone (radius r) around the CA at the time of the peak.  Bottom right: side
+    view, altitude against the distance along the CA's ground track, with the zone
+    (2r x h) at the peak.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Rectangle
+
+    fig = _new_figure(12.0, 9.5)
+    grid = fig.add_gridspec(2, 3, height_ratios=(1.0, 1.3))
+    ax_p = fig.add_subplot(grid[0, :2])
+    ax_log = fig.add_subplot(grid[0, 2])
+    ax_xy = fig.add_subplot(grid[1, :2])
+    ax_z = fig.add_subplot(grid[1, 2])
+
+    plan = scenario.aircraft.flight_plan
+    zone = scenario.collision_zone
+    horizon = float(scenario.horizon)
+    t_all = np.asarray(assessment.t, dtype=float)
+    p_all = np.asarray(assessment.probability, dtype=float)
+    updates = list(assessment.updates)
+    peak = assessment.peak
+
+    # (a) probability over time
+    peaks = [float(np.max(p_all))] if len(p_all) else []
+    if len(t_all):
+        _draw_probability(ax_p, ax_log, t_all, p_all, 'P(t), weighted mean over the courses',
+                          colour='k')
+        right = peak['t'] > t_all[0] + 0.75 * (t_all[-1] - t_all[0])
+        ax_p.annotate(f'peak P = {peak["probability"]:.3g}\nat t = {peak["t"]:.1f} s',
+                      (peak['t'], peak['probability']), xytext=(-14 if right else 14, -12),
+                      textcoords='offset points', fontsize=9, va='top',
+                      ha='right' if right else 'left',
+                      arrowprops={'arrowstyle': '-', 'lw': 0.6})
+    for k, u in enumerate(updates):
+        colour = _UPDATE_COLOURS[k % len(_UPDATE_COLOURS)]
+        for a in (ax_p, ax_log):
+            a.axvline(u.sighting.t, color=colour, ls='--', lw=1.0,
+                      label=_update_label(k, u) if a is ax_p else None)
+    _finish_probability_axes(ax_p, ax_log, t_all, peaks)
+    if ax_p.get_legend_handles_labels()[0]:
+        ax_p.legend(loc='best', fontsize=7.5, framealpha=0.9)
+    if not updates:
+        ax_p.text(0.5, 0.5, 'no sightings: nothing to assess', ha='center',
+                  transform=ax_p.transAxes)
+
+    # (b), (c): the CA's nominal path from liftoff to the horizon, with time marks.
+    t_ca = np.linspace(0.0, horizon, 1200)
+    ca = plan.position(t_ca)
+    track = _GroundTrack(ca[:, :2])
+    ticks = np.arange(0.0, horizon + 1e-9, _TICK_STEP)
+    ca_ticks = plan.position(ticks)
+    ax_xy.plot(ca[:, 0], ca[:, 1], '-', color=_CA_COLOUR, lw=2.2)
+    ax_xy.plot(ca_ticks[:, 0], ca_ticks[:, 1], 'o', color=_CA_COLOUR, ms=3.5)
+    ax_z.plot(track.along(ca[:, :2]), ca[:, 2], '-', color=_CA_COLOUR, lw=2.2)
+    ax_z.plot(track.along(ca_ticks[:, :2]), ca_ticks[:, 2], 'o', color=_CA_COLOUR, ms=3.5)
+    for tk, p in zip(ticks, ca_ticks):
+        ax_xy.annotate(f'{tk:g} s', p[:2], xytext=(7, -9), textcoords='offset points',
+                       fontsize=7, color=_CA_COLOUR, annotation_clip=True)
+        ax_z.annotate(f'{tk:g}', (float(track.along(p[:2])[0]), p[2]), xytext=(5, -9),
+                      textcoords='offset points', fontsize=6.5, color=_CA_COLOUR,
+                      annotation_clip=True)
+    handles = [Line2D([], [], color=_CA_COLOUR, lw=2.2, marker='o', ms=3.5,
+                      label=f'CA nominal path, dots every {_TICK_STEP:g} s')]
+    fx: list[float] = []
+    fy: list[float] = []
+    fs: list[float] = []
+    fz: list[float] = []
+
+    def focus(points: np.ndarray) -> None:
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        fx.extend(points[:, 0])
+        fy.extend(points[:, 1])
+        fs.extend(track.along(points[:, :2]))
+        fz.extend(points[:, 2])
+
+    def both(points: np.ndarray, *args: Any, **kwargs: Any) -> None:
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        ax_xy.plot(points[:, 0], points[:, 1], *args, **kwargs)
+        kwargs.pop('label', None)
+        ax_z.plot(track.along(points[:, :2]), points[:, 2], *args, **kwargs)
+
+    planned = False
+    for k, u in enumerate(updates):
+        colour = _UPDATE_COLOURS[k % len(_UPDATE_COLOURS)]
+        end = float(u.t[-1]) if len(u.t) else float(u.sighting.t)
+        courses = _drone_courses(scenario, u, end)
+        last = len(courses) - 1
+        for m, c in enumerate(courses):
+            strong = m in (0, last)
+            if not strong:
+                both(c['main'], '-', color=colour, lw=0.6, alpha=0.35)
+                continue
+            planned |= c['mode'] != GIVEN
+            style = '-.' if (m == last and m > 0) else '-'
+            label = None
+            if m == 0:
+                label = (f'S{k + 1} known drone path, dots every {_TICK_STEP:g} s'
+                         if c['mode'] == GIVEN else f'S{k + 1} planned courses')
+            both(c['main'], style, color=colour, lw=1.8, label=label)
+            focus(c['main'])
+            if c['rest'] is not None:
+                both(c['rest'], ':', color=colour, lw=1.0)
+            marks = ticks[(ticks > u.sighting.t) & (ticks <= c['end_t'])]
+            if len(marks):
+                both(c['at'](marks), 'o', color=colour, ms=2.5)
+            if m == 0:
+                marker = 'X' if c['hit'] else 'D'
+                both(c['ca_at'], marker, color=colour, ms=9, mec='k', mew=0.8, zorder=6,
+                     label=_target_label(k, c))
+                focus(c['ca_at'])
+                if not c['hit'] or c['miss'] > 0.5:
+                    both(np.vstack((c['drone_at'], c['ca_at'])), '-', color='0.25', lw=0.9)
+                    both(c['drone_at'], 'o', color=colour, ms=5, mec='k', zorder=6)
+        s = u.sighting
+        both(s.position, '*', color=colour, ms=14, mec='k', mew=0.7, zorder=7)
+        focus(s.position)
+        ax_xy.annotate(f'S{k + 1}', s.position[:2], xytext=(7, 5), textcoords='offset points',
+                       fontsize=8, weight='bold', color=colour)
+    if updates:
+        handles.append(Line2D([], [], ls='none', marker='*', ms=11, mfc='w', mec='k',
+                              label='sighting Sk (re-plans from there)'))
+    if planned:
+        handles += [Line2D([], [], color='0.3', lw=1.8, label='course L = 0'),
+                    Line2D([], [], color='0.3', lw=1.8, ls='-.', label='course L = r_min = '
+                           f'{scenario.min_collision_radius:.1f} m'),
+                    Line2D([], [], color='0.3', lw=0.6, alpha=0.5,
+                           label='courses of the family (weighted)'),
+                    Line2D([], [], color='0.3', lw=1.0, ls=':', label='course kept after')]
+
+    # The collision zone around the CA at the time of the peak.
+    if peak['t'] is not None and peak['probability'] > 0:
+        tp = peak['t']
+        cp = plan.position(tp)
+        ax_xy.add_patch(Circle(cp[:2], zone.radius, fill=False, ec='k', ls='--', lw=0.9))
+        ax_xy.plot(*cp[:2], '^', color='k', ms=6)
+        sa = float(track.along(cp[:2])[0])
+        ax_z.add_patch(Rectangle((sa - zone.radius, cp[2] - zone.height / 2),
+                                 2 * zone.radius, zone.height, fill=False, ec='k', ls='--',
+                                 lw=0.9))
+        ax_z.plot(sa, cp[2], '^', color='k', ms=6)
+        handles.append(Line2D([], [], color='k', ls='--', lw=0.9, marker='^', ms=6,
+                              label=f'CA and zone (r = {zone.radius:g} m, h = '
+                              f'{zone.height:g} m) at the peak, t = {tp:.1f} s'))
+        fx.extend([cp[0] - zone.radius, cp[0] + zone.radius])
+        fy.extend([cp[1] - zone.radius, cp[1] + zone.radius])
+        fs.extend([sa - zone.radius, sa + zone.radius])
+        fz.extend([cp[2] - zone.height / 2, cp[2] + zone.height / 2])
+
+    ax_xy.set_xlabel('x (m)')
+    ax_xy.set_ylabel('y (m)')
+    ax_xy.set_title('plan view', fontsize=10)
+    ax_xy.grid(True, alpha=0.3)
+    drawn, _ = ax_xy.get_legend_handles_labels()
+    handles += drawn
+    ax_z.set_xlabel('distance along the CA ground track (m)')
+    ax_z.set_ylabel('altitude z (m)')
+    ax_z.set_title('side view (CA marks: s since liftoff)', fontsize=10)
+    ax_z.grid(True, alpha=0.3)
+    if title is None:
+        title = 'drone-CA encounter'
+        if peak['t'] is not None:
+            title += f': peak P = {peak["probability"]:.3g} at t = {peak["t"]:.1f} s'
+    fig.suptitle(title, fontsize=11)
+    _focus_limits(ax_z, fs, fz)
+    _focus_limits(ax_xy, fx, fy)
+    # The legend of both views goes below them, where it hides nothing.
+    columns = 3
+    rows = -(-len(handles) // columns)
+    fig.set_size_inches(12.0, 9.0 + 0.17 * rows)
+    fig.legend(handles=handles, loc='lower center', ncol=columns, fontsize=7.5,
+               frameon=False)
+    fig.tight_layout(rect=(0.0, (0.17 * rows + 0.1) / (9.0 + 0.17 * rows), 1.0, 1.0))
+    _equal_aspect(ax_xy)
+    _save(fig, path)

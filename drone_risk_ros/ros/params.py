@@ -17,8 +17,8 @@ to ``brownian``, ``along_rate``/``cross_rate``/``cross_max``/``vertical_rate`` t
 reach the scenario; the others default to the packaged default scenario's values for that
 model.
 
-The functions that build scenario dicts are pure (no rclpy) and unit-tested; only
-:func:`declare` and :func:`descriptor` touch rclpy types.
+The functions that build scenario dicts are pure (no rclpy call) and unit-tested; only
+:func:`declare` and :func:`descriptor` touch rclpy, and the descriptors' rcl_interfaces types.
 """
 
 import copy

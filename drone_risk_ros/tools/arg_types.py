@@ -1,9 +1,10 @@
 """
 The number types of the command lines (argparse ``type=`` callables).
 
-``drone-risk``, ``drone-risk-replay`` and ``drone-risk-demo`` share them, so that one kind
-of number is refused with one message everywhere.  Non-finite values are refused too: a
-rate, delay or timeout of ``inf`` or ``nan`` would never end or never start.
+``drone-risk``, ``drone-risk-replay`` and the demo (``python -m drone_risk_ros.tools.demo``)
+share them, so that one kind of number is refused with one message everywhere.  Non-finite
+values are refused too: a rate, delay or timeout of ``inf`` or ``nan`` would never end or
+never start.
 """
 
 import argparse

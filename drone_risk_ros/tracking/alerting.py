@@ -9,7 +9,7 @@ such state for the combined risk of all tracks (the ``alert`` topic) and one per
 
 from dataclasses import dataclass
 import math
-from typing import Iterable, List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 
 def check_thresholds(on_threshold: float, off_threshold: float) -> Optional[str]:
@@ -74,13 +74,6 @@ class AlertState:
     def reset(self) -> None:
         """Forget the state (inactive)."""
         self.active = False
-
-
-def alert_sequence(peaks: Iterable[float], on_threshold: float,
-                   off_threshold: float) -> List[bool]:
-    """Alert state after each peak of ``peaks``, starting inactive (a test and replay helper)."""
-    state = AlertState(on_threshold, off_threshold)
-    return [state.update(float(p)).active for p in peaks]
 
 
 def alert_tracks(active: bool, tracks: Sequence[Tuple[str, bool, float]]) -> List[str]:

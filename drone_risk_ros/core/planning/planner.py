@@ -199,11 +199,6 @@ class CoursePlanner:
         """Return the envelope's passage function on the passage grid (cached)."""
         return self.passage_grids(False)[0]
 
-    def sphere_grid(self) -> PassageGrid:
-        """Return the collision course's passage function on the passage grid (cached)."""
-        self._refine((1,))
-        return self._grids[1]
-
     def passage_grids(self, collision_course: bool = True) -> list[PassageGrid]:
         """Return the envelope's passage grid, and the collision course's if asked (cached)."""
         wanted = (0, 1) if collision_course else (0,)
@@ -421,12 +416,6 @@ def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -
     nan = np.array([np.nan])
     return Courses(t_s, path.positions[0].copy(), nan, path.velocities[:1].copy(), nan,
                    np.array([t_best]), np.array([miss]), nan, (GIVEN,))
-
-
-def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
-                 tolerances: np.ndarray, horizon: float) -> Courses:
-    """Plan one straight course per tolerance from the sighting ``(t_s, x_d)``."""
-    return CoursePlanner(plan, t_s, x_d, drone, horizon).plan_courses(tolerances)
 
 
 def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,7 @@
 
 import math
 
-from drone_risk_ros.tracking.alerting import alert_sequence
+from alert_reference import alert_sequence
 from drone_risk_ros.tracking.alerting import alert_tracks
 from drone_risk_ros.tracking.alerting import AlertState
 from drone_risk_ros.tracking.alerting import check_thresholds

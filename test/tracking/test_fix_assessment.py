@@ -2,6 +2,7 @@
 
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Assessor
+from drone_risk_ros.core import Sighting
 from drone_risk_ros.tracking.fix_assessment import assess_fixes
 from drone_risk_ros.tracking.fix_assessment import make_sighting
 from drone_risk_ros.tracking.track_table import ASSESSED
@@ -82,3 +83,13 @@ def test_a_failure_stays_with_its_fix(scenario):
     reference = Assessor(scenario)
     for k in (0, 2):
         assert_same_update(outcomes[k].result, alone(reference, fixes[k]))
+
+
+def test_make_sighting_uses_default_covariance_when_none():
+    default = load_scenario({}).drone.sighting_covariance
+    s = make_sighting(2.5, [1.0, 2.0, 3.0], None, default)
+    assert isinstance(s, Sighting) and s.t == 2.5
+    np.testing.assert_array_equal(s.covariance, default)
+    own = np.diag([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(
+        make_sighting(2.5, [1.0, 2.0, 3.0], own, default).covariance, own)

@@ -19,8 +19,6 @@ from drone_risk_ros.tracking.input_guard import PLAN_REASONS
 from drone_risk_ros.tracking.input_guard import REASONS
 from drone_risk_ros.tracking.input_guard import Refusal
 from drone_risk_ros.tracking.input_guard import SIGHTING_REASONS
-from drone_risk_ros.tracking.stamps import stamp_from_text
-from drone_risk_ros.tracking.stamps import stamp_text
 import numpy as np
 import pytest
 
@@ -144,12 +142,6 @@ def test_guard_counts_add_up():
     assert (guard.plans_received, guard.plans_accepted, guard.plans_refused) == (2, 1, 1)
     assert guard.counts['out_of_order'] == guard.counts['too_many_tracks'] == 1
     assert set(SIGHTING_REASONS).isdisjoint(PLAN_REASONS)
-
-
-@pytest.mark.parametrize('ns', [0, 1, 1_767_225_622_500_000_000, -1_500_000_000, -7])
-def test_stamp_text_is_exact(ns):
-    assert stamp_from_text(stamp_text(ns)) == ns
-    assert stamp_text(-1_500_000_000) == '-1.500000000'
 
 
 def _phases(plan=None):

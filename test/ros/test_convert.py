@@ -4,10 +4,7 @@ import math
 
 from builtin_interfaces.msg import Time
 from drone_risk_ros import load_scenario
-from drone_risk_ros.core import Sighting
 from drone_risk_ros.ros import convert as ros_convert
-from drone_risk_ros.tracking import stamps
-from drone_risk_ros.tracking.fix_assessment import make_sighting
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
@@ -28,11 +25,7 @@ def test_stamp_round_trip(ns):
     assert ros_convert.stamp_to_ns(stamp) == ns
 
 
-def test_time_since_liftoff_is_exact():
-    liftoff = 1_767_225_600 * NS
-    assert stamps.seconds_since(liftoff + 22_500_000_000, liftoff) == 22.5
-    assert stamps.seconds_since(liftoff - 1_500_000_000, liftoff) == -1.5
-    assert stamps.seconds_to_ns(1_767_225_600.0) == liftoff
+def test_stamp_to_ns():
     assert ros_convert.stamp_to_ns(Time(sec=3, nanosec=250_000_000)) == 3_250_000_000
 
 
@@ -59,16 +52,6 @@ def test_pose_with_unknown_covariance():
     msg = ros_convert.pose_with_covariance_msg('map', NS, (4.0, 5.0, 6.0), None)
     assert msg.pose.covariance[0] == -1.0
     assert ros_convert.pose_with_covariance_fields(msg)[3] is None
-
-
-def test_make_sighting_uses_default_covariance_when_none():
-    default = load_scenario({}).drone.sighting_covariance
-    s = make_sighting(2.5, [1.0, 2.0, 3.0], None, default)
-    assert isinstance(s, Sighting) and s.t == 2.5
-    np.testing.assert_array_equal(s.covariance, default)
-    own = np.diag([1.0, 2.0, 3.0])
-    np.testing.assert_array_equal(
-        make_sighting(2.5, [1.0, 2.0, 3.0], own, default).covariance, own)
 
 
 def test_sighting_dict_is_the_scenario_format():

@@ -1,6 +1,7 @@
 """assess(): the course family and its weights, re-planning per sighting, series layout."""
 
 import dataclasses
+import json
 import warnings
 
 from drone_risk_ros import load_scenario
@@ -185,3 +186,11 @@ def test_probability_is_a_probability_and_grows_with_the_zone(x, y, z, t_s, r, h
     # The courses do not depend on the zone, so P grows pointwise with r and with h.
     assert np.all(series(r * grow, h) >= p - 1e-10)
     assert np.all(series(r, h * grow) >= p - 1e-10)
+
+
+def test_to_dict_is_finite_when_the_drone_starts_on_the_ca():
+    # A course of zero velocity (drone already on the CA at tolerance 0) has no collision
+    # angle: the core gives None, not NaN, so that strict JSON can be written.
+    scenario = load_scenario({'time_step': 0.5, 'drone': {'sightings': [
+        {'t': 0.0, 'position': [0.0, 0.0, 0.0]}]}})
+    json.dumps(assess(scenario).to_dict(), allow_nan=False)

@@ -19,7 +19,7 @@ from drone_risk_ros.core.vehicles.trajectory import piecewise_velocity
 import numpy as np
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parents[1] / 'examples'
+EXAMPLES = Path(__file__).resolve().parents[2] / 'examples'
 FILES = sorted(EXAMPLES.glob('*.yaml'))
 MODES = {'collision_course', 'envelope', 'closest_approach', 'given'}
 

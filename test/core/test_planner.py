@@ -4,8 +4,7 @@ from drone_risk_ros import load_scenario
 from drone_risk_ros.core import FlightPlan, Phase
 from drone_risk_ros.core.planning import collision_roots
 from drone_risk_ros.core.planning.planner import (
-    CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, DronePerformance, ENVELOPE,
-    plan_courses,
+    CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance, ENVELOPE,
 )
 from drone_risk_ros.core.planning.tolerance_pieces import switch_values
 from drone_risk_ros.core.vehicles.trajectory import norm
@@ -16,6 +15,12 @@ PLAN = load_scenario({}).aircraft.flight_plan
 FREE = DronePerformance(20.0, 1e3, 1e3)        # no vertical limit in practice
 MAVIC = DronePerformance(20.0, 5.0, 3.0)
 L = np.linspace(0.0, 18.946, 9)
+
+
+def plan_courses(plan: FlightPlan, t_s: float, x_d: np.ndarray, drone: DronePerformance,
+                 tolerances: np.ndarray, horizon: float) -> Courses:
+    """Plan one straight course per tolerance from the sighting ``(t_s, x_d)``."""
+    return CoursePlanner(plan, t_s, x_d, drone, horizon).plan_courses(tolerances)
 
 
 def _reach_distance(plan, t_s, x_d, perf, t):

@@ -216,14 +216,6 @@ def test_json_is_strict_for_a_drone_sighted_at_liftoff(tmp_path: Path,
     check_result(_strict_json(capsys.readouterr().out), path)
 
 
-# A course of zero velocity (drone already on the CA at tolerance 0) has no collision angle:
-# the core must give None, not NaN, so that strict JSON can be written.
-def test_core_to_dict_is_finite_when_drone_starts_on_the_ca(tmp_path: Path) -> None:
-    path = tmp_path / 'at_liftoff.yaml'
-    path.write_text(AT_LIFTOFF, encoding='utf-8')
-    json.dumps(assess(load_scenario(path)).to_dict(), allow_nan=False)
-
-
 def test_finite_or_none() -> None:
     data = {'a': [1.0, math.nan, {'b': math.inf}], 'c': (2, -math.inf), 'd': 'x', 'e': None}
     assert cli.finite_or_none(data) == {'a': [1.0, None, {'b': None}], 'c': [2, None],

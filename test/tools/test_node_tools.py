@@ -40,7 +40,7 @@ from rclpy.qos import ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / 'test' / 'data'
 NS = 1_000_000_000
 DEMO_DOMAIN = domain_id(7)

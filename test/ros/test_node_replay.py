@@ -18,10 +18,10 @@ import sys
 import threading
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from alert_reference import alert_sequence
 from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.tools.monitor import MonitorView
-from drone_risk_ros.tracking.alerting import alert_sequence
 from nav_msgs.msg import Path as PathMsg
 from node_harness import assert_series_equal
 from node_harness import Cycle

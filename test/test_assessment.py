@@ -184,3 +184,27 @@ def test_probability_is_a_probability_and_grows_with_the_zone(x, y, z, t_s, r, h
     # The courses do not depend on the zone, so P grows pointwise with r and with h.
     assert np.all(series(r * grow, h) >= p - 1e-10)
     assert np.all(series(r, h * grow) >= p - 1e-10)
+
+
+@pytest.mark.parametrize('method', ['quadrature', 'paper'])
+@pytest.mark.parametrize('known', [False, True])
+def test_a_sighting_after_the_last_sample_has_an_empty_series(method, known):
+    """Step 0.2 s, horizon 69.9 s: nothing is left to sample after a sighting at 69.85 s."""
+    drone = {'sightings': [{'t': 60.0, 'position': [2500.0, 2500.0, 300.0]},
+                           {'t': 69.85, 'position': [2600.0, 2600.0, 300.0]}]}
+    if known:
+        drone['trajectory'] = [{'t': 0.0, 'velocity': [5.0, 0.0, 0.0]}]
+    sc = load_scenario({'time_step': 0.2, 'planning': {'method': method}, 'drone': drone})
+    assert sc.horizon == 69.9
+    result = assess(sc)
+    late = result.updates[1]
+    assert late.t.size == 0 and late.probability.size == 0 and late.peak['t'] is None
+    assert late.first_sample == 350      # the next multiple of the step, where none is left
+    # The earlier sighting owns the whole series, as it would alone.
+    alone = assess_sighting(sc, sc.drone.sightings[0])
+    np.testing.assert_allclose(result.t, output_times(60.0, 0.2, 69.9))
+    np.testing.assert_array_equal(result.probability, alone.probability)
+    assert result.probability.max() > 0.0
+    # ... and only the late one alone gives an empty assessment.
+    assert assess(dataclasses.replace(sc, drone=dataclasses.replace(
+        sc.drone, sightings=sc.drone.sightings[1:]))).t.size == 0

@@ -103,8 +103,10 @@ class Encounter:
                                                zone.radius, zone.height)
 
     def _blocks(self, courses: int) -> list[tuple[slice, slice]]:
-        """Course and time blocks of at most about BLOCK_CASES cases each."""
+        """Course and time blocks of at most about BLOCK_CASES cases each (none: no samples)."""
         n = len(self.tau)
+        if n == 0:      # no airborne sample from the sighting to the horizon: P is empty
+            return []
         per_block = max(BLOCK_CASES // max(n, 1), 1)
         step = n if per_block > 1 else BLOCK_CASES
         return [(slice(m, min(m + per_block, courses)), slice(i, min(i + step, n)))

@@ -1,12 +1,18 @@
 """Error covariance growth and P_V against independent numerical integration."""
 
-from drone_risk_ros.core import FlightPlan, Phase
+from drone_risk_ros.core import assess, Assessor, FlightPlan, load_scenario, Phase
+from drone_risk_ros.core import ScenarioError
 from drone_risk_ros.core.diffusion import (
     BrownianDiffusion, noise_covariance, PaielliErzbergerDiffusion, rotations,
     straight_leg_covariance,
 )
 from drone_risk_ros.core.probability import collision_probability, vertical_probability
+from drone_risk_ros.core.scenario_checks import check_covariance, model_covariance
 from drone_risk_ros.core.trajectory import constant_velocity
+from drone_risk_ros.fix_assessment import assess_fixes
+from drone_risk_ros.input_guard import check_covariance as check_fix_covariance
+from drone_risk_ros.track_table import ASSESSED, Fix
+from hypothesis import given as given_by, settings, strategies as st
 import numpy as np
 from optional_deps import OPTIONAL_MODULES
 import pytest
@@ -106,3 +112,104 @@ def test_collision_probability_factorises():
     p_h = collision_probability(mean, cov, 150.0, 1e7)[0]
     assert 0.01 < p_h < 0.99
     assert p == pytest.approx(p_v * p_h, abs=1e-12)
+
+
+# --- covariances within rounding of PSD (issue 20, item 4) -------------------------------
+
+# Each passes check_covariance (eigenvalues down to -1e-9 of the largest entry) but is not
+# PSD as given; next to it the nearest PSD matrix, worked out by hand.
+NEAR_PSD = {
+    'negative-variance': ([[1e9, 0, 0], [0, -1, 0], [0, 0, 1]],
+                          [[1e9, 0, 0], [0, 0, 0], [0, 0, 1]]),
+    'negative-vertical': ([[4, 0, 0], [0, 9, 0], [0, 0, -1e-9]],
+                          [[4, 0, 0], [0, 9, 0], [0, 0, 0]]),
+    # eigenvalues 2 + 1e-10 along (1, 1) and -1e-10 along (1, -1)
+    'negative-eigenvalue': ([[1, 1 + 1e-10, 0], [1 + 1e-10, 1, 0], [0, 0, 1]],
+                            [[1 + 5e-11, 1 + 5e-11, 0], [1 + 5e-11, 1 + 5e-11, 0], [0, 0, 1]]),
+    # asymmetric within 1e-9 m^2: its symmetric part has eigenvalues 1e-12 +- 2.5e-10
+    'asymmetric-tiny': ([[1e-12, 5e-10, 0], [0, 1e-12, 0], [0, 0, 1]],
+                        [[1.255e-10, 1.255e-10, 0], [1.255e-10, 1.255e-10, 0], [0, 0, 1]]),
+}
+SIGHTING_AT_LIFTOFF = {'t': 0.0, 'position': [100.0, 100.0, 20.0]}
+
+
+@pytest.mark.parametrize('given, nearest', NEAR_PSD.values(), ids=NEAR_PSD)
+def test_a_covariance_within_rounding_of_psd_is_computed_as_its_nearest_psd(given, nearest):
+    check_covariance(np.array(given, dtype=float), 'c')        # accepted ...
+    got = model_covariance(np.array(given, dtype=float))       # ... and computed with this
+    np.testing.assert_allclose(got, nearest, rtol=1e-9, atol=1e-24)
+    assert np.array_equal(got, got.T) and np.min(np.linalg.eigvalsh(got[:2, :2])) > -1e-15
+    assert got[2, 2] >= 0.0
+    for method in ('quadrature', 'paper'):
+        def scenario(cov):
+            return load_scenario({'planning': {'method': method}, 'drone': {
+                'sightings': [dict(SIGHTING_AT_LIFTOFF, covariance=cov)]}})
+        p = assess(scenario(given)).probability
+        np.testing.assert_array_equal(p, assess(scenario(got.tolist())).probability)
+        assert np.all((p >= 0.0) & (p <= 1.0))
+
+
+def test_a_psd_covariance_is_computed_as_given():
+    c = np.array([[25.0, 3.0, 0.0], [3.0, 16.0, 0.0], [0.0, 0.0, 9.0]])
+    assert model_covariance(c) is c
+    singular = np.array([[4.0, 6.0, 0.0], [6.0, 9.0, 0.0], [0.0, 0.0, 0.0]])
+    assert model_covariance(singular) is singular
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given_by(st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=2),
+          st.floats(-1e-9, 1e-9), st.floats(-9.0, 9.0))
+def test_the_model_covariance_is_the_nearest_psd_one(entries, shift, log_scale):
+    """Nearer than any other PSD matrix (Frobenius norm), from a near-singular one."""
+    u = np.array(entries).reshape(2, 1)
+    scale = 10.0 ** log_scale
+    c = np.zeros((3, 3))
+    c[:2, :2] = scale * (u @ u.T + shift * np.eye(2))
+    c[2, 2] = scale * shift
+    try:
+        check_covariance(c, 'c')
+    except ScenarioError:
+        return
+    got = model_covariance(c)
+    assert np.min(np.linalg.eigvalsh(got[:2, :2])) >= -1e-15 * max(scale, 1.0)
+    assert got[2, 2] >= 0.0
+    # Any other PSD matrix is farther: a few of them, near c.
+    rng = np.random.default_rng(abs(hash((tuple(entries), shift))) % 2 ** 32)
+    distance = np.linalg.norm(got - c)
+    for _ in range(20):
+        w = rng.normal(size=(2, 2))
+        other = np.zeros((3, 3))
+        other[:2, :2] = got[:2, :2] + 1e-10 * scale * (w @ w.T)
+        assert np.linalg.norm(other - c) >= distance * (1.0 - 1e-9)
+
+
+def test_the_node_refuses_and_accepts_covariances_as_a_scenario_file_does():
+    """The fix check is the scenario file's; what it accepts, the node assesses."""
+    refused = [[[1e9, 0, 0], [0, -2, 0], [0, 0, 1]], [[1, 0, 0], [0, 1, 0], [0, 0, -2e-9]],
+               [[1, 1 + 3e-9, 0], [1 + 3e-9, 1, 0], [0, 0, 1]]]
+    for cov in refused + [given for given, _ in NEAR_PSD.values()]:
+        try:
+            load_scenario({'drone': {'sightings': [dict(SIGHTING_AT_LIFTOFF, covariance=cov)]}})
+            file_refuses = False
+        except ScenarioError:
+            file_refuses = True
+        assert (check_fix_covariance(np.array(cov, dtype=float)) is not None) == file_refuses
+        assert file_refuses == (cov in refused)
+    for given, nearest in NEAR_PSD.values():
+        scenario = load_scenario({})
+        fix = Fix(10 ** 18, np.array(SIGHTING_AT_LIFTOFF['position']), np.array(given, float))
+        (outcome,) = assess_fixes(Assessor(scenario), 10 ** 18, [fix], lambda k, t, e: None)
+        assert outcome.state == ASSESSED, outcome.detail
+        want = assess(load_scenario({'drone': {'sightings': [
+            dict(SIGHTING_AT_LIFTOFF, covariance=nearest)]}})).probability
+        np.testing.assert_allclose(outcome.result.probability, want, rtol=1e-8, atol=1e-15)
+
+
+def test_a_default_sighting_covariance_within_rounding_is_assessed():
+    """``drone.sighting_covariance``, the node's parameter too, follows the same rule."""
+    given, nearest = NEAR_PSD['negative-variance']
+    p = assess(load_scenario({'drone': {'sighting_covariance': given,
+                                        'sightings': [SIGHTING_AT_LIFTOFF]}})).probability
+    want = assess(load_scenario({'drone': {'sighting_covariance': nearest,
+                                           'sightings': [SIGHTING_AT_LIFTOFF]}})).probability
+    np.testing.assert_array_equal(p, want)

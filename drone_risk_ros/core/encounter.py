@@ -17,6 +17,7 @@ import numpy as np
 from .diffusion import noise_covariance_planes, straight_leg_planes
 from .probability import collision_probability_of_planes, covariance_planes
 from .scenario import CollisionZone, Scenario, Sighting
+from .scenario_checks import model_covariance
 from .time_grid import output_times, sample_range, sample_times
 from .trajectory import PiecewiseTrajectory
 
@@ -50,7 +51,7 @@ class AircraftGrid:
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
         self.cov_planes = np.empty((5, len(self.times)))
-        initial = covariance_planes(aircraft.initial_covariance)[:, None]
+        initial = covariance_planes(model_covariance(aircraft.initial_covariance))[:, None]
         for i in range(0, len(self.times), BLOCK_CASES):
             rows = slice(i, i + BLOCK_CASES)
             np.add(initial, noise_covariance_planes(plan.trajectory, aircraft.uncertainty, 0.0,
@@ -73,7 +74,8 @@ class Encounter:
         # Planes (see AircraftGrid), views: nothing copied per sighting.
         self.ca_mean = aircraft.mean_planes[:, rows]
         self.ca_cov = aircraft.cov_planes[:, rows]
-        self.sighting_cov = covariance_planes(sighting.covariance)[:, None, None]
+        sighting_cov = covariance_planes(model_covariance(sighting.covariance))
+        self.sighting_cov = sighting_cov[:, None, None]
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 

@@ -127,7 +127,13 @@ def covariance(value: Any, key: str) -> np.ndarray:
 
 
 def check_covariance(c: np.ndarray, key: str) -> None:
-    """Raise ScenarioError unless ``c`` is a valid 3x3 covariance for this model."""
+    """
+    Raise ScenarioError unless ``c`` is a valid 3x3 covariance for this model.
+
+    Valid: symmetric, eigenvalues and horizontal-vertical terms within 1e-9 of the largest
+    entry (at least 1 m^2) of PSD and 0.  What is within that rounding is computed as
+    :func:`model_covariance` of it.
+    """
     if c.shape != (3, 3) or not np.all(np.isfinite(c)):
         raise ScenarioError(f'{key}: must be a finite 3x3 matrix')
     scale = max(float(np.max(np.abs(c))), 1.0)
@@ -139,6 +145,30 @@ def check_covariance(c: np.ndarray, key: str) -> None:
         raise ScenarioError(f'{key}: horizontal-vertical covariance terms must be 0 (the '
                             'model keeps horizontal and vertical errors independent, '
                             'paper Eq. 22)')
+
+
+def model_covariance(c: np.ndarray) -> np.ndarray:
+    """
+    Return the covariance the model computes with for a valid ``c`` (check_covariance).
+
+    ``c`` itself when its horizontal block (symmetric, exactly) and its vertical variance
+    are PSD; else the nearest such matrix (Frobenius norm): the symmetric part with the
+    negative eigenvalues of its horizontal block and a negative vertical variance set to 0.
+    For a valid ``c`` that moves each entry by at most about 1e-9 of its largest entry.  The
+    horizontal-vertical terms are kept, not used (the model takes them as 0).
+    """
+    c = np.asarray(c, dtype=float)
+    a, b, b_t, d, z = c[0, 0], c[0, 1], c[1, 0], c[1, 1], c[2, 2]
+    scale = max(abs(a), abs(b), abs(d))
+    if b == b_t and z >= 0.0 and (scale == 0.0 or (
+            a >= 0.0 and d >= 0.0 and (a / scale) * (d / scale) >= (b / scale) ** 2)):
+        return c
+    out = c.copy()
+    w, v = np.linalg.eigh(0.5 * (c[:2, :2] + c[:2, :2].T))
+    horizontal = (v * np.maximum(w, 0.0)) @ v.T
+    out[:2, :2] = 0.5 * (horizontal + horizontal.T)     # its diagonal is >= 0
+    out[2, 2] = max(z, 0.0)
+    return out
 
 
 class Section:

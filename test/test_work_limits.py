@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+import tracemalloc
 
 from cli_harness import check_one_line_error
 from drone_risk_ros import cli
-from drone_risk_ros.core import (check_work, load_scenario, MAX_COURSE_SAMPLES, MAX_SAMPLES,
+from drone_risk_ros.core import (assess, check_work, load_scenario, MAX_COURSE_SAMPLES, MAX_SAMPLES,
                                  MAX_TOTAL_COURSES, MAX_TRAJECTORIES, sample_count,
                                  ScenarioError)
+from drone_risk_ros.core.tolerance_quadrature import TOGETHER
 from hypothesis import given, strategies as st
 import pytest
 
@@ -145,3 +147,34 @@ def test_many_full_updates_are_refused(tmp_path: Path, capsys: pytest.CaptureFix
     out, err = capsys.readouterr()
     line = check_one_line_error(status, out, err, 'drone.sightings: 60 sightings')
     assert 'course-samples in all, above the limit of 4e+07' in line
+
+
+def _early_sightings(count: int) -> dict:
+    """``count`` sightings from t = -100 to 0 s, 1 s steps, 10 courses (issue 20, item 7)."""
+    return {'time_step': 1.0, 'planning': {'max_trajectories': 10},
+            'drone': {'sightings': [
+                {'t': -100.0 + 100.0 * i / (count - 1), 'position': [1800.0, 1500.0, 500.0]}
+                for i in range(count)]}}
+
+
+def _peak_bytes(count: int) -> int:
+    """Return the peak of the memory Python allocates while assessing the sightings."""
+    scenario = load_scenario(_early_sightings(count))
+    tracemalloc.start()
+    try:
+        assess(scenario)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_many_sightings_cost_only_their_results_in_memory():
+    """
+    What each sighting holds while its courses are integrated is held for a few at a time.
+
+    Its results (series of at most 171 samples, 10 courses) take some 6 KB; the state of an
+    integration (the planner's passage grids: some 300 KB) must not be held for all at once.
+    """
+    few, many = 2 * TOGETHER, 6 * TOGETHER
+    per_sighting = (_peak_bytes(many) - _peak_bytes(few)) / (many - few)
+    assert per_sighting < 20_000

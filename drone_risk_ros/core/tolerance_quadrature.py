@@ -18,6 +18,7 @@ course carries its weight; the series is the weighted sum and the weights sum to
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import itertools
 from typing import Generator
 
 import numpy as np
@@ -93,16 +94,29 @@ class _Piece:
 Steps = Generator[np.ndarray, np.ndarray, Family]
 
 
+#: The most integrations under way at once in :func:`run_together`.  Each holds its
+#: planner's passage grids (some 300 KB) besides its series, so that however many sightings
+#: come, their state is held for at most this many at a time; the batches stay large.
+TOGETHER = 64
+
+
 def run_together(steps: list[Steps], encounters: list[Encounter]) -> list[Family]:
     """
     Drive several integrations in step, each round's requests evaluated in one batch.
 
     ``encounters[i]`` is where the series of ``steps[i]`` are evaluated.  One batch per
-    round instead of one call per sighting saves P's fixed cost per call.
+    round instead of one call per sighting saves P's fixed cost per call.  At most
+    TOGETHER are under way: the next one starts as one ends.  The results do not depend
+    on which run together (nor does P on its batch).
     """
     families: list[Family | None] = [None] * len(steps)
-    asked = {i: next(s) for i, s in enumerate(steps)}      # each asks at least once
-    while asked:
+    waiting = iter(range(len(steps)))
+    asked: dict[int, np.ndarray] = {}
+    while True:
+        for i in itertools.islice(waiting, TOGETHER - len(asked)):
+            asked[i] = next(steps[i])                      # each asks at least once
+        if not asked:
+            return families
         series = straight_probabilities([(encounters[i], v) for i, v in asked.items()])
         for i, p in zip(list(asked), series):
             try:
@@ -110,7 +124,6 @@ def run_together(steps: list[Steps], encounters: list[Encounter]) -> list[Family
             except StopIteration as done:
                 families[i] = done.value
                 del asked[i]
-    return families
 
 
 def quadrature_steps(scenario: Scenario, sighting: Sighting) -> Steps:

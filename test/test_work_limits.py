@@ -15,9 +15,9 @@ import tracemalloc
 
 from cli_harness import check_one_line_error
 from drone_risk_ros import cli
-from drone_risk_ros.core import (assess, check_work, load_scenario, MAX_COURSE_SAMPLES, MAX_SAMPLES,
-                                 MAX_TOTAL_COURSES, MAX_TRAJECTORIES, sample_count,
-                                 ScenarioError)
+from drone_risk_ros.core import (assess, check_work, load_scenario, MAX_COURSE_SAMPLES,
+                                 MAX_SAMPLES, MAX_TOTAL_COURSES, MAX_TRAJECTORIES,
+                                 sample_count, ScenarioError)
 from drone_risk_ros.core.tolerance_quadrature import TOGETHER
 from hypothesis import given, strategies as st
 import pytest

@@ -49,6 +49,7 @@ class TrackReport:
     alert: bool = False
     waited: int = 0                    # computations finished between its fix and its own
     compute_ms: float = NAN            # arrival of the fix to its series being ready
+    superseded: bool = False           # its series predates the latest plan or setting
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,7 @@ class NodeReport:
     horizon: float
     alert: bool
     alert_tracks: Tuple[str, ...]
-    peak: float                        # of the combined series (NaN: none published yet)
+    peak: float                        # of the combined series (0: no track in it)
     peak_time: float
     tracks: Tuple[TrackReport, ...]
     max_tracks: int
@@ -103,6 +104,7 @@ class NodeReport:
     stale_after: float
     max_trajectories: int
     latest: Optional[TrackReport] = None   # the track computed last
+    clock_missing: bool = False        # the node clock reads 0 (use_sim_time, no /clock yet)
 
 
 def _stale(track: TrackReport, stale_after: float) -> bool:
@@ -132,6 +134,9 @@ def _problems(report: NodeReport, previous: Optional[Counts]
     failed = [t.track_id for t in report.tracks if t.state == FAILED]
     if failed:
         errors.append(f'assessment failed for track(s) {_named(failed)}')
+    if report.clock_missing:
+        warnings.append('no clock: use_sim_time is set and no /clock has come; fixes are '
+                        'refused (no_clock) until one does')
     if report.departure == 'none':
         kept = len(report.tracks)
         warnings.append('no departure: waiting for flight_plan or flight_plan_phases (or set '
@@ -161,7 +166,7 @@ def _summary(report: NodeReport) -> str:
     if not report.tracks:
         return 'no tracks'
     text = f'{len(report.tracks)} track(s)'
-    if not math.isnan(report.peak):
+    if not math.isnan(report.peak_time):
         text += f', combined peak {report.peak:.3g} at t = {report.peak_time:.1f} s'
     if report.alert:
         text = f'collision alert (track(s) {_named(list(report.alert_tracks))}); ' + text
@@ -234,6 +239,8 @@ def track_status(track: TrackReport, stale_after: float) -> Tuple[int, str, Dict
     message = track.state + (f': {track.detail}' if track.detail else '')
     if track.answers_stamp_ns is not None:
         message += f'; peak {track.peak:.3g} at t = {track.peak_time:.1f} s'
+    if track.superseded:
+        message += '; superseded (re-planning after a change)'
     if track.alert:
         message += '; ALERT'
     return level, message, _track_values(track)
@@ -257,6 +264,7 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'converged': track.converged,
         'collision_angle_deg': list(track.angles) if track.angles else [NAN, NAN],
         'alert': track.alert,
+        'superseded': track.superseded,
         'waited': track.waited,
         'compute_ms': track.compute_ms,
     }
@@ -269,12 +277,17 @@ def combined_status(report: NodeReport, track_ids: Sequence[str], series_start: 
 
     ``track_ids`` are the tracks in it (the joints of track_risk), ``series_start`` its
     first sample and ``newest_ns`` the stamp of the newest fix in it. WARN when live
-    tracks are left out of it (not yet assessed on this plan, or not assessable).
+    tracks are left out of it (not yet assessed, or not assessable). ``superseded`` names
+    the tracks in it whose series is of the plan or settings before the latest change.
     """
-    left_out = [t.track_id for t in report.tracks if t.track_id not in set(track_ids)]
+    ids = set(track_ids)
+    left_out = [t.track_id for t in report.tracks if t.track_id not in ids]
+    superseded = [t.track_id for t in report.tracks if t.superseded and t.track_id in ids]
     level = WARN if left_out else OK
     message = (f'{len(track_ids)} track(s) combined'
                + (f'; left out: {_named(left_out)}' if left_out else '')
+               + (f'; {len(superseded)} superseded, re-planning after a change'
+                  if superseded else '')
                + (f'; collision alert ({_named(list(report.alert_tracks))})'
                   if report.alert else ''))
     return level, message, {
@@ -283,6 +296,7 @@ def combined_status(report: NodeReport, track_ids: Sequence[str], series_start: 
         'newest_fix_stamp': stamp_text(newest_ns) if newest_ns is not None else '',
         'tracks': list(track_ids),
         'left_out': left_out,
+        'superseded': superseded,
         'peak_probability': report.peak,
         'peak_time': report.peak_time,
         'alert': report.alert,

@@ -51,6 +51,7 @@ PLAN_REASONS: Tuple[str, ...] = (
     'plan_non_monotonic',       # stamps or times do not increase strictly
     'plan_discontinuous',       # phases: a phase does not end where the next point starts
     'plan_rejected',            # the core refused the plan with the parameters (reason logged)
+    'plan_superseded',          # a newer plan of its topic came before it was read
     'plan_internal_error',      # the node failed on it (a bug; logged)
 )
 

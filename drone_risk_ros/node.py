@@ -35,6 +35,8 @@ from nav_msgs.msg import Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock
+from rclpy.clock import ClockType
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -69,6 +71,7 @@ from .input_guard import InputGuard
 from .input_guard import REASONS
 from .input_guard import Refusal
 from .paths import default_scenario_path
+from .plan_intake import PlanMailbox
 from .ros_convert import LATCHED_QOS
 from .ros_convert import RESULT_QOS
 from .ros_convert import SIGHTING_QOS
@@ -90,14 +93,22 @@ FROM_PARAMETER = 'liftoff_time parameter'
 NO_DEPARTURE = 'none'
 
 
-@dataclasses.dataclass(frozen=True)
+#: During a re-plan (fixes queued again by a new plan or setting, none of them new), the
+#: outputs are published at most this often (s): each publication costs in the number of
+#: tracks, and one per computation made a re-plan's cost grow as N^2.
+REPLAN_PUBLISH_PERIOD = 0.1
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class _Plan:
     """A flight plan received on a topic: its liftoff and its waypoints or phases."""
 
     source: str
     liftoff_ns: int
+    content: Tuple[Any, ...]       # what it says, to tell an identical plan (see _model_key)
     waypoints: Optional[List[Dict[str, Any]]] = None
     phase_plan: Optional[ros_convert.PhasePlan] = None
+    raw: bytes = b''               # its message
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -108,6 +119,37 @@ class _Model:
     assessor: Assessor
     liftoff_ns: Optional[int]      # None: no departure yet
     departure: str
+    key: Tuple[Any, ...] = ()      # what it was built from (equal keys: the same model)
+
+    @property
+    def grid(self) -> Tuple[Any, ...]:
+        """The samples of its series: results of equal grids can be combined."""
+        return self.liftoff_ns, self.scenario.time_step, self.scenario.horizon
+
+
+def _model_key(values: Dict[str, Any], settings: node_params.NodeSettings,
+               plan: Optional[_Plan]) -> Tuple[Any, ...]:
+    """Return what a model is built from: the scenario parameters and the departure."""
+    scenario_values = repr([(s.name, values[s.name]) for s in node_params.SCENARIO_SPECS])
+    departure = ((plan.source, plan.liftoff_ns, plan.content) if plan is not None
+                 else settings.liftoff_ns)
+    return settings.frame_id, scenario_values, departure
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Output:
+    """What one publication says, taken under the lock (the worker reads it without)."""
+
+    alert: Any                     # alerting.AlertUpdate
+    peak: Dict[str, Any]
+    report: diagnostics.NodeReport
+    ids: Tuple[str, ...]
+    combined: Any                  # core CombinedRisk, or None
+    newest_ns: Optional[int]
+    drawn: Tuple[Tuple[int, Any], ...]     # (marker serial, courses) of redrawn tracks
+    gone: Tuple[int, ...]
+    frame_id: str
+    stale_after: float
 
 
 class _Throttle:
@@ -175,7 +217,7 @@ class DroneRiskNode(Node):
                                  settings.on_threshold, settings.off_threshold)
         self._guard = InputGuard(settings.limits)
         self._alert = AlertState(settings.on_threshold, settings.off_threshold)
-        self._peak: Tuple[float, float] = (math.nan, math.nan)   # combined: probability, t
+        self._peak: Tuple[float, float] = (0.0, math.nan)   # combined: probability, t
         self._alert_ids: Tuple[str, ...] = ()
         self._computed = self._assess_failed = self._callback_failed = 0
         self._latest_id: Optional[str] = None
@@ -185,6 +227,9 @@ class DroneRiskNode(Node):
         self._recombine = False
         self._stopping = False
         self._candidate: Optional[Tuple[Any, ...]] = None
+        self._version = 0               # changes of parameters or plan in force
+        self._published_at = -math.inf  # time.monotonic() of the last publication
+        self._plans = PlanMailbox()
         self._throttle = _Throttle(WARN_THROTTLE_S)
         self._risk_messages = ros_convert.TrackRiskMessages()   # worker thread only
         self._loggers = {k: self.get_logger().get_child(k)
@@ -193,6 +238,9 @@ class DroneRiskNode(Node):
         self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
                                         daemon=True)
         self._worker.start()
+        self._plan_reader = threading.Thread(target=self._read_plans, name='drone_risk_plans',
+                                             daemon=True)
+        self._plan_reader.start()
         self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
         self._log_departure()
 
@@ -226,16 +274,13 @@ class DroneRiskNode(Node):
                                      SIGHTING_QOS)
         # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
         # 100,000 poses takes seconds to turn into Python objects).
-        self.create_subscription(Path, 'flight_plan', self._plan_callback(
-            lambda data: check_plan_size(ros_convert.path_pose_count(data)), Path,
-            self._plan_from_path), LATCHED_QOS, raw=True)
-        self.create_subscription(MultiDOFJointTrajectory, 'flight_plan_phases',
-                                 self._plan_callback(
-                                     lambda data: check_plan_size(
-                                         ros_convert.phases_point_count(data), end_points=1),
-                                     MultiDOFJointTrajectory, self._plan_from_phases),
-                                 LATCHED_QOS, raw=True)
-        self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer))
+        for topic in self._PLAN_TOPICS:
+            self.create_subscription(self._PLAN_TOPICS[topic][1], topic,
+                                     self._plan_callback(topic), LATCHED_QOS, raw=True)
+        # On the steady clock: health is reported even while the ROS clock stands still
+        # (use_sim_time and no /clock), which is what it must then report.
+        self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer),
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._guarded('parameters',
                                                             self._apply_parameters))
@@ -316,96 +361,143 @@ class DroneRiskNode(Node):
 
     # --- flight plans ----------------------------------------------------------------------
 
-    def _plan_callback(self, size: Callable[[bytes], Optional[Refusal]], msg_type: Any,
-                       convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
-                       ) -> Callable[[bytes], None]:
+    # topic -> (size check of its raw message, its type, the method that converts it)
+    _PLAN_TOPICS: Dict[str, Tuple[Callable[[bytes], Optional[Refusal]], Any, str]] = {
+        'flight_plan': (lambda data: check_plan_size(ros_convert.path_pose_count(data)),
+                        Path, '_plan_from_path'),
+        'flight_plan_phases': (lambda data: check_plan_size(
+            ros_convert.phases_point_count(data), end_points=1), MultiDOFJointTrajectory,
+            '_plan_from_phases'),
+    }
+
+    def _plan_callback(self, topic: str) -> Callable[[bytes], None]:
+        """Check a plan's size from its bytes and leave it to the plan thread (cheap)."""
         def callback(data: bytes) -> None:
             try:
-                refusal, plan = self._read_plan(data, size, msg_type, convert)
-                if plan is not None:
-                    refusal = self._take_plan(plan)
+                refusal = self._PLAN_TOPICS[topic][0](data)
+            except ValueError as exc:
+                refusal = Refusal('plan_malformed', str(exc))
+            if refusal is None:
+                refusal = self._plans.put(topic, data)     # a plan it replaces, unread
+            if refusal is not None:
+                self._count_plan(refusal)
+        return self._guarded('flight plan', callback)
+
+    def _count_plan(self, refusal: Optional[Refusal]) -> None:
+        with self._lock:
+            self._guard.plan(refusal)
+        if refusal is not None:
+            self._refused('flight plan', refusal)
+
+    def _read_plans(self) -> None:
+        """Run the plan thread: read, check and take the plans, the newest of each topic."""
+        while True:
+            item = self._plans.take()
+            if item is None:
+                return
+            try:
+                refusal = self._read_plan(*item)
             except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
+                if self._stopping:
+                    return
                 refusal = Refusal('plan_internal_error', repr(exc))
                 self.report_failure('flight plan', exc)
-            with self._lock:
-                self._guard.plan(refusal)
-            if refusal is not None:
-                self._refused('flight plan', refusal)
-        return callback
+            self._count_plan(refusal)
 
-    def _read_plan(self, data: bytes, size: Callable[[bytes], Optional[Refusal]],
-                   msg_type: Any,
-                   convert: Callable[[Any], Tuple[Optional[Refusal], Optional[_Plan]]]
-                   ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
-        """Size first, from the bytes; then deserialize, convert and check."""
+    def _read_plan(self, topic: str, data: bytes) -> Optional[Refusal]:
+        """Deserialize, convert, check and take a plan; return its refusal or None."""
+        with self._lock:
+            in_force, values, settings, model = (self._plan, self._values, self._settings,
+                                                 self._model)
+        if (in_force is not None and in_force.raw == data
+                and model.key == _model_key(values, settings, in_force)):
+            return None        # the plan in force, again: nothing changes, nothing to do
         try:
-            refusal = size(data)
-        except ValueError as exc:
-            return Refusal('plan_malformed', str(exc)), None
-        if refusal is not None:
-            return refusal, None
-        try:
-            msg = deserialize_message(data, msg_type)
+            msg = deserialize_message(data, self._PLAN_TOPICS[topic][1])
         except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
-            return Refusal('plan_malformed', repr(exc)), None
-        return convert(msg)
+            return Refusal('plan_malformed', repr(exc))
+        refusal, plan = getattr(self, self._PLAN_TOPICS[topic][2])(msg, settings.limits)
+        if plan is None:
+            return refusal
+        return self._take_plan(dataclasses.replace(plan, raw=data), settings.frame_id)
 
-    def _plan_from_path(self, msg: Path) -> Tuple[Optional[Refusal], Optional[_Plan]]:
+    def _plan_from_path(self, msg: Path, limits: Any
+                        ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
         frame_id, pose_frames, stamps_ns, positions = ros_convert.path_fields(msg)
-        refusal = check_flight_plan(self._guard.limits, frame_id, pose_frames, stamps_ns,
-                                    positions)
+        refusal = check_flight_plan(limits, frame_id, pose_frames, stamps_ns, positions)
         if refusal is not None:
             return refusal, None
         liftoff_ns, waypoints = ros_convert.waypoints_from_path(stamps_ns, positions)
-        return None, _Plan(FROM_PATH, liftoff_ns, waypoints=waypoints)
+        content = (tuple(stamps_ns), np.asarray(positions, dtype=float).tobytes())
+        return None, _Plan(FROM_PATH, liftoff_ns, content, waypoints=waypoints)
 
-    def _plan_from_phases(self, msg: MultiDOFJointTrajectory
+    def _plan_from_phases(self, msg: MultiDOFJointTrajectory, limits: Any
                           ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
         frame_id, liftoff_ns, times_ns, p, v, a, missing = ros_convert.phases_fields(msg)
-        refusal = check_phases(self._guard.limits, frame_id, times_ns, p, v, a, missing)
+        refusal = check_phases(limits, frame_id, times_ns, p, v, a, missing)
         if refusal is not None:
             return refusal, None
-        return None, _Plan(FROM_PHASES, liftoff_ns,
+        content = (tuple(times_ns),) + tuple(np.asarray(x, dtype=float).tobytes()
+                                             for x in (p, v, a))
+        return None, _Plan(FROM_PHASES, liftoff_ns, content,
                            phase_plan=ros_convert.PhasePlan(times_ns, p, v, a))
 
-    def _take_plan(self, plan: _Plan) -> Optional[Refusal]:
+    def _take_plan(self, plan: _Plan, frame_id: str) -> Optional[Refusal]:
         """Put a checked plan in force, unless the core refuses it with the parameters."""
-        try:
-            model = self._build_model(self._values, self._settings, plan)
-        except ScenarioError as exc:
-            return Refusal('plan_rejected', str(exc))
-        with self._lock:
-            self._plan = plan
-            self._new_generation(model, bool(self._table.assessed()))
-        self._log_departure()
-        return None
+        while True:
+            with self._lock:
+                values, settings, version = self._values, self._settings, self._version
+            if settings.frame_id != frame_id:
+                return Refusal('plan_wrong_frame', f'frame_id changed to '
+                                                   f'{settings.frame_id!r} while it was read')
+            key = _model_key(values, settings, plan)
+            try:
+                model = (self._model if key == self._model.key
+                         else self._build_model(values, settings, plan, key))
+            except ScenarioError as exc:
+                return Refusal('plan_rejected', str(exc))
+            with self._lock:
+                if version != self._version:
+                    continue       # the parameters changed meanwhile: build it again
+                self._version += 1
+                self._plan = plan
+                changed = self._new_generation(model)
+            if changed:
+                self._log_departure()
+            return None
 
     def _build_model(self, values: Dict[str, Any], settings: node_params.NodeSettings,
-                     plan: Optional[_Plan]) -> _Model:
+                     plan: Optional[_Plan], key: Tuple[Any, ...] = ()) -> _Model:
         """Build and check what the computations use; raise ScenarioError with the reason."""
+        key = key or _model_key(values, settings, plan)
         if plan is not None:
             scenario = node_params.evaluated_scenario(self._base, values, plan.waypoints,
                                                       plan.phase_plan)
-            return _Model(scenario, Assessor(scenario), plan.liftoff_ns, plan.source)
+            return _Model(scenario, Assessor(scenario), plan.liftoff_ns, plan.source, key)
         scenario = node_params.evaluated_scenario(self._base, values)
         if settings.liftoff_ns is None:
-            return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE)
-        return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER)
+            return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE, key)
+        return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER, key)
 
-    def _new_generation(self, model: _Model, published: bool) -> None:
+    def _new_generation(self, model: _Model) -> bool:
         """
         Use a new model: every track is assessed again. Call with the lock held.
 
-        ``published``: whether the outputs in force hold tracks. When nothing will be
-        computed (no departure, or no track left) they are published again, empty.
+        A model built from what the one in force was built from changes nothing (False).
+        Each track keeps its result, superseded, until its new one exists (see track_table);
+        without a departure there is nothing to compute them on: they go, and the outputs
+        are published again, empty.
         """
+        if model.key == self._model.key:
+            return False
+        published = bool(self._table.assessed())
         self._model = model
-        self._table.invalidate()
+        self._table.invalidate(model.grid, keep=model.liftoff_ns is not None)
         if model.liftoff_ns is None:
             self._table.mark_waiting()
-        if published and (model.liftoff_ns is None or not self._table.has_dirty()):
-            self._recombine = True
+            self._recombine = published
         self._wake.notify()
+        return True
 
     # --- parameters ------------------------------------------------------------------------
 
@@ -416,18 +508,21 @@ class DroneRiskNode(Node):
         if not mine:
             return SetParametersResult(successful=True)
         try:
+            version = self._version
             values = dict(self._values, **mine)
             settings, reason = node_params.node_settings(values)
             if settings is None:
                 return SetParametersResult(successful=False, reason=reason)
             plan = self._kept_plan(mine, settings)
-            model = self._build_model(values, settings, plan)
+            key = _model_key(values, settings, plan)
+            model = (self._model if key == self._model.key
+                     else self._build_model(values, settings, plan, key))
         except ScenarioError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         except Exception as exc:  # noqa: B902 - a bug must not stop the node
             self.report_failure('parameter check', exc)
             return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
-        self._candidate = (values, settings, model, plan)
+        self._candidate = (values, settings, model, mine, version)
         return SetParametersResult(successful=True)
 
     def _kept_plan(self, changes: Dict[str, Any], settings: node_params.NodeSettings
@@ -440,26 +535,45 @@ class DroneRiskNode(Node):
         return self._plan
 
     def _apply_parameters(self, params: Sequence[Parameter]) -> None:
-        """Take a validated change into use and assess every track again."""
+        """Take a validated change into use; assess every track again if the model changed."""
         if self._candidate is None or not any(p.name in node_params.SPECS_BY_NAME
                                               for p in params):
             return
-        values, settings, model, plan = self._candidate
+        values, settings, model, mine, version = self._candidate
         self._candidate = None
+        if version != self._version:
+            model = self._rebuilt(values, settings, mine, model)
         with self._lock:
             published = bool(self._table.assessed())
             if settings.frame_id != self._settings.frame_id:
                 # Fixes and plans of the old frame mean nothing in the new one.
                 self._gone_markers += [t.serial for t in self._table.clear()]
-            self._values, self._settings, self._plan = values, settings, plan
+            self._version += 1
+            self._plan = self._kept_plan(mine, settings)
+            self._values, self._settings = values, settings
             self._guard.limits = settings.limits
             self._alert.set_thresholds(settings.on_threshold, settings.off_threshold)
             self._table.set_thresholds(settings.on_threshold, settings.off_threshold)
             self._table.max_tracks = settings.max_tracks
             self._table.timeout_ns = settings.track_timeout_ns
-            self._new_generation(model, published)
+            if not self._new_generation(model) or not self._table.assessed():
+                # Publish again: the alerts under new thresholds, or no tracks left.
+                self._recombine = self._recombine or published
+                self._wake.notify()
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
+
+    def _rebuilt(self, values: Dict[str, Any], settings: node_params.NodeSettings,
+                 mine: Dict[str, Any], checked: _Model) -> _Model:
+        """Return the model of a change whose check a new plan overtook, on that plan."""
+        plan = self._kept_plan(mine, settings)
+        try:
+            return self._build_model(values, settings, plan)
+        except ScenarioError as exc:
+            self._loggers['departure'].warning(
+                f'the plan that came during the parameter check is refused with the new '
+                f'parameters ({exc}); the plan checked with them is in force')
+            return checked
 
     # --- computing -------------------------------------------------------------------------
 
@@ -473,7 +587,8 @@ class DroneRiskNode(Node):
             try:
                 if jobs:
                     self._compute(jobs, model)
-                self._publish(model)
+                if not self._quiet(jobs):
+                    self._publish(model)
             except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
                 if self._stopping or not self.context.ok():
                     return
@@ -495,6 +610,19 @@ class DroneRiskNode(Node):
                 unpublished.clear()
             self._finish(job, outcome, (done - job.fix.received) * 1e3)
             unpublished.add(job.track_id)
+
+    def _quiet(self, jobs: List[Job]) -> bool:
+        """
+        Whether to skip publishing after a computation: one of a re-plan, not its last.
+
+        A re-plan answers no new fix, and each publication costs in the number of tracks:
+        during one the outputs go out at most every REPLAN_PUBLISH_PERIOD.
+        """
+        if not jobs or not all(j.replan for j in jobs):
+            return False
+        with self._lock:
+            return (self._table.replanning() > 0
+                    and time.monotonic() - self._published_at < REPLAN_PUBLISH_PERIOD)
 
     def _next_jobs(self) -> Tuple[List[Job], Optional[_Model]]:
         """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
@@ -537,8 +665,10 @@ class DroneRiskNode(Node):
         with self._wake:
             self._stopping = True
             self._wake.notify()
-        if self._worker.is_alive() and self._worker is not threading.current_thread():
-            self._worker.join(timeout=10.0)
+        self._plans.close()
+        for thread in (self._worker, self._plan_reader):
+            if thread.is_alive() and thread is not threading.current_thread():
+                thread.join(timeout=10.0)
         super().destroy_node()
 
     # --- outputs ---------------------------------------------------------------------------
@@ -547,38 +677,47 @@ class DroneRiskNode(Node):
         """Publish the combination of the assessed tracks, their series and statuses."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            if model is not self._model:
-                return       # superseded: the new generation's jobs publish
-            assessed = self._table.assessed()
-            combined = combine([t.result for t in assessed]) if assessed else None
-            peak = combined.peak if combined is not None else {'t': None, 'probability': None}
-            p = peak['probability']
-            alert = self._alert.update(float(p) if p is not None else 0.0)
-            self._alert_ids = tuple(alert_tracks(alert.active, [
-                (t.track_id, t.alert.active, float(t.result.peak['probability'] or 0.0))
-                for t in assessed]))
-            self._peak = ((float(p), float(peak['t'])) if p is not None
-                          else (math.nan, math.nan))
-            report = self._report(now_ns)
-            redrawn, self._redrawn = dict.fromkeys(self._redrawn), []
-            drawn = [t for t in map(self._table.get, redrawn)
-                     if t is not None and t.result is not None]
-            gone, self._gone_markers = self._gone_markers, []
+            if model is not self._model or self._table.held():
+                # Superseded: the new generation's jobs publish. Held: a track's result
+                # cannot join the new grid's until it is re-planned (see track_table).
+                return
+            out = self._output(now_ns)
+            self._published_at = time.monotonic()
+        p = out.peak['probability']
         # Alert and peak first: whoever reacts to the series finds them already updated.
-        self._alert_pub.publish(Bool(data=alert.active))
+        self._alert_pub.publish(Bool(data=out.alert.active))
         self._peak_pub.publish(Float64(data=float(p) if p is not None else 0.0))
-        self._publish_series(model, report, assessed, combined, now_ns)
-        if alert.changed:
+        self._publish_series(model, out, now_ns)
+        if out.alert.changed:
             self.get_logger().warning(
-                f'alert {"ON" if alert.active else "off"}: combined peak {p or 0.0:.3g}'
-                + (f' at t = {peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
-                   if alert.active else ''))
+                f'alert {"ON" if out.alert.active else "off"}: combined peak {p or 0.0:.3g}'
+                + (f' at t = {out.peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
+                   if out.alert.active else ''))
         if self._markers_pub.get_subscription_count():
-            self._publish_markers(model.scenario, drawn, gone, peak['t'], alert.active, now_ns)
+            self._publish_markers(model.scenario, out, now_ns)
 
-    def _publish_series(self, model: _Model, report: diagnostics.NodeReport,
-                        assessed: List[Track], combined: Any, now_ns: int) -> None:
-        ids = [t.track_id for t in assessed]
+    def _output(self, now_ns: int) -> _Output:
+        """Combine the assessed tracks and take what the publication needs. Lock held."""
+        assessed = self._table.assessed()
+        combined = combine([t.result for t in assessed]) if assessed else None
+        peak = combined.peak if combined is not None else {'t': None, 'probability': None}
+        p = peak['probability']
+        alert = self._alert.update(float(p) if p is not None else 0.0)
+        self._alert_ids = tuple(alert_tracks(alert.active, [
+            (t.track_id, t.alert.active, float(t.result.peak['probability'] or 0.0))
+            for t in assessed]))
+        self._peak = (float(p) if p is not None else 0.0,
+                      float(peak['t']) if p is not None else math.nan)
+        redrawn, self._redrawn = dict.fromkeys(self._redrawn), []
+        drawn = tuple((t.serial, t.result.courses) for t in map(self._table.get, redrawn)
+                      if t is not None and t.result is not None)
+        gone, self._gone_markers = tuple(self._gone_markers), []
+        return _Output(alert, peak, self._report(now_ns), tuple(t.track_id for t in assessed),
+                       combined, max((t.result_fix.stamp_ns for t in assessed), default=None),
+                       drawn, gone, self._settings.frame_id, self._settings.limits.stale_after)
+
+    def _publish_series(self, model: _Model, out: _Output, now_ns: int) -> None:
+        combined = out.combined
         if combined is not None:
             t, probability, each = combined.t, combined.probability, combined.each
         else:
@@ -588,35 +727,33 @@ class DroneRiskNode(Node):
         # someone listening (as the markers).
         if self._risk_pub.get_subscription_count():
             self._risk_pub.publish(self._risk_messages.build(
-                self._settings.frame_id, model.liftoff_ns or 0, ids, t, each))
-        newest = max((tr.result_fix.stamp_ns for tr in assessed), default=None)
+                out.frame_id, model.liftoff_ns or 0, list(out.ids), t, each))
         name = self.get_name()
         statuses = [ros_convert.diagnostic_status(
             f'{name}: combined risk', '', *diagnostics.combined_status(
-                report, ids, float(t[0]) if t.size else math.nan, newest))]
+                out.report, out.ids, float(t[0]) if t.size else math.nan, out.newest_ns))]
         statuses += [ros_convert.diagnostic_status(
             f'{name}: track {tr.track_id}', tr.track_id,
-            *diagnostics.track_status(tr, self._settings.limits.stale_after))
-            for tr in report.tracks]
+            *diagnostics.track_status(tr, out.stale_after))
+            for tr in out.report.tracks]
         self._status_pub.publish(ros_convert.diagnostic_array(now_ns, statuses))
 
-    def _publish_markers(self, scenario: Scenario, drawn: List[Track], gone: List[int],
-                         peak_t: Optional[float], alert: bool, now_ns: int) -> None:
+    def _publish_markers(self, scenario: Scenario, out: _Output, now_ns: int) -> None:
         plan = scenario.aircraft.flight_plan
         drones = []
-        for track in drawn:
-            courses = track.result.courses
+        for serial, courses in out.drawn:
             ends = np.where(np.isfinite(courses.target_times), courses.target_times,
                             scenario.horizon)
-            drones.append((track.serial, courses.start, [
+            drones.append((serial, courses.start, [
                 (courses.start, courses.start + v * (end - courses.start_time))
                 for v, end in zip(courses.velocities, ends)]))
         zone = scenario.collision_zone
+        peak_t = out.peak['t']
         self._markers_pub.publish(ros_convert.markers_msg(
-            now_ns, self._settings.frame_id, drones, gone,
+            now_ns, out.frame_id, drones, list(out.gone),
             plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
             plan.position(float(peak_t)) if peak_t is not None else None,
-            zone.radius, zone.height, alert))
+            zone.radius, zone.height, out.alert.active))
 
     def _on_timer(self) -> None:
         """Drop timed-out tracks, publish /diagnostics."""
@@ -627,7 +764,7 @@ class DroneRiskNode(Node):
                 self._recombine = True      # their risk leaves the published combination
                 self._wake.notify()
             self._gone_markers += [t.serial for t in gone]
-            report = self._report(now_ns)
+            report = dataclasses.replace(self._report(now_ns), clock_missing=now_ns == 0)
             previous, self._previous = self._previous, report.counts
         for track in gone:
             self.get_logger().info(f'track {track.track_id!r} timed out (or the clock went back): '
@@ -663,7 +800,8 @@ def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]
     """One track as the diagnostics functions read it."""
     base = diagnostics.TrackReport(
         track.track_id, track.state, track.detail, track.fix.stamp_ns,
-        ros_convert.seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active)
+        ros_convert.seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active,
+        superseded=track.superseded)
     result, fix = track.result, track.result_fix
     if result is None or fix is None or liftoff_ns is None:
         return base

@@ -18,13 +18,19 @@ older ones; and a track reporting at 100 Hz cannot delay one reporting at 1 Hz b
 the computation already running (of at most BATCH fixes).
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
-setting starts a new generation, drops every result and makes every track dirty again.
+setting starts a new generation and queues every track again, and each track keeps its
+previous result, marked *superseded*, until its new one exists (so the combined risk and the
+alert never lose a track to a re-plan). A superseded result is combined with the new ones
+only when it lies on the new generation's time *grid* (liftoff, time step and horizon); if
+one does not, :meth:`TrackTable.held` says so and the node holds its outputs until that
+track is re-planned.
 """
 
 from collections import Counter
 from dataclasses import dataclass
 from dataclasses import field
-from typing import Any, Dict, Iterator, List, Optional, Tuple
+import heapq
+from typing import Any, Dict, Hashable, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -78,8 +84,11 @@ class Track:
     served: int = -1            # job number of its latest computation (-1: none yet)
     state: str = PENDING
     detail: str = ''
-    result: Any = None          # core Update answering result_fix (current generation)
+    result: Any = None          # core Update answering result_fix
     result_fix: Optional[Fix] = None
+    result_grid: Hashable = None    # the time grid of the generation that computed it
+    superseded: bool = False    # result is of an older generation (a re-plan is queued)
+    requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
@@ -98,6 +107,7 @@ class Job:
     generation: int
     waited: int
     last: bool = True           # the last fix of its computation
+    replan: bool = False        # a fix queued again by a new generation (not a new fix)
 
 
 @dataclass
@@ -109,6 +119,7 @@ class TrackTable:
     on_threshold: float
     off_threshold: float
     generation: int = 0
+    grid: Hashable = None       # the current generation's time grid (see invalidate)
     done: int = 0               # computations finished (stored or discarded), not fixes
     dropped: int = 0            # tracks timed out
     coalesced: int = 0          # queued fixes dropped unassessed (a full or stale backlog)
@@ -126,6 +137,10 @@ class TrackTable:
         if len(track_id) > MAX_ID_LENGTH:
             return Refusal('bad_track_id', f'track id of {len(track_id)} characters (limit '
                                            f'{MAX_ID_LENGTH})')
+        if '\ufffd' in track_id:
+            return Refusal('bad_track_id', f'track id {track_id!r} is not valid UTF-8 (or '
+                                           'holds U+FFFD): ids that differ only in invalid '
+                                           'bytes would merge')
         if track_id == ANONYMOUS_TRACK and not reserved_ok:
             return Refusal('bad_track_id', f'{ANONYMOUS_TRACK!r} is reserved for the fixes '
                                            'of the sightings topics')
@@ -183,19 +198,43 @@ class TrackTable:
         self._tracks.clear()
         return old
 
-    def invalidate(self) -> None:
-        """Start a new generation: drop every result and queue every track again."""
+    def invalidate(self, grid: Hashable = None, keep: bool = True) -> None:
+        """
+        Start a new generation on time grid ``grid``: queue every track again.
+
+        Each track keeps its result, marked superseded, until its new one is stored (with
+        ``keep`` False, e.g. without a departure to compute them on, the results go). The
+        grid is whatever identifies the samples of a series (the node gives liftoff, time
+        step and horizon): results of different grids cannot be combined.
+        """
         self.generation += 1
+        self.grid = grid
         for track in self._tracks.values():
-            track.result, track.result_fix = None, None
-            track.backlog = track.backlog or [track.fix]
+            if not keep:
+                track.result, track.result_fix = None, None
+                track.alert.reset()
+            track.superseded = track.result is not None
+            if not track.backlog:
+                track.backlog = [track.fix]
+                track.requeued = track.fix
             track.state, track.detail = PENDING, ''
 
+    def held(self) -> bool:
+        """Return whether a superseded result lies on another grid than the current one."""
+        return any(t.result is not None and t.result_grid != self.grid
+                   for t in self._tracks.values())
+
+    def replanning(self) -> int:
+        """Return how many tracks still wait for their result of the current generation."""
+        return sum(t.superseded for t in self._tracks.values())
+
     def set_thresholds(self, on_threshold: float, off_threshold: float) -> None:
-        """Change the alert thresholds of every track (and of tracks to come)."""
+        """Change the alert thresholds of every track (and of tracks to come), apply them."""
         self.on_threshold, self.off_threshold = on_threshold, off_threshold
         for track in self._tracks.values():
             track.alert.set_thresholds(on_threshold, off_threshold)
+            if track.result is not None:
+                track.alert.update(_peak(track.result))
 
     def mark_waiting(self) -> None:
         """Mark the queued tracks as waiting for a departure (there is none)."""
@@ -221,8 +260,10 @@ class TrackTable:
         """
         # At most BATCH fixes, and round one takes one of each track: only the first BATCH
         # tracks can be served, so only theirs are pruned of stale fixes.
-        dirty = sorted((t for t in self._tracks.values() if t.dirty),
-                       key=lambda t: t.served)[:BATCH]
+        # nsmallest: linear in the tracks (a sort of them all per computation made a re-plan
+        # of N tracks cost N^2 log N); it keeps the order of ties (the oldest track first).
+        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.dirty),
+                                key=lambda t: t.served)
         if not dirty:
             return []
         self._jobs += 1
@@ -236,7 +277,7 @@ class TrackTable:
             track.backlog = track.backlog[count:]
             track.served, track.state = self._jobs, PENDING
         return [Job(t.track_id, f, self.generation, self.done - f.done_before,
-                    k == len(taken) - 1) for k, (t, f) in enumerate(taken)]
+                    k == len(taken) - 1, f is t.requeued) for k, (t, f) in enumerate(taken)]
 
     def _drop_stale(self, track: Track, now: float) -> None:
         """Drop the queued fixes that waited longer than MAX_WAIT, except the newest."""
@@ -250,18 +291,20 @@ class TrackTable:
         Store what a job gave: a result, or the state that kept it from one.
 
         Returns the track, or None when the result no longer applies (the track was
-        dropped, or a new generation started meanwhile). A track with a newer fix keeps
-        the result and stays ``pending``.
+        dropped, or a new generation started meanwhile: the track keeps its previous
+        result). A track with a newer fix keeps the result and stays ``pending``.
         """
         self.done += job.last
         track = self._tracks.get(job.track_id)
         if track is None or job.generation != self.generation:
             return None
+        track.superseded = False
+        if job.fix is track.requeued:
+            track.requeued = None
         if result is not None:
             track.result, track.result_fix, track.waited = result, job.fix, job.waited
-            track.compute_ms = compute_ms
-            peak = result.peak['probability']
-            track.alert.update(float(peak) if peak is not None else 0.0)
+            track.result_grid, track.compute_ms = self.grid, compute_ms
+            track.alert.update(_peak(result))
         else:
             track.result, track.result_fix = None, None
             track.alert.reset()
@@ -284,7 +327,7 @@ class TrackTable:
         return self._tracks.get(track_id)
 
     def assessed(self) -> List[Track]:
-        """Return the tracks with a result of the current generation, sorted by id."""
+        """Return the tracks with a result (superseded ones too), sorted by id."""
         return [t for t in self if t.result is not None]
 
     def newest_stamp(self) -> Optional[int]:
@@ -297,3 +340,9 @@ class TrackTable:
         for track in self._tracks.values():
             by_state[track.state] += 1
         return len(self._tracks), by_state
+
+
+def _peak(result: Any) -> float:
+    """Return the peak probability of a result (0 for a series without samples)."""
+    peak = result.peak['probability']
+    return float(peak) if peak is not None else 0.0

@@ -134,3 +134,31 @@ def test_combined_status():
     assert values['liftoff_stamp'] == '1767225600.000000000'
     assert values['newest_fix_stamp'] == '1767225610.000000000'
     assert combined_status(report(), ['a'], 10.0, LIFTOFF)[0] == OK
+
+
+def test_a_missing_clock_warns():
+    """use_sim_time without /clock: fixes are refused as no_clock, and health says why."""
+    level, message, _ = node_status(report(clock_missing=True), None)
+    assert level == WARN and 'no clock' in message and '/clock' in message
+    assert node_status(report(), None)[0] == OK
+
+
+def test_no_tracks_report_the_peak_that_is_published():
+    """With nothing combined the peak topic carries 0: the key-values say the same."""
+    level, message, values = node_status(report(tracks=(), peak=0.0, peak_time=math.nan),
+                                         None)
+    assert values['peak_probability'] == 0.0 and math.isnan(values['peak_time'])
+    assert message == 'no tracks'
+    # Tracks, none combined yet: no peak time to name.
+    _, message, _ = node_status(report(peak=0.0, peak_time=math.nan), None)
+    assert message == '1 track(s)'
+
+
+def test_superseded_results_are_named():
+    r = report(tracks=(track('a', state='pending', superseded=True), track('b')))
+    level, message, values = combined_status(r, ['a', 'b'], 10.0, LIFTOFF + 10 * NS)
+    assert level == OK and '1 superseded, re-planning' in message
+    assert values['superseded'] == ['a'] and values['left_out'] == []
+    level, message, values = track_status(r.tracks[0], 5.0)
+    assert level == OK and 'superseded' in message and values['superseded'] is True
+    assert track_status(r.tracks[1], 5.0)[2]['superseded'] is False

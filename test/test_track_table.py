@@ -45,6 +45,9 @@ def test_ids():
     # The anonymous id belongs to the sightings topics only.
     assert TrackTable.check_id(ANONYMOUS_TRACK).reason == 'bad_track_id'
     assert TrackTable.check_id(ANONYMOUS_TRACK, reserved_ok=True) is None
+    # Invalid UTF-8 decodes to U+FFFD: distinct ids would merge into one track.
+    refusal = TrackTable.check_id(b'radar-\xff'.decode('utf-8', 'replace'))
+    assert refusal.reason == 'bad_track_id' and 'UTF-8' in refusal.detail
 
 
 def test_admission_is_bounded_and_keeps_existing_tracks():
@@ -183,7 +186,7 @@ def test_results_and_states():
     assert not track.alert.active and tracks.assessed() == []
 
 
-def test_new_generation_drops_results_and_requeues():
+def test_new_generation_requeues_and_discards_results_of_the_old_one():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
     [old] = tracks.take()
@@ -201,6 +204,65 @@ def test_new_generation_drops_results_and_requeues():
     assert tracks.get('b').state == WAITING
     tracks.mark_waiting()
     assert tracks.get('b').state == WAITING
+
+
+def assessed_table(names: str, grid=('liftoff', 0.1, 69.9)) -> TrackTable:
+    """A table whose tracks each have a result (peak 0.5 for 'a', 0.001 for the others)."""
+    tracks = table(max_tracks=len(names))
+    tracks.invalidate(grid)
+    for name in names:
+        tracks.accept(name, fix(1.0), NS)
+    while tracks.has_dirty():
+        for job in tracks.take():
+            tracks.finish(job, update(0.5 if job.track_id == 'a' else 0.001))
+    return tracks
+
+
+def test_a_new_generation_keeps_each_result_until_its_new_one_exists():
+    """A re-plan of more tracks than a computation takes never leaves one out."""
+    grid = ('liftoff', 0.1, 69.9)
+    tracks = assessed_table('abcdef', grid)
+    results = {t.track_id: t.result for t in tracks}
+    tracks.invalidate(grid)                    # a new plan on the same time grid
+    assert [t.track_id for t in tracks.assessed()] == list('abcdef')
+    assert tracks.replanning() == 6 and not tracks.held()
+    assert all(t.superseded and t.state == PENDING for t in tracks)
+    assert tracks.get('a').alert.active        # its alert stays until its new result
+    jobs = tracks.take()
+    assert len(jobs) == BATCH and all(j.replan for j in jobs)
+    for job in jobs:
+        tracks.finish(job, update(0.002))
+    # Each computation replaces the results it made; the others stay, superseded.
+    assert len(tracks.assessed()) == 6 and tracks.replanning() == 6 - BATCH
+    for track in tracks:
+        new = track.track_id in {j.track_id for j in jobs}
+        assert track.superseded is not new
+        assert (track.result is results[track.track_id]) is not new
+    assert not tracks.get('a').alert.active    # re-planned: its new peak is low
+    tracks.accept('e', fix(2.0), NS)           # a new fix is not a re-plan
+    jobs = tracks.take()
+    assert [(j.track_id, j.fix.stamp_ns, j.replan) for j in jobs] == [
+        ('e', NS, True), ('f', NS, True), ('e', 2 * NS, False)]
+    for job in jobs:
+        tracks.finish(job, update(0.002))
+    assert tracks.replanning() == 0 and not tracks.has_dirty()
+
+
+def test_results_of_another_grid_hold_the_combination():
+    tracks = assessed_table('abcde')
+    tracks.invalidate(('liftoff', 0.2, 69.9))  # a new time step: the old series do not fit
+    assert tracks.held() and len(tracks.assessed()) == 5
+    while tracks.held():
+        for job in tracks.take():
+            tracks.finish(job, update(0.1))
+    assert tracks.replanning() == 0 and len(tracks.assessed()) == 5
+
+
+def test_without_a_departure_a_new_generation_drops_the_results():
+    tracks = assessed_table('ab')
+    tracks.invalidate(None, keep=False)
+    assert tracks.assessed() == [] and tracks.replanning() == 0 and not tracks.held()
+    assert not tracks.get('a').alert.active
 
 
 def test_timeout_drops_tracks_on_node_time():
@@ -231,6 +293,16 @@ def test_thresholds_reach_every_track():
     assert not tracks.get('a').alert.active
     tracks.accept('b', fix(1.0), NS)
     assert tracks.get('b').alert.on_threshold == 0.6
+
+
+def test_new_thresholds_apply_to_the_results_in_force():
+    """A threshold change needs no re-plan: each track's alert reads its peak again."""
+    tracks = assessed_table('ab')
+    assert tracks.get('a').alert.active
+    tracks.set_thresholds(0.6, 0.55)
+    assert not tracks.get('a').alert.active and not tracks.has_dirty()
+    tracks.set_thresholds(0.5, 0.4)
+    assert tracks.get('a').alert.active and not tracks.get('b').alert.active
 
 
 def test_counts_by_state():

@@ -11,6 +11,7 @@ time or memory are in test_hostile_files.py.
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import sys
 from typing import NamedTuple
 
@@ -324,3 +325,77 @@ def test_merge_keys_may_override_but_not_repeat(tmp_path: Path) -> None:
                     '    - {<<: *first, t: 20.0, t: 30.0}\n', encoding='utf-8')
     with pytest.raises(ScenarioError, match=r'drone\.sightings\[1\]\.t: duplicate key'):
         load_scenario(path)
+
+
+# Values just past a limit (issue 20): the message must not show them as the limit itself.
+JUST_PAST = {
+    'time-above-max': ({'horizon': 100000.00000000001}, 'horizon', '100000.00000000001'),
+    'speed-above-max': ({'drone': {'speed': 1000.0000000001}}, 'drone.speed',
+                        '1000.0000000001'),
+    'known-speed-above-max': (
+        {'drone': {'sightings': [{'t': 0.0, 'position': [1800.0, 1500.0, 500.0]}],
+                   'trajectory': [{'t': 0.0, 'velocity': [1000.0000000001, 0.0, 0.0]}]}},
+        'drone.trajectory[0].velocity', '1000.0000000001'),
+    'waypoint-leg-too-fast': (
+        {'aircraft': {'waypoints': [{'t': 0.0, 'position': [0.0, 0.0, 0.0]},
+                                    {'t': 1.0, 'position': [1000.0000000001, 0.0, 0.0]}]}},
+        'aircraft.waypoints[1].t', '1000.0000000001 m'),
+    'phase-speeds-up-past-max': (
+        {'aircraft': {'phases': [{'duration': 1.0, 'speed': 999.0, 'acceleration': 1.0000001,
+                                  'heading': 0.0, 'climb': 0.0}]}},
+        'aircraft.phases[0].acceleration', '1000.0000001'),
+    'just-below-zero': ({'drone': {'max_climb_rate': -1e-300}}, 'drone.max_climb_rate',
+                        '-1e-300'),
+    'absurd': ({'aircraft': {'start': [1000000000.0000001, 0.0, 0.0]}}, 'aircraft.start[0]',
+               '1000000000.0000001'),
+    'sighting-at-horizon': ({'horizon': 69.9, 'drone': {'sightings': [
+        {'t': 69.9000000001, 'position': [0.0, 0.0, 0.0]}]}}, 'drone.sightings[0].t',
+        '69.9000000001'),
+    'one-sample-more': (
+        {'time_step': 0.1, 'horizon': 100000.0, 'drone': {'sightings': [
+            {'t': 0.0, 'position': [1800.0, 1500.0, 500.0]}]}}, 'time_step', '1000001 output'),
+}
+
+
+@pytest.mark.parametrize(('data', 'key', 'shown_value'), JUST_PAST.values(), ids=JUST_PAST)
+def test_a_value_just_past_a_limit_is_not_shown_as_the_limit(data: dict, key: str,
+                                                              shown_value: str) -> None:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(data)
+    message = str(info.value)
+    assert message.startswith(f'{key}:'), message
+    assert shown_value in message, message
+    # Every number of the message differs from every other one: none reads like its limit.
+    numbers = re.findall(r'(?<![\w.\[])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w\]])', message)
+    values = [float(n) for n in numbers]
+    assert len(set(values)) == len(values), message
+
+
+UNSELECTED = {   # a value of the model not selected, out of its bounds
+    'along-rate-absurd': ('brownian', 'along_rate', 1e9 + 0.001, 'absurdly large'),
+    'cross-max-negative': ('brownian', 'cross_max', -1.0, 'must be >= 0'),
+    'diffusion-nan': ('paielli_erzberger', 'diffusion', [4.0, float('nan'), 1.0],
+                      'must be finite'),
+    'diffusion-short': ('paielli_erzberger', 'diffusion', [4.0, 4.0], 'list of 3 numbers'),
+}
+
+
+@pytest.mark.parametrize(('model', 'name', 'value', 'why'), UNSELECTED.values(), ids=UNSELECTED)
+def test_the_values_of_a_model_not_selected_are_checked_too(model: str, name: str, value,
+                                                            why: str) -> None:
+    """What the node holds for both models is checked as a scenario file's would be."""
+    from drone_risk_ros import node_params
+    from drone_risk_ros.core import check_uncertainty_values, read_scenario_dict
+    good = {'model': model, 'diffusion': [4.0, 4.0, 1.0], 'along_rate': 2.78,
+            'cross_rate': 0.003685, 'cross_max': 100.0, 'vertical_rate': 2.99}
+    check_uncertainty_values('drone.uncertainty', good)
+    with pytest.raises(ScenarioError, match=rf'^drone\.uncertainty\.{name}[:\[].*{why}'):
+        check_uncertainty_values('drone.uncertainty', dict(good, **{name: value}))
+    # The node's parameters: refused although the model in force does not use the value.
+    base = node_params.without_sightings(read_scenario_dict({}))
+    values = node_params.parameter_defaults(base)
+    values['drone.uncertainty.model'] = model
+    node_params.evaluated_scenario(base, values)
+    values[f'drone.uncertainty.{name}'] = value
+    with pytest.raises(ScenarioError, match=rf'^drone\.uncertainty\.{name}[:\[].*{why}'):
+        node_params.evaluated_scenario(base, values)

@@ -84,7 +84,7 @@ def test_a_long_horizon_is_refused_with_the_work_estimate():
         load_scenario({'horizon': 99999.9})
     assert str(info.value) == (
         'time_step: 1000000 output samples from t = 0 s to the horizon (99999.9 s) x up to 256 '
-        'courses (planning.max_trajectories) = 2.6e+08 course-samples, above the limit of '
+        'courses (planning.max_trajectories) = 256000000 course-samples, above the limit of '
         '4e+06: raise time_step, shorten the horizon or lower planning.max_trajectories')
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 from .diffusion import BrownianDiffusion, PaielliErzbergerDiffusion
+from .number_text import number_text
 
 # No SI value of an airport encounter comes near this; larger ones are typos, and their
 # squares and products would overflow downstream.
@@ -72,10 +73,11 @@ class Bounds:
         """Return the bounds in words, e.g. '> 0 and <= 1e+05' or 'from 1 to 4097'."""
         if self.integer:
             return f'an integer from {self.low:.0f} to {self.high:.0f}'
-        low = f'{">" if self.low_open else ">="} {self.low:g}'
+        low = f'{">" if self.low_open else ">="} {number_text(self.low)}'
         if self.high == MAGNITUDE_LIMIT:
-            return low if self.low > -MAGNITUDE_LIMIT else f'within +-{MAGNITUDE_LIMIT:g}'
-        return f'{low} and <= {self.high:g}'
+            return (low if self.low > -MAGNITUDE_LIMIT
+                    else f'within +-{number_text(MAGNITUDE_LIMIT)}')
+        return f'{low} and <= {number_text(self.high)}'
 
 
 ANY = Bounds(-MAGNITUDE_LIMIT, MAGNITUDE_LIMIT)

@@ -22,12 +22,14 @@ import numpy as np
 from .diffusion import Diffusion
 from .flight_plan import FlightPlan, Phase
 from .limits import DIFFUSION_MODELS, MAX_SPEED, MAX_TIME, MODEL_KEYS
+from .number_text import number_text
 from .scenario_checks import check_covariance, covariance, ScenarioError, Section, shown
 from .scenario_file import read_scenario_file
 from .trajectory import piecewise_velocity, PiecewiseTrajectory
 from .work import check_total_work, check_work
 
-__all__ = ['Aircraft', 'build_scenario', 'check_covariance', 'CollisionZone', 'Drone',
+__all__ = ['Aircraft', 'build_scenario', 'check_covariance', 'check_uncertainty_values',
+           'CollisionZone', 'Drone',
            'KnownTrajectory', 'load_scenario', 'merge_scenario', 'Planning',
            'read_scenario_dict', 'register_default_scenario', 'Scenario', 'ScenarioError',
            'Sighting']
@@ -222,12 +224,14 @@ def _time_axis(top: Section, plan: FlightPlan) -> tuple[float, float]:
         horizon = top.number('horizon')
     elif plan.end_time > MAX_TIME:
         raise ScenarioError(f'horizon: null means the end of the flight plan, '
-                            f'{plan.end_time:g} s, above the limit of {MAX_TIME:g} s: '
+                            f'{number_text(plan.end_time)} s, above the limit of '
+                            f'{number_text(MAX_TIME)} s: '
                             'give a horizon')
     else:
         horizon = plan.end_time
     if time_step > horizon:
-        raise ScenarioError(f'time_step: must not exceed the horizon ({horizon:g} s)')
+        raise ScenarioError(f'time_step: must not exceed the horizon '
+                            f'({number_text(horizon)} s; got {number_text(time_step)} s)')
     return time_step, horizon
 
 
@@ -257,9 +261,27 @@ _UNCERTAINTY_KEYS = {'model'}.union(*MODEL_KEYS.values())
 def _uncertainty(u: Section) -> Diffusion:
     model = u.choice('model')
     u = Section(u.data, u.path, u.rule_path, {'model', *MODEL_KEYS[model]})
+    return DIFFUSION_MODELS[model](**_model_values(u, MODEL_KEYS[model]))
+
+
+def _model_values(u: Section, keys: tuple[str, ...]) -> dict[str, Any]:
+    """Return the checked values of a diffusion model's ``keys`` in the block ``u``."""
     # Each key is a number but the vector of diffusion coefficients.
-    return DIFFUSION_MODELS[model](**{k: tuple(u.vector(k)) if k == 'diffusion' else
-                                      u.number(k) for k in MODEL_KEYS[model]})
+    return {k: tuple(u.vector(k)) if k == 'diffusion' else u.number(k) for k in keys}
+
+
+def check_uncertainty_values(key: str, values: Mapping[str, Any]) -> None:
+    """
+    Check the values of every diffusion model in ``values``, the selected one or not.
+
+    ``key`` is the block's dotted key (``drone.uncertainty``), ``values`` its keys of any
+    model (``model`` too, not checked here) and their values: what the node holds for
+    each model, to switch to at run time.  Raises ScenarioError naming the first bad one,
+    with the bounds of a scenario file.
+    """
+    u = Section(values, key, key, _UNCERTAINTY_KEYS)
+    for keys in MODEL_KEYS.values():
+        _model_values(u, tuple(k for k in keys if k in values))
 
 
 def _dimensions(node: Section, keys: tuple[str, str, str]) -> tuple[float, float, float]:
@@ -283,8 +305,8 @@ def _flight_plan(a: Section) -> FlightPlan:
                                 'within the phase')
         if end_speed > MAX_SPEED:
             raise ScenarioError(f'{pn.key("acceleration")}: the speed would reach '
-                                f'{end_speed:g} m/s within the phase, above the limit of '
-                                f'{MAX_SPEED:g} m/s')
+                                f'{number_text(end_speed)} m/s within the phase, above '
+                                f'the limit of {number_text(MAX_SPEED)} m/s')
         phases.append(phase)
     return FlightPlan.from_phases(start, phases)
 
@@ -297,7 +319,7 @@ def _waypoints(a: Section) -> FlightPlan:
         positions.append(wn.vector('position'))
         if i == 0 and times[0] != 0.0:
             raise ScenarioError(f'{wn.key("t")}: the first waypoint is liftoff and must be at '
-                                f't = 0 (got {times[0]:g})')
+                                f't = 0 (got {number_text(times[0])})')
         if i:
             _check_leg(wn.key('t'), times[-2:], positions[-2:])
     return FlightPlan.from_waypoints(times, positions)
@@ -312,8 +334,9 @@ def _check_leg(key: str, times: list[float], positions: list[np.ndarray]) -> Non
     # a product: the quotient by a tiny duration could overflow.
     distance = math.hypot(*(positions[1] - positions[0]))
     if distance > MAX_SPEED * duration:
-        raise ScenarioError(f'{key}: {distance:.4g} m from the previous waypoint in '
-                            f'{duration:.4g} s is faster than the limit of {MAX_SPEED:g} m/s')
+        raise ScenarioError(f'{key}: {number_text(distance)} m from the previous waypoint in '
+                            f'{number_text(duration)} s is faster than the limit of '
+                            f'{number_text(MAX_SPEED)} m/s')
 
 
 def _sightings(d: Section, default_cov: np.ndarray, horizon: float) -> tuple[Sighting, ...]:
@@ -323,7 +346,8 @@ def _sightings(d: Section, default_cov: np.ndarray, horizon: float) -> tuple[Sig
     for sn in d.items('sightings', {'t', 'position', 'covariance'}, 'sightings', least=0):
         t = sn.number('t')
         if t >= horizon:
-            raise ScenarioError(f'{sn.key("t")}: must be before the horizon ({horizon:g} s)')
+            raise ScenarioError(f'{sn.key("t")}: must be before the horizon '
+                                f'({number_text(horizon)} s; got {number_text(t)} s)')
         if out and t <= out[-1].t:
             raise ScenarioError(f'{sn.key("t")}: sightings must be in increasing time order')
         cov = (covariance(sn.raw('covariance'), sn.key('covariance'))
@@ -342,6 +366,6 @@ def _trajectory(d: Section) -> KnownTrajectory:
             raise ScenarioError(f'{ln.key("t")}: times must increase strictly')
         speed = math.hypot(*velocities[-1])
         if speed > MAX_SPEED:
-            raise ScenarioError(f'{ln.key("velocity")}: a speed of {speed:.3g} m/s, above '
-                                f'the limit of {MAX_SPEED:g} m/s')
+            raise ScenarioError(f'{ln.key("velocity")}: a speed of {number_text(speed)} m/s, '
+                                f'above the limit of {number_text(MAX_SPEED)} m/s')
     return KnownTrajectory(np.array(times), np.array(velocities))

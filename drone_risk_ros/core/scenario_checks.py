@@ -14,6 +14,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .limits import Bounds, CHOICES, MAGNITUDE_LIMIT, MAX_LIST_ITEMS, NUMBER_BOUNDS
+from .number_text import number_text
 
 
 class ScenarioError(ValueError):
@@ -82,12 +83,14 @@ def number(value: Any, key: str, bounds: Bounds) -> float:
     if not math.isfinite(x):
         raise ScenarioError(f'{key}: must be finite (got {shown(value)})')
     if abs(x) > MAGNITUDE_LIMIT:
-        raise ScenarioError(f'{key}: absurdly large (got {x:g}; limit {MAGNITUDE_LIMIT:g})')
+        raise ScenarioError(f'{key}: absurdly large (got {number_text(x)}; limit '
+                            f'{number_text(MAGNITUDE_LIMIT)})')
     if x > bounds.high:
-        raise ScenarioError(f'{key}: must be <= {bounds.high:g} (got {x:g})')
+        raise ScenarioError(f'{key}: must be <= {number_text(bounds.high)} '
+                            f'(got {number_text(x)})')
     if not bounds.admits(x):
         raise ScenarioError(f'{key}: must be {">" if bounds.low_open else ">="} '
-                            f'{bounds.low:g} (got {x:g})')
+                            f'{number_text(bounds.low)} (got {number_text(x)})')
     return x
 
 

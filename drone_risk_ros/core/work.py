@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from .limits import (MAX_COURSE_SAMPLES, MAX_SAMPLES, MAX_TOTAL_COURSE_SAMPLES,
                      MAX_TOTAL_COURSES, MAX_TOTAL_SAMPLES)
+from .number_text import count_text, number_text
 from .scenario_checks import ScenarioError
 from .time_grid import sample_range
 
@@ -36,11 +37,6 @@ def sample_count(start: float, time_step: float, horizon: float) -> float:
     return float(max(last - first + 1, 0))
 
 
-def _count(x: float) -> str:
-    """Write a count exactly while that is short, else to two digits (1e+06 + 1 is not 1e+06)."""
-    return f'{x:.0f}' if x < 1e7 else f'{x:.2g}'
-
-
 def courses_at_most(scenario: Scenario) -> tuple[int, str]:
     """Return the most courses one update plans, and what sets that number."""
     if scenario.drone.trajectory is not None:
@@ -58,17 +54,19 @@ def update_work(scenario: Scenario, start: float) -> tuple[float, float, float]:
 def check_work(scenario: Scenario, start: float) -> None:
     """Refuse (ScenarioError) an update from ``start`` (s since liftoff) beyond the limits."""
     samples, airborne, work = update_work(scenario, start)
-    to_horizon = f'to the horizon ({scenario.horizon:g} s)'
+    to_horizon = f'to the horizon ({number_text(scenario.horizon)} s)'
     if samples > MAX_SAMPLES:
         raise ScenarioError(
-            f'time_step: {_count(samples)} output samples from t = {start:g} s {to_horizon}, '
-            f'above the limit of {MAX_SAMPLES:g}: raise time_step or shorten the horizon')
+            f'time_step: {count_text(samples)} output samples from t = {number_text(start)} s '
+            f'{to_horizon}, above the limit of {number_text(MAX_SAMPLES)}: raise time_step or '
+            'shorten the horizon')
     if work > MAX_COURSE_SAMPLES:
         courses, why = courses_at_most(scenario)
         raise ScenarioError(
-            f'time_step: {_count(airborne)} output samples from t = {max(start, 0.0):g} s '
-            f'{to_horizon} x up to {courses} courses ({why}) = {_count(work)} course-samples, '
-            f'above the limit of {MAX_COURSE_SAMPLES:g}: raise time_step, shorten the '
+            f'time_step: {count_text(airborne)} output samples from t = '
+            f'{number_text(max(start, 0.0))} s {to_horizon} x up to {courses} courses ({why}) '
+            f'= {count_text(work)} course-samples, above the limit of '
+            f'{number_text(MAX_COURSE_SAMPLES)}: raise time_step, shorten the '
             'horizon or lower planning.max_trajectories')
 
 
@@ -93,6 +91,7 @@ def check_total_work(scenario: Scenario) -> None:
         if total > limit:
             raise ScenarioError(
                 f'drone.sightings: {len(sightings)} sightings, each evaluated to the horizon, '
-                f'make {_count(total)} {what} in all, above the limit of {limit:g}: give fewer '
+                f'make {count_text(total)} {what} in all, above the limit of '
+                f'{number_text(limit)}: give fewer '
                 'sightings, raise time_step, shorten the horizon or lower '
                 'planning.max_trajectories')

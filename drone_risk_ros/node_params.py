@@ -33,6 +33,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 
 from .alerting import check_thresholds
+from .core import check_uncertainty_values
 from .core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS, read_scenario_dict
 from .core import load_scenario
 from .core import Scenario
@@ -298,6 +299,11 @@ def evaluated_scenario(base: Mapping[str, Any], values: Mapping[str, Any],
     ScenarioError with the reason.
     """
     phases = (phase_plan.start, phase_plan.phases) if phase_plan is not None else None
+    for vehicle in ('aircraft', 'drone'):       # the unselected model's values too
+        block = f'{vehicle}.uncertainty'
+        check_uncertainty_values(block, {s.name.rsplit('.', 1)[1]: _to_scenario(s, values[s.name])
+                                         for s in SCENARIO_SPECS if s.model is not None
+                                         and s.name.startswith(block) and s.name in values})
     scenario = load_scenario(scenario_dict(base, values, waypoints, phases))
     if phase_plan is not None:
         plan = phase_plan.flight_plan

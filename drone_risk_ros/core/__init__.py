@@ -14,14 +14,16 @@ from .limits import (
 )
 from .monte_carlo import monte_carlo, MonteCarloResult
 from .scenario import (
-    build_scenario, CollisionZone, KnownTrajectory, load_scenario, Planning,
+    build_scenario, check_uncertainty_values, CollisionZone, KnownTrajectory, load_scenario,
+    Planning,
     read_scenario_dict, register_default_scenario, Scenario, ScenarioError, Sighting,
 )
 from .work import check_work, sample_count
 
 __all__ = [
     'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario',
-    'check_work', 'CHOICES', 'CollisionZone', 'FlightPlan', 'KnownTrajectory', 'load_scenario',
+    'check_uncertainty_values', 'check_work', 'CHOICES', 'CollisionZone', 'FlightPlan',
+    'KnownTrajectory', 'load_scenario',
     'MAGNITUDE_LIMIT', 'MAX_COURSE_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED', 'MAX_TIME',
     'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES', 'MAX_TRAJECTORIES',
     'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'NUMBER_BOUNDS', 'output_times', 'PAPER',

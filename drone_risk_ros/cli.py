@@ -1,12 +1,13 @@
 """
 The ``drone-risk`` command line: evaluate a scenario file offline.
 
-``drone-risk assess SCENARIO.yaml [--json] [--plot FILE.png]`` prints the collision
-probability (a short summary, or the whole result as JSON) and ``drone-risk validate
-SCENARIO.yaml [--samples 5000,50000] [--seed N] [--json]`` compares the analytic series with
-Monte-Carlo estimates in the form of the paper's Table 3.  A bad scenario file gives one line
-``drone-risk: error: <message>`` on stderr and exit status 2.  The command is a thin shell
-over :func:`drone_risk_ros.core.load_scenario` and :func:`drone_risk_ros.core.assess`.
+``drone-risk assess SCENARIO.yaml [--json] [--plot FILE.png|.svg|.pdf]`` prints the
+collision probability (a short summary, or the whole result as JSON) and ``drone-risk
+validate SCENARIO.yaml [--samples 5000,50000] [--seed N] [--json]`` compares the analytic
+series with Monte-Carlo estimates in the form of the paper's Table 3.  A bad scenario
+file gives one line ``drone-risk: error: <message>`` on stderr and exit status 2.  The
+command is a thin shell over :func:`drone_risk_ros.core.load_scenario` and
+:func:`drone_risk_ros.core.assess`.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 
 from .arg_types import non_negative_integer, positive
 from .core import assess, Assessment, load_scenario, Scenario, ScenarioError
+from .core.limits import MAX_MC_SAMPLES
 
 PROG = 'drone-risk'
 DEFAULT_SAMPLES = (5000, 10000, 50000, 100000, 200000)
@@ -42,7 +44,7 @@ class CliError(Exception):
 # --- command-line parsing ---------------------------------------------------------------
 
 def _sample_counts(text: str) -> tuple[int, ...]:
-    """Parse ``5000,10000,...`` into positive integers (argparse type)."""
+    """Parse ``5000,10000,...`` into integers from 1 to MAX_MC_SAMPLES (argparse type)."""
     counts = []
     for item in text.split(','):
         item = item.strip()
@@ -58,9 +60,10 @@ def _sample_counts(text: str) -> tuple[int, ...]:
                     f'must be a comma-separated list of positive integers (got {text!r})'
                 ) from None
             value = int(number)
-        if value < 1:
+        if not 1 <= value <= MAX_MC_SAMPLES:
             where = '' if item == text.strip() else f' in {text!r}'
-            raise argparse.ArgumentTypeError(f'sample counts must be >= 1 (got {item!r}{where})')
+            rule = '>= 1' if value < 1 else f'<= {MAX_MC_SAMPLES}'
+            raise argparse.ArgumentTypeError(f'sample counts must be {rule} (got {item!r}{where})')
         counts.append(value)
     return tuple(counts)
 
@@ -81,8 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('scenario', metavar='SCENARIO.yaml', help=SCENARIO_HELP)
     p.add_argument('--json', action='store_true',
                    help='print the whole result as JSON on stdout')
-    p.add_argument('--plot', metavar='FILE.png', type=Path,
-                   help='draw the probability and the trajectories into FILE.png')
+    p.add_argument('--plot', metavar='FILE', type=Path,
+                   help='draw the probability and the trajectories into FILE, in the format '
+                        'its extension names: .png, .svg or .pdf')
     p.set_defaults(handler=_cmd_assess)
 
     v = sub.add_parser('validate', help='analytic probability against Monte-Carlo',
@@ -93,8 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument('scenario', metavar='SCENARIO.yaml', help=SCENARIO_HELP)
     v.add_argument('--samples', type=_sample_counts, default=DEFAULT_SAMPLES,
                    metavar='N,N,...',
-                   help='Monte-Carlo sample counts, comma-separated (default: '
-                        f'{",".join(str(n) for n in DEFAULT_SAMPLES)})')
+                   help='Monte-Carlo sample counts, comma-separated, each at most '
+                        f'{MAX_MC_SAMPLES} (default: {",".join(str(n) for n in DEFAULT_SAMPLES)})')
     v.add_argument('--seed', type=non_negative_integer, default=0, help='random seed (default: 0)')
     v.add_argument('--max-z', type=positive, metavar='Z',
                    help='exit with status 1 if some |e|/sigma exceeds Z')
@@ -122,21 +126,37 @@ def _missing_for_plot(exc: ModuleNotFoundError) -> str:
     raise exc
 
 
-def _check_output(path: Path) -> None:
-    """Fail early, before any computing, when ``path`` cannot be written."""
+def _check_output(path: Path, scenario_path: str, plotting: Any) -> None:
+    """Fail early, before any computing, when ``path`` cannot or must not be written."""
+    try:
+        plotting.plot_format(path)
+    except ValueError as exc:
+        raise CliError(f'--plot: {exc}') from None
     parent = path.parent if str(path.parent) else Path('.')
+    if path.is_symlink() and not path.exists():
+        raise CliError(f'--plot: {path} is a symbolic link to nothing; give a file')
     if path.is_dir():
         raise CliError(f'--plot: {path} is a directory')
     if not parent.is_dir():
         raise CliError(f'--plot: no such directory: {parent}')
+    if _same_file(path, scenario_path):
+        raise CliError(f'--plot: {path} is the scenario file; give another file')
+
+
+def _same_file(a: Path, b: str) -> bool:
+    """Return whether ``a`` and ``b`` are one existing file (through links too)."""
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False
 
 
 def _cmd_assess(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     plotting = None
     if args.plot is not None:
-        _check_output(args.plot)
         plotting = _plotting_module()
+        _check_output(args.plot, args.scenario, plotting)
     assessment = assess(scenario)
     if plotting is not None:
         try:

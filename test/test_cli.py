@@ -18,7 +18,8 @@ from typing import Any
 
 from cli_harness import drone_risk_command
 from drone_risk_ros import cli
-from drone_risk_ros.core import assess, load_scenario
+from drone_risk_ros.core import assess, load_scenario, monte_carlo
+from drone_risk_ros.core.limits import MAX_MC_SAMPLES
 from drone_risk_ros.paths import default_scenario_path
 import numpy as np
 import pytest
@@ -305,6 +306,10 @@ def test_validate_arithmetic(coarse_path: Path, monkeypatch: pytest.MonkeyPatch,
     (['validate', '{scenario}', '--samples', '5000,,10'], '--samples'),
     (['validate', '{scenario}', '--samples', '2.5'], '--samples'),
     (['validate', '{scenario}', '--samples', 'inf'], '--samples'),
+    # Above the maximum, the message names it (once an OverflowError, out of memory, hours).
+    (['validate', '{scenario}', '--samples', '1e30'], f'must be <= {MAX_MC_SAMPLES}'),
+    (['validate', '{scenario}', '--samples', '1e19'], f'must be <= {MAX_MC_SAMPLES}'),
+    (['validate', '{scenario}', '--samples', '5000,4294967296'], f'must be <= {MAX_MC_SAMPLES}'),
     (['validate', '{scenario}', '--seed', 'x'], '--seed'),
     (['validate', '{scenario}', '--seed', '-1'], '--seed'),
     (['validate', '{scenario}', '--max-z', '0'], '--max-z'),
@@ -347,5 +352,14 @@ def test_help(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_sample_counts() -> None:
     assert cli._sample_counts('5000,10000, 50000') == (5000, 10000, 50000)
+    assert cli._sample_counts(f'{MAX_MC_SAMPLES:.0e}') == (MAX_MC_SAMPLES,)
     assert cli._sample_counts('1e5') == (100000,)
     assert cli._sample_counts('200_000') == (200000,)
+
+
+def test_monte_carlo_refuses_what_the_command_line_refuses(coarse_path: Path) -> None:
+    """One maximum: the core's; monte_carlo() refuses beyond it before any work."""
+    scenario = load_scenario(coarse_path)
+    for samples in (0, MAX_MC_SAMPLES + 1, 10 ** 19):
+        with pytest.raises(ValueError, match=f'from 1 to {MAX_MC_SAMPLES}'):
+            monte_carlo(scenario, samples, assessment=SimpleNamespace())

@@ -30,6 +30,8 @@ MAX_COURSE_SAMPLES = 4_000_000    # airborne samples x planning.max_trajectories
 MAX_TOTAL_SAMPLES = 10 * MAX_SAMPLES
 MAX_TOTAL_COURSE_SAMPLES = 10 * MAX_COURSE_SAMPLES
 MAX_TOTAL_COURSES = 100_000   # each one is a record of the result (~20 MB of JSON in all)
+# Samples of one Monte-Carlo run: 50 times the paper's largest (Table 3), 1/sqrt(n) = 3e-4.
+MAX_MC_SAMPLES = 10_000_000
 
 # Reading a scenario file (core/scenario_file.py), each limit several times what the
 # longest lists above need (10000 phases in block style: 1 MB, 110000 values):

@@ -43,6 +43,7 @@ import numpy as np
 
 from .assessment import assess, Assessment
 from .diffusion import Diffusion, rotations
+from .limits import MAX_MC_SAMPLES
 from .scenario import Scenario
 from .trajectory import constant_velocity, PiecewiseTrajectory
 
@@ -73,8 +74,8 @@ def monte_carlo(scenario: Scenario, samples: int, seed: int = 0, chunk: int = DE
     ``chunk``, the number of samples per vectorised pass.
     """
     begin = time.perf_counter()
-    if samples < 1:
-        raise ValueError(f'samples: must be >= 1 (got {samples})')
+    if not 1 <= samples <= MAX_MC_SAMPLES:
+        raise ValueError(f'samples: must be from 1 to {MAX_MC_SAMPLES} (got {samples})')
     if assessment is None:
         assessment = assess(scenario)
     sim = _Simulation(scenario, assessment)

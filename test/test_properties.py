@@ -20,7 +20,7 @@ from typing import Any
 
 from cli_harness import run_drone_risk
 from drone_risk_ros.core import assess, load_scenario, ScenarioError
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import yaml
 
@@ -39,7 +39,7 @@ def _near(values: list[float]) -> st.SearchStrategy[float]:
 
 @st.composite
 def covariances(draw: Any) -> list[list[float]] | None:
-    """A 3x3 covariance: none, zero, diagonal, singular, or negative within about rounding."""
+    """Draw a 3x3 covariance: none, zero, diagonal, singular, or negative about at rounding."""
     kind = draw(st.sampled_from(['none', 'zero', 'diagonal', 'singular', 'below-zero']))
     if kind == 'none':
         return None
@@ -82,7 +82,7 @@ def sighting_times(draw: Any, time_step: float, horizon: float) -> list[float]:
 
 @st.composite
 def scenarios(draw: Any) -> dict:
-    """A scenario dict near the edges, laid over the default scenario."""
+    """Draw a scenario dict near the edges, to lay over the default scenario."""
     horizon = draw(st.one_of(st.just(PLAN_END), st.floats(0.5, 120.0)))
     time_step = draw(st.sampled_from([0.2, 0.25, 0.3, 0.7, 1.0, 2.5]))
     time_step = min(time_step, horizon)
@@ -104,8 +104,8 @@ def scenarios(draw: Any) -> dict:
         'sightings': sightings}
     drone['speed'] = min(drone['speed'], 1000.0)
     if draw(st.integers(0, 4)) == 0:
-        drone['trajectory'] = [{'t': -1e3, 'velocity': [draw(st.floats(-30.0, 30.0)),
-                                                         draw(st.floats(-30.0, 30.0)), 0.0]}]
+        velocity = [draw(st.floats(-30.0, 30.0)), draw(st.floats(-30.0, 30.0)), 0.0]
+        drone['trajectory'] = [{'t': -1e3, 'velocity': velocity}]
     aircraft: dict[str, Any] = {}
     if draw(st.booleans()):
         aircraft['uncertainty'] = {'model': 'paielli_erzberger', 'along_rate': 0.0,

@@ -358,8 +358,8 @@ JUST_PAST = {
 
 
 @pytest.mark.parametrize(('data', 'key', 'shown_value'), JUST_PAST.values(), ids=JUST_PAST)
-def test_a_value_just_past_a_limit_is_not_shown_as_the_limit(data: dict, key: str,
-                                                              shown_value: str) -> None:
+def test_a_value_just_past_a_limit_is_not_shown_as_the_limit(
+        data: dict, key: str, shown_value: str) -> None:
     with pytest.raises(ScenarioError) as info:
         load_scenario(data)
     message = str(info.value)

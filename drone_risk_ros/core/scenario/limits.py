@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from .number_text import number_text
 from ..vehicles.diffusion import BrownianDiffusion, PaielliErzbergerDiffusion
 
 # No SI value of an airport encounter comes near this; larger ones are typos, and their
@@ -29,6 +30,8 @@ MAX_COURSE_SAMPLES = 4_000_000    # airborne samples x planning.max_trajectories
 MAX_TOTAL_SAMPLES = 10 * MAX_SAMPLES
 MAX_TOTAL_COURSE_SAMPLES = 10 * MAX_COURSE_SAMPLES
 MAX_TOTAL_COURSES = 100_000   # each one is a record of the result (~20 MB of JSON in all)
+# Samples of one Monte-Carlo run: 50 times the paper's largest (Table 3), 1/sqrt(n) = 3e-4.
+MAX_MC_SAMPLES = 10_000_000
 
 # Reading a scenario file (core/scenario_file.py), each limit several times what the
 # longest lists above need (10000 phases in block style: 1 MB, 110000 values):
@@ -72,10 +75,11 @@ class Bounds:
         """Return the bounds in words, e.g. '> 0 and <= 1e+05' or 'from 1 to 4097'."""
         if self.integer:
             return f'an integer from {self.low:.0f} to {self.high:.0f}'
-        low = f'{">" if self.low_open else ">="} {self.low:g}'
+        low = f'{">" if self.low_open else ">="} {number_text(self.low)}'
         if self.high == MAGNITUDE_LIMIT:
-            return low if self.low > -MAGNITUDE_LIMIT else f'within +-{MAGNITUDE_LIMIT:g}'
-        return f'{low} and <= {self.high:g}'
+            return (low if self.low > -MAGNITUDE_LIMIT
+                    else f'within +-{number_text(MAGNITUDE_LIMIT)}')
+        return f'{low} and <= {number_text(self.high)}'
 
 
 ANY = Bounds(-MAGNITUDE_LIMIT, MAGNITUDE_LIMIT)

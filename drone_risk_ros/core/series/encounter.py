@@ -15,6 +15,7 @@ from typing import Iterator, NamedTuple
 import numpy as np
 
 from ..probability.cylinder import collision_probability_of_planes, covariance_planes
+from ..scenario.checks import model_covariance
 from ..scenario.model import CollisionZone, Scenario, Sighting
 from ..scenario.time_grid import output_times, sample_range, sample_times
 from ..vehicles.diffusion import noise_covariance_planes, straight_leg_planes
@@ -50,7 +51,7 @@ class AircraftGrid:
         # The CA's noise starts at liftoff; before it the CA is on the ground and P = 0.
         # In blocks: the temporaries of the covariance sums stay small.
         self.cov_planes = np.empty((5, len(self.times)))
-        initial = covariance_planes(aircraft.initial_covariance)[:, None]
+        initial = covariance_planes(model_covariance(aircraft.initial_covariance))[:, None]
         for i in range(0, len(self.times), BLOCK_CASES):
             rows = slice(i, i + BLOCK_CASES)
             np.add(initial, noise_covariance_planes(plan.trajectory, aircraft.uncertainty, 0.0,
@@ -73,7 +74,8 @@ class Encounter:
         # Planes (see AircraftGrid), views: nothing copied per sighting.
         self.ca_mean = aircraft.mean_planes[:, rows]
         self.ca_cov = aircraft.cov_planes[:, rows]
-        self.sighting_cov = covariance_planes(sighting.covariance)[:, None, None]
+        sighting_cov = covariance_planes(model_covariance(sighting.covariance))
+        self.sighting_cov = sighting_cov[:, None, None]
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 
@@ -103,8 +105,10 @@ class Encounter:
                                                zone.radius, zone.height)
 
     def _blocks(self, courses: int) -> list[tuple[slice, slice]]:
-        """Course and time blocks of at most about BLOCK_CASES cases each."""
+        """Course and time blocks of at most about BLOCK_CASES cases each (none: no samples)."""
         n = len(self.tau)
+        if n == 0:      # no airborne sample from the sighting to the horizon: P is empty
+            return []
         per_block = max(BLOCK_CASES // max(n, 1), 1)
         step = n if per_block > 1 else BLOCK_CASES
         return [(slice(m, min(m + per_block, courses)), slice(i, min(i + step, n)))

@@ -33,12 +33,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 
 from ..core import check_uncertainty_values
+from ..core import check_work
 from ..core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS
 from ..core import Scenario
 from ..core import ScenarioError
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
-from ..tracking.input_guard import check_work
 from ..tracking.input_guard import GuardLimits
 from ..tracking.stamps import seconds_to_ns
 
@@ -312,9 +312,7 @@ def evaluated_scenario(base: Mapping[str, Any], values: Mapping[str, Any],
         scenario = dataclasses.replace(
             scenario, horizon=horizon,
             aircraft=dataclasses.replace(scenario.aircraft, flight_plan=plan))
-    why = check_work(scenario, 0.0)
-    if why is not None:
-        raise ScenarioError(why)
+    check_work(scenario, 0.0)
     return scenario
 
 

@@ -103,7 +103,7 @@ def _watch(monitor, bag: Path, opts: argparse.Namespace, expected: Dict[str, int
     while time.monotonic() < deadline and node.poll() is None and _pending(monitor, expected):
         rclpy.spin_once(monitor, timeout_sec=0.1)
         if replay is None and monitor.check_connection():
-            replay = _start('replay', str(bag), '--rate', f'{opts.rate:g}',
+            replay = _start('tools.replay', str(bag), '--rate', f'{opts.rate:g}',
                             '--wait-subscribers', '20')
         elif replay is not None and replay.poll() not in (None, 0):
             break               # the replay failed (it said why)
@@ -118,7 +118,7 @@ def _run(bag: Path, opts: argparse.Namespace, expected: Dict[str, int]) -> List[
     params = share.config_file('drone_risk_node.yaml')
     print(f'demo: drone_risk_node with {params}, replaying {bag} at rate {opts.rate:g} '
           f'({len(expected)} track(s): {", ".join(sorted(expected))})', flush=True)
-    node = _start('node', '--ros-args', '--params-file', str(params), '-p',
+    node = _start('ros.node', '--ros-args', '--params-file', str(params), '-p',
                   'use_sim_time:=true')
     rclpy.init()
     monitor = Monitor(width=opts.width)

@@ -36,7 +36,6 @@ from ..core import check_uncertainty_values
 from ..core import check_work
 from ..core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS
 from ..core import Scenario
-from ..core import ScenarioError
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
 from ..tracking.input_guard import GuardLimits

@@ -11,6 +11,12 @@ are parameters (3x3 matrices as 9 numbers, row-major); lists of phases, waypoint
 sightings are not. Their ranges and names come from the core's own validation
 (``core.NUMBER_BOUNDS``, ``core.CHOICES``), which also checks every change.
 
+The descriptors state the ranges in words and give rclpy none to check: every number is
+checked here or by the core, so that a refusal gives the rule's own reason. A value the
+scenario in force does not read (``aircraft.start`` while a flight plan message is in
+force, the values of a diffusion model not selected) is checked all the same: a parameter
+is never in a state that would be refused once it is read.
+
 Uncertainty parameters belong to one diffusion model (``core.MODEL_KEYS``): ``diffusion``
 to ``brownian``, ``along_rate``/``cross_rate``/``cross_max``/``vertical_rate`` to
 ``paielli_erzberger``. Only the ones of the model selected by ``<vehicle>.uncertainty.model``
@@ -27,8 +33,6 @@ from dataclasses import dataclass
 import math
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
-from rcl_interfaces.msg import FloatingPointRange
-from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 
@@ -38,12 +42,18 @@ from .core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS, read_scenario_dict
 from .core import load_scenario
 from .core import Scenario
 from .core import ScenarioError
+from .core.number_text import number_text
+from .core.scenario_checks import vector
 from .input_guard import check_work
 from .input_guard import GuardLimits
 from .ros_convert import seconds_to_ns
 
 DOUBLE, INTEGER, STRING, BOOL = 'double', 'integer', 'string', 'bool'
 VECTOR3, MATRIX3 = 'vector3', 'matrix3'   # double arrays of 3 and 9 (row-major 3x3)
+
+#: The latest time a parameter may give as a stamp: builtin_interfaces/Time carries its
+#: seconds as int32 (2^31 s would go out as -2^31).
+MAX_STAMP_SECONDS = 2 ** 31 - 1
 
 _ROS_TYPES = {DOUBLE: ParameterType.PARAMETER_DOUBLE,
               INTEGER: ParameterType.PARAMETER_INTEGER,
@@ -66,6 +76,7 @@ class Spec:
     model: Optional[str] = None    # uncertainty parameters: the model they belong to
     read_only: bool = False
     constraints: str = ''
+    why: str = ''                  # node parameters: why the range is what it is
 
 
 def _model_spec(name: str, kind: str, description: str, model: Optional[str] = None,
@@ -77,7 +88,7 @@ def _model_spec(name: str, kind: str, description: str, model: Optional[str] = N
     if name in CHOICES:
         rules.insert(0, ' or '.join(repr(c) for c in CHOICES[name]))
     elif bounds is not None and kind in (DOUBLE, INTEGER):
-        low, high = bounds.low, bounds.high     # ROS ranges are inclusive: strict low below
+        low, high = bounds.low, bounds.high     # the range is inclusive: strict low below
         if bounds.low_open and not constraints:
             rules.insert(0, f'> {bounds.low:g}')
     elif bounds is not None and kind == VECTOR3:
@@ -146,7 +157,9 @@ NODE_SPECS: Tuple[Spec, ...] = (
          constraints='not empty'),
     Spec('liftoff_time', DOUBLE, "ROS time (s) at which the scenario's flight plan lifts off; "
          'the latest of it and a flight plan message is in force; negative: none', -1.0,
-         1e10, default=-1.0),
+         float(MAX_STAMP_SECONDS), default=-1.0,
+         why='outputs carry liftoff as their stamp, whose seconds builtin_interfaces/Time '
+             'holds as int32'),
     Spec('track_timeout', DOUBLE, 'drop a track and its risk when no fix of it was accepted for '
          'this long (s, node clock)', 0.1, 86400.0, default=30.0),
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
@@ -299,6 +312,7 @@ def evaluated_scenario(base: Mapping[str, Any], values: Mapping[str, Any],
     ScenarioError with the reason.
     """
     phases = (phase_plan.start, phase_plan.phases) if phase_plan is not None else None
+    _check_unread(values, waypoints is not None or phase_plan is not None)
     for vehicle in ('aircraft', 'drone'):       # the unselected model's values too
         block = f'{vehicle}.uncertainty'
         check_uncertainty_values(block, {s.name.rsplit('.', 1)[1]: _to_scenario(s, values[s.name])
@@ -350,10 +364,10 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
     reason = check_thresholds(on, off)
     if reason is not None:
         return None, reason
-    for name in ('liftoff_time', 'track_timeout', 'input.max_future', 'input.stale_after',
-                 'input.max_abs_coordinate'):
-        if not math.isfinite(float(values[name])):
-            return None, f'{name}: must be finite (got {values[name]!r})'
+    for spec in NODE_SPECS:
+        reason = _range_reason(spec, values.get(spec.name, spec.default))
+        if reason is not None:
+            return None, reason
     liftoff = float(values['liftoff_time'])
     limits = GuardLimits(frame_id=frame_id, max_future=float(values['input.max_future']),
                          stale_after=float(values['input.stale_after']),
@@ -366,21 +380,45 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         diagnostics_period=float(values['diagnostics_period'])), None
 
 
+def _range_reason(spec: Spec, value: Any) -> Optional[str]:
+    """Return why the number ``value`` of a node parameter is refused, or None."""
+    if spec.low is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    x = float(value)
+    if not math.isfinite(x):
+        return f'{spec.name}: must be finite (got {value!r})'
+    if spec.low <= x <= spec.high:
+        return None
+    why = f': {spec.why}' if spec.why else ''
+    return f'{spec.name}: must be {_range_text(spec)} (got {number_text(x)}){why}'
+
+
+def _range_text(spec: Spec) -> str:
+    """Return a number parameter's inclusive range [low, high] as its descriptor states it."""
+    return f'in [{number_text(spec.low)}, {number_text(spec.high)}]'
+
+
+def _check_unread(values: Mapping[str, Any], plan_in_force: bool) -> None:
+    """Check ``aircraft.start`` with the core's rule while a plan message replaces it."""
+    name = 'aircraft.start'
+    if plan_in_force and name in values:
+        vector(_to_scenario(SPECS_BY_NAME[name], values[name]), name, NUMBER_BOUNDS[name])
+
+
 # --- rclpy ---------------------------------------------------------------------------------
 
 def descriptor(spec: Spec) -> ParameterDescriptor:
-    """Build the ParameterDescriptor of a parameter: type, description, range, read-only."""
+    """
+    Build the ParameterDescriptor of a parameter: type, description, constraints, read-only.
+
+    The range is stated in ``additional_constraints`` only: rclpy checks no range, so that
+    a value out of range is refused by the check that owns the rule, with its reason.
+    """
     d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.kind],
                             description=spec.description, read_only=spec.read_only)
     constraints = []
-    if spec.low is not None and spec.kind == DOUBLE:
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
-                                                     to_value=float(spec.high), step=0.0)]
-        constraints.append(f'in [{spec.low:g}, {spec.high:g}]')
-    elif spec.low is not None and spec.kind == INTEGER:
-        d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high),
-                                        step=1)]
-        constraints.append(f'in [{int(spec.low)}, {int(spec.high)}]')
+    if spec.low is not None and spec.kind in (DOUBLE, INTEGER):
+        constraints.append(_range_text(spec))
     if spec.kind == MATRIX3:
         constraints.append('9 numbers')
     if spec.constraints:

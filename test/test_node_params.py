@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+from drone_risk_ros import ros_convert
 from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
@@ -52,7 +53,8 @@ def live(tmp_path_factory):
 
 INVALID = [
     # name, value, what the reason must say
-    ('collision_zone.radius', -5.0, 'collision_zone.radius'),
+    # The core's own reason, not rclpy's "out of range" of a descriptor.
+    ('collision_zone.radius', -5.0, 'collision_zone.radius: must be > 0 (got -5)'),
     ('time_step', 0.0, 'time_step'),
     ('horizon', 0.05, 'time_step: must not exceed the horizon'),
     ('alert.off_threshold', 0.5, 'alert.off_threshold: must not exceed alert.on_threshold'),
@@ -63,6 +65,9 @@ INVALID = [
     ('drone.speed', 'fast', 'Wrong parameter type'),
     ('planning.max_trajectories', 0, 'planning.max_trajectories'),
     ('input.max_future', math.nan, 'input.max_future'),
+    # 3e9 s went out as header.stamp.sec = -1294967296.
+    ('liftoff_time', 3e9, 'liftoff_time: must be in [-1, 2147483647] (got 3e+09)'),
+    ('max_tracks', 0, 'max_tracks: must be in [1, 1000] (got 0)'),
     ('aircraft.start', [math.nan, 0.0, 0.0], 'aircraft.start[0]: must be finite'),
     ('frame_id', '', 'frame_id: must not be empty'),
     ('scenario', '/tmp/other.yaml', 'read-only'),
@@ -133,6 +138,23 @@ def test_frame_change_drops_the_tracks_and_retracts_their_risk(live):
     assert_series_equal(cycle.series, predicted(scenario_for(
         [(t, POSITION, None)], overrides={'collision_zone.radius': 250.0, 'drone.speed': 15.0})))
     assert probe.set_parameters([Parameter('frame_id', value='map')])[0].successful
+
+
+def test_start_is_checked_while_a_plan_is_in_force(live):
+    """A plan message replaces aircraft.start; a bad start is refused all the same."""
+    probe, _, _ = live
+    liftoff_ns = int(LIFTOFF_S) * NS + NS              # later than liftoff_time: in force
+    probe.plan(ros_convert.path_msg('map', [liftoff_ns + k * NS for k in range(61)],
+                                    [[50.0 * k, 50.0 * k, 5.0 * k] for k in range(61)]))
+    probe.wait_diagnostic('flight_plan', lambda v: v == 'flight_plan topic')
+    before = probe.get_parameters(['aircraft.start'])[0]
+    for value, reason in (([], 'aircraft.start: must be a list of 3 numbers'),
+                          ([math.nan, 0.0, 0.0], 'aircraft.start[0]: must be finite')):
+        result = probe.set_parameters([Parameter('aircraft.start', Parameter.Type.DOUBLE_ARRAY,
+                                                 value)])[0]
+        assert not result.successful
+        assert reason in result.reason, result.reason
+        assert probe.get_parameters(['aircraft.start'])[0] == before
 
 
 def _run_node(*args, timeout=60):

@@ -2,7 +2,9 @@
 
 import math
 
+from builtin_interfaces.msg import Time
 from drone_risk_ros import node_params
+from drone_risk_ros import ros_convert
 from drone_risk_ros.core import CHOICES
 from drone_risk_ros.core import load_scenario
 from drone_risk_ros.core import MAX_TIME
@@ -13,6 +15,8 @@ from drone_risk_ros.core import ScenarioError
 import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType
+from rclpy.serialization import deserialize_message
+from rclpy.serialization import serialize_message
 
 
 @pytest.fixture(scope='module')
@@ -31,19 +35,30 @@ def test_every_spec_has_a_description_and_a_type():
 
 def test_ranges_in_descriptors():
     d = node_params.descriptor(node_params.SPECS_BY_NAME['collision_zone.radius'])
-    assert d.floating_point_range[0].from_value == 0.0
+    assert d.additional_constraints.startswith('in [0, 1e+09]')
     assert '> 0' in d.additional_constraints          # strict: the core's check refuses 0
     d = node_params.descriptor(node_params.SPECS_BY_NAME['planning.max_trajectories'])
-    assert (d.integer_range[0].from_value, d.integer_range[0].to_value) == (1, MAX_TRAJECTORIES)
+    assert d.additional_constraints == f'in [1, {MAX_TRAJECTORIES}]'
     d = node_params.descriptor(node_params.SPECS_BY_NAME['horizon'])
-    assert d.floating_point_range[0].to_value == MAX_TIME
+    assert d.additional_constraints.startswith(f'in [0, {MAX_TIME:g}]')
     assert node_params.descriptor(node_params.SPECS_BY_NAME['scenario']).read_only
 
 
-def _range(spec):
+@pytest.mark.parametrize('spec', node_params.ALL_SPECS, ids=lambda s: s.name)
+def test_rclpy_checks_no_range(spec):
+    """Each range is checked by the rule that owns it, so a refusal gives its reason."""
     d = node_params.descriptor(spec)
-    r = (d.floating_point_range or d.integer_range or [None])[0]
-    return d, r
+    assert not d.floating_point_range and not d.integer_range
+
+
+def _range(spec):
+    """Return the descriptor and the inclusive range (low, high) it states."""
+    d = node_params.descriptor(spec)
+    stated = d.additional_constraints.split(';')[0]
+    if spec.low is None:
+        return d, None
+    assert stated == f'in [{spec.low:g}, {spec.high:g}]', stated
+    return d, (spec.low, spec.high)
 
 
 RANGED = [s for s in node_params.SCENARIO_SPECS
@@ -75,7 +90,7 @@ def test_descriptor_ranges_are_what_the_core_accepts(merged, spec):
         assert bounds.describe() in d.additional_constraints
         low, high = bounds.low, bounds.high
     else:
-        low, high = r.from_value, r.to_value
+        low, high = r
     strict = f'> {low:g}' in d.additional_constraints
 
     def value(x):
@@ -217,6 +232,69 @@ def test_node_settings(merged):
         bad = dict(values, **change)
         settings, reason = node_params.node_settings(bad)
         assert settings is None and fragment in reason
+
+
+def test_liftoff_time_is_bounded_by_what_a_stamp_carries(merged):
+    """A liftoff past 2^31 - 1 s went out as a negative header.stamp.sec; it is refused."""
+    values = node_params.parameter_defaults(merged)
+    top = node_params.MAX_STAMP_SECONDS
+    for seconds in (float(top), top - 0.5):
+        settings, reason = node_params.node_settings(dict(values, liftoff_time=seconds))
+        assert reason is None
+        sent = deserialize_message(serialize_message(ros_convert.ns_to_stamp(
+            settings.liftoff_ns)), Time)
+        assert ros_convert.stamp_to_ns(sent) == settings.liftoff_ns
+    for seconds in (top + 1.0, 3e9):
+        settings, reason = node_params.node_settings(dict(values, liftoff_time=seconds))
+        assert settings is None
+        assert reason.startswith(f'liftoff_time: must be in [-1, {top}] (got ')
+        assert 'int32' in reason
+    # What the bound protects against: one second more does not survive the wire.
+    wrapped = deserialize_message(serialize_message(Time(sec=top + 1)), Time)
+    assert wrapped.sec != top + 1
+
+
+@pytest.mark.parametrize('name', [s.name for s in node_params.NODE_SPECS if s.low is not None])
+def test_node_ranges_are_checked_with_the_reason(merged, name):
+    """With no range in rclpy, node_settings refuses just beyond each end, naming it."""
+    spec = node_params.SPECS_BY_NAME[name]
+    values = node_params.parameter_defaults(merged)
+    if spec.kind == node_params.INTEGER:
+        inside, outside = (int(spec.low), int(spec.high)), (int(spec.low) - 1, int(spec.high) + 1)
+    else:
+        inside = (spec.low, spec.high)
+        outside = (math.nextafter(spec.low, -math.inf), math.nextafter(spec.high, math.inf))
+    context = {'alert.off_threshold': {'alert.on_threshold': 1.0},
+               'alert.on_threshold': {'alert.off_threshold': 0.0}}.get(name, {})
+    for value in inside:
+        assert node_params.node_settings(dict(values, **context, **{name: value}))[1] is None
+    for value in outside:
+        settings, reason = node_params.node_settings(dict(values, **context, **{name: value}))
+        assert settings is None and reason.startswith(f'{name}: must be '), reason
+
+
+def _plan_values(merged, **changes):
+    values = node_params.parameter_defaults(merged)
+    values.update(changes)
+    return values
+
+
+@pytest.mark.parametrize(('start', 'fragment'), [
+    ([], 'aircraft.start: must be a list of 3 numbers'),
+    ([math.nan, 0.0, 0.0], 'aircraft.start[0]: must be finite'),
+    ([0.0, 2e9, 0.0], 'aircraft.start[1]'),
+])
+def test_start_is_checked_while_a_plan_replaces_it(merged, start, fragment):
+    """A plan message replaces aircraft.start: the parameter is checked all the same."""
+    base = node_params.without_sightings(merged)
+    waypoints = [{'t': 0.0, 'position': [0.0, 0.0, 0.0]},
+                 {'t': 60.0, 'position': [3000.0, 3000.0, 300.0]}]
+    good = node_params.evaluated_scenario(base, _plan_values(merged), waypoints)
+    assert good.aircraft.flight_plan.end_time == 60.0
+    with pytest.raises(ScenarioError) as refused:
+        node_params.evaluated_scenario(base, _plan_values(merged, **{'aircraft.start': start}),
+                                       waypoints)
+    assert fragment in str(refused.value)
 
 
 def test_packaged_params_file_declares_known_parameters():

@@ -377,12 +377,12 @@ def _draw_probability_panel(ax_p: Any, ax_log: Any, assessment: Any,
                       label=_update_label(k, u) if a is ax_p else None)
     others = sorted(set(range(len(updates))) - set(shown))
     if others:
+        # A rug along the time axis: full-height lines would hide P(t) behind them.
         times = [updates[k].sighting.t for k in others]
         for a in (ax_p, ax_log):
-            a.vlines(times, 0.0, 1.0, transform=a.get_xaxis_transform(), colors=_OTHERS_COLOUR,
-                     linestyles='--', lw=0.5, label=(
-                         f'{len(others)} other sightings (courses not drawn)'
-                         if a is ax_p else None))
+            a.vlines(times, 0.0, 0.04, transform=a.get_xaxis_transform(), colors=_OTHERS_COLOUR,
+                     lw=0.8, label=(f'{len(others)} other sightings (courses not drawn)'
+                                    if a is ax_p else None))
     _finish_probability_axes(ax_p, ax_log, t_all, peaks)
     if ax_p.get_legend_handles_labels()[0]:
         ax_p.legend(loc='best', fontsize=7.5, framealpha=0.9)

@@ -207,7 +207,7 @@ def test_new_generation_requeues_and_discards_results_of_the_old_one():
 
 
 def assessed_table(names: str, grid=('liftoff', 0.1, 69.9)) -> TrackTable:
-    """A table whose tracks each have a result (peak 0.5 for 'a', 0.001 for the others)."""
+    """Return a table whose tracks have results (peak 0.5 for 'a', 0.001 for others)."""
     tracks = table(max_tracks=len(names))
     tracks.invalidate(grid)
     for name in names:

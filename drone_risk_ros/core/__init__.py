@@ -11,7 +11,7 @@ and its checks), :mod:`.vehicles`, :mod:`.planning` (collision courses), :mod:`.
 from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN
 from .scenario.building import (build_scenario, check_uncertainty_values, load_scenario,
                                 read_scenario_dict, Source)
-from .scenario.checks import covariance
+from .scenario.checks import covariance, vector
 from .scenario.checks import ScenarioError
 from .scenario.limits import (
     Bounds, CHOICES, MAGNITUDE_LIMIT, MAX_COURSE_SAMPLES, MAX_LIST_ITEMS, MAX_MC_SAMPLES,
@@ -38,5 +38,5 @@ __all__ = [
     'MAX_TRAJECTORIES', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
     'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Phase', 'PiecewiseTrajectory', 'Planning',
     'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict', 'sample_count', 'Scenario',
-    'ScenarioError', 'Sighting', 'Source', 'Update',
+    'ScenarioError', 'Sighting', 'Source', 'Update', 'vector',
 ]

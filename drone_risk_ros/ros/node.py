@@ -123,7 +123,7 @@ class _Model:
 
     @property
     def grid(self) -> Tuple[Any, ...]:
-        """The samples of its series: results of equal grids can be combined."""
+        """Return the samples of its series: results of equal grids can be combined."""
         return self.liftoff_ns, self.scenario.time_step, self.scenario.horizon
 
 

@@ -37,6 +37,7 @@ setup(
         'numpy',
         'scipy',
         'pyyaml',
+        'numba',
     ],
     extras_require={
         'plot': ['matplotlib'],
@@ -45,7 +46,8 @@ setup(
         # convention); without it colcon falls back to unittest, which finds no test.
         'test': ['pytest', 'hypothesis', 'catkin_pkg'],
     },
-    zip_safe=True,
+    # numba caches its compiled kernels beside the sources: they must be files, not a zip.
+    zip_safe=False,
     maintainer='drone_risk_ros maintainers',
     maintainer_email='drone-risk@example.com',
     description='Collision probability between an intruding drone and a commercial aircraft '

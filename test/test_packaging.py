@@ -145,7 +145,7 @@ def test_wheel_metadata(wheel, wheel_names):
     assert meta['Version'] == VERSION
     requires = meta.get_all('Requires-Dist') or []
     base = {r.split(';')[0].strip().lower() for r in requires if 'extra ==' not in r}
-    assert base == {'numpy', 'scipy', 'pyyaml'}
+    assert base == {'numpy', 'scipy', 'pyyaml', 'numba'}
     assert not [r for r in requires if 'rclpy' in r], 'rclpy comes from ROS, not from pip'
     assert set(meta.get_all('Provides-Extra') or []) >= {'plot', 'bag', 'test'}
     # colcon test runs pytest only for a package whose 'test' extra names it (else unittest).
@@ -167,7 +167,7 @@ def test_package_xml_valid():
     assert exec_depends >= {
         'rclpy', 'std_msgs', 'geometry_msgs', 'nav_msgs', 'diagnostic_msgs',
         'visualization_msgs', 'builtin_interfaces', 'rosgraph_msgs',
-        'python3-numpy', 'python3-scipy', 'python3-yaml'}
+        'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-numba'}
     assert {d.name for d in package.test_depends} >= {
         'ament_flake8', 'ament_pep257', 'python3-pytest', 'python3-hypothesis',
         'python3-catkin-pkg-modules'}

@@ -30,6 +30,7 @@ PKG = 'drone_risk_ros'
 SYSTEM_KEYS = {
     'numpy': 'python3-numpy',
     'scipy': 'python3-scipy',
+    'numba': 'python3-numba',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
     'pytest': 'python3-pytest',

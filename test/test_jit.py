@@ -160,3 +160,52 @@ def test_disable_jit_runs_the_plain_python_function(tmp_path, tmp):
     src = _make_tree(tmp_path, read_only=True)
     report = _run(src, _home(tmp_path, writable=False), tmp, disable_jit=True)
     assert report['value'] == 1.5 and not report['jit']
+
+
+CALLER = """
+from drone_risk_ros.core.jit import kernel
+
+from .callee import constant
+
+
+@kernel
+def halve(x):
+    return constant() * x
+"""
+CALLEE = """
+from drone_risk_ros.core.jit import kernel
+
+
+@kernel
+def constant():
+    return {}
+"""
+PACKAGE_CHILD = """
+import json, sys
+sys.path.insert(0, sys.argv[1])
+from kpkg import caller
+value = caller.halve(3.0)
+print(json.dumps({'value': value, 'hits': sum(caller.halve.stats.cache_hits.values())}))
+"""
+
+
+def test_an_edit_in_a_kernel_the_cached_one_calls_compiles_it_anew(tmp_path):
+    """Without the package hash, numba would load the caller with the old callee in it."""
+    src = tmp_path / 'src'
+    pkg = src / 'kpkg'
+    pkg.mkdir(parents=True)
+    (pkg / '__init__.py').write_text('')
+    (pkg / 'caller.py').write_text(CALLER)
+    env = {k: v for k, v in os.environ.items() if not k.startswith('NUMBA_')}
+    env.update(PYTHONPATH=str(ROOT), PYTHONDONTWRITEBYTECODE='1')
+
+    def run(factor):
+        (pkg / 'callee.py').write_text(CALLEE.format(factor))
+        done = subprocess.run([sys.executable, '-c', PACKAGE_CHILD, str(src)], env=env,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    assert run(0.5) == {'value': 1.5, 'hits': 0}
+    assert run(0.5) == {'value': 1.5, 'hits': 1}
+    assert run(0.25)['value'] == 0.75

@@ -14,17 +14,24 @@ the user cache directory (``~/.cache/numba``); where neither is writable it woul
 "no locator available".  So, unless ``NUMBA_CACHE_DIR`` is set (it is honoured as it is),
 a kernel whose source directory and the user cache directory are both read-only gets a
 per-user directory under the system's temporary directory as ``NUMBA_CACHE_DIR``.
+
+numba checks a cached kernel against its own source file only, not against the kernels and
+tables it uses from other files; so the cache key here also holds a hash of every source
+file of the kernel's top-level package: an edit anywhere in it compiles the kernels anew.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import inspect
 import os
+from pathlib import Path
 import tempfile
 
 import numba
 from numba.core import config
+from numba.core.caching import FunctionCache
 from numba.misc.appdirs import AppDirs
 
 __all__ = ['cache_dir_for', 'kernel']
@@ -42,9 +49,32 @@ def kernel(function=None, **options):
     """
     if function is None:
         return functools.partial(kernel, **options)
-    if cache_dir_for(inspect.getfile(function)) is None:
-        options = {'cache': False, **options}    # nowhere to write: compile in every process
-    return numba.njit(**{**_OPTIONS, **options})(function)
+    options = {**_OPTIONS, **options}
+    cached = options.pop('cache') and cache_dir_for(inspect.getfile(function)) is not None
+    compiled = numba.njit(cache=False, **options)(function)
+    if cached and isinstance(compiled, numba.core.dispatcher.Dispatcher):  # (not plain mode)
+        compiled._cache = _PackageCache(function)   # what enable_caching() sets, keyed more
+    return compiled
+
+
+class _PackageCache(FunctionCache):
+    """numba's cache of a kernel, its key extended by the hash of its package's sources."""
+
+    def _index_key(self, sig, codegen):
+        return super()._index_key(sig, codegen) + (_package_hash(self._py_func.__module__),)
+
+
+@functools.lru_cache(maxsize=None)
+def _package_hash(module: str) -> str:
+    """Return the hash of the sources of the top-level package of ``module`` (or its file)."""
+    top = __import__(module.split('.')[0])
+    source = Path(inspect.getfile(top))
+    files = sorted(source.parent.rglob('*.py')) if source.name == '__init__.py' else [source]
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(path.relative_to(source.parent)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 @functools.lru_cache(maxsize=None)

@@ -33,7 +33,7 @@ import tempfile
 import time
 
 from drone_risk_ros.core import disc_geometry, disc_hermite
-from drone_risk_ros.core.disc_probability import _check_cov, _trivial, disc_probability
+from drone_risk_ros.core.disc_probability import _scaled_covariance, _trivial, disc_probability
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -114,21 +114,24 @@ def assess_cases():
     """Collect the (mean, cov, radius) of every P_H call of one default-scenario assess."""
     try:
         from drone_risk_ros.core import assess, load_scenario
+        import drone_risk_ros.core.encounter as encounter
         import drone_risk_ros.core.probability as probability
     except ImportError:
         return None
     calls = []
-    original = probability.disc_probability_of_planes
+    original = encounter.collision_probability_of_planes
 
-    def spy(mean, cov, radius):
-        calls.append((np.asarray(mean), np.asarray(cov), radius))
-        return original(mean, cov, radius)
+    def spy(mean, cov, radius, height):
+        mean, cov = np.asarray(mean).reshape(3, -1), np.asarray(cov).reshape(5, -1)
+        live = probability.vertical_probability(mean[2], cov[4], height) > probability.NEGLIGIBLE
+        calls.append((mean[:2, live], cov[:4, live], radius))
+        return original(mean, cov, radius, height)
 
-    probability.disc_probability_of_planes = spy
+    encounter.collision_probability_of_planes = spy
     try:
         assess(load_scenario({}))
     finally:
-        probability.disc_probability_of_planes = original
+        encounter.collision_probability_of_planes = original
     if not calls:
         return None
     mean = np.concatenate([c[0].T for c in calls])                # planes to (m, 2)
@@ -139,8 +142,10 @@ def assess_cases():
 
 def paths(mean, cov, radius):
     """Return the cases per path (trivial, rank 1, per Gauss-Hermite rule, panels)."""
-    zero, one = _trivial(mean.T, radius, *_check_cov(cov.reshape(-1, 4).T))
-    idx = np.flatnonzero(~(zero | one))
+    cov4 = cov.reshape(-1, 4)
+    trivial = np.array([_trivial(m[0], m[1], r, *_scaled_covariance(*c)) >= 0.0
+                        for m, c, r in zip(mean, cov4, radius)], dtype=bool)
+    idx = np.flatnonzero(~trivial)
     geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])
     rule = disc_hermite.choose_rules(geo.take(~geo.line))
     counts = {'trivial': int(radius.size - idx.size), 'rank 1': int(geo.line.sum())}

@@ -16,6 +16,8 @@ the reference are then skipped, the others still run.
 from fractions import Fraction
 import functools
 import math
+import os
+from pathlib import Path
 
 from drone_risk_ros.core import disc_geometry, disc_hermite, double_double as dd
 from drone_risk_ros.core.disc_panels import panel_integral
@@ -29,6 +31,7 @@ from scipy.stats import ncx2
 TOL = 1e-10          # the hard guarantee: absolute error against a high-precision reference
 LEVEL = 1e-14        # what the module documents and the tests of its fast paths ask for
 _CUT = 12            # |normal argument| beyond which Phi is 0 or 1 to 1e-33
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _mp():
@@ -722,3 +725,42 @@ def test_gauss_hermite_path_within_1e_14_of_the_reference():
     ref = np.array([float(reference(*c)) for c in cases])
     err = np.abs(disc_probability(mean, cov, radius) - ref)
     assert err.max() <= LEVEL, (int(np.argmax(err)), err.max())
+
+
+# ------------------------------------------------------------------- JIT and plain Python
+_PLAIN_CHILD = """
+import sys
+import numpy as np
+from drone_risk_ros.core.disc_probability import disc_probability
+from drone_risk_ros.core.probability import collision_probability
+data = np.load(sys.argv[1])
+np.savez(sys.argv[2], p=disc_probability(data['mean'], data['cov'], data['radius']),
+         full=collision_probability(data['mean3'], data['cov3'], 150.0, 60.0))
+"""
+
+
+def test_jit_and_plain_python_agree(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs the same kernels as plain Python (in a process of its own)."""
+    import subprocess
+    import sys
+    mean, cov, radius = _stress_inputs()
+    hm, hc, hr = _geometry(300, 9, (5.0, 60.0))            # both quadratures, every rule
+    mean, cov, radius = (np.concatenate(pair) for pair in ((mean, hm), (cov, hc), (radius, hr)))
+    rng = np.random.default_rng(2)
+    mean3 = rng.normal(0.0, 150.0, (200, 3))
+    cov3 = np.zeros((200, 3, 3))
+    cov3[:, :2, :2] = np.array([_cov(a, b, t) for a, b, t in
+                                rng.uniform((10, 1, 0), (200, 50, np.pi), (200, 3))])
+    cov3[:, 2, 2] = rng.uniform(0.0, 900.0, 200)
+    np.savez(tmp_path / 'in.npz', mean=mean, cov=cov, radius=radius, mean3=mean3, cov3=cov3)
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(ROOT)}
+    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, str(tmp_path / 'in.npz'),
+                           str(tmp_path / 'out.npz')], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    plain = np.load(tmp_path / 'out.npz')
+    from drone_risk_ros.core.probability import collision_probability
+    np.testing.assert_allclose(disc_probability(mean, cov, radius), plain['p'], rtol=0, atol=1e-15)
+    full = collision_probability(mean3, cov3, 150.0, 60.0)
+    assert np.sum(full > 1e-3) > 20
+    np.testing.assert_allclose(full, plain['full'], rtol=0, atol=1e-15)

@@ -58,14 +58,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import functools
+import math
 
 import numpy as np
 from scipy.special import gammainc, gammaincc, gammaln, ndtr
 
-from .disc_geometry import by_rows, Geometry, h_minus_m1, twice_inner_factor
+from .disc_geometry import (D0, D_TOP, DIST, Geometry, h_minus_m1, half_chord, M1, M2,
+                            QUOTIENT_SIGMA, R, S1, S2, twice_inner_factor)
+from .jit import kernel
 
-__all__ = ['admission_table', 'choose_rules', 'disc_radius', 'error_bound', 'grid_index',
-           'grid_rho', 'hermite_integral', 'log_sup_inner_factor', 'reflected_term_needed',
+__all__ = ['admission_table', 'choose_rule', 'choose_rules', 'disc_radius', 'disc_radius_case',
+           'error_bound', 'grid_index', 'grid_index_of', 'grid_rho', 'hermite_case',
+           'hermite_integral', 'log_sup_case', 'log_sup_inner_factor', 'reflected_term_needed',
            'RULES', 'TOL']
 
 TOL = 1e-15                 # a-priori bound of the absolute error where a rule is used
@@ -216,70 +220,67 @@ def grid_rho() -> np.ndarray:
     return _GRID_START * np.exp(_GRID_STEP * np.arange(_GRID_SIZE))
 
 
+@kernel
+def grid_index_of(rho):
+    """Return the grid point below rho (-1 below the grid or for NaN, clipped at its top)."""
+    k = rho * ((1.0 - 1e-12) / _GRID_START)     # lowered against rounding
+    if not k > 0.0:
+        return -1
+    k = np.floor(math.log(k) * (1.0 / _GRID_STEP))
+    return int(max(min(k, _GRID_SIZE - 1.0), -1.0))
+
+
+@kernel
+def _grid_indices(rho):
+    out = np.empty(rho.size, np.intp)
+    for i in range(rho.size):
+        out[i] = grid_index_of(rho[i])
+    return out
+
+
 def grid_index(rho: np.ndarray) -> np.ndarray:
     """Return the grid point below each rho (-1 below the grid, clipped at its top)."""
-    with np.errstate(divide='ignore', invalid='ignore'):        # lowered against rounding
-        k = rho * ((1.0 - 1e-12) / _GRID_START)
-        np.log(k, out=k)
-        k *= 1.0 / _GRID_STEP
-        np.floor(k, out=k)
-    np.minimum(k, _GRID_SIZE - 1, out=k)
-    np.fmax(k, -1.0, out=k)                      # below the grid, or no log (NaN): -1
-    return k.astype(np.intp)
+    rho = np.asarray(rho, dtype=float)
+    return _grid_indices(rho.ravel()).reshape(rho.shape)
+
+
+@kernel
+def log_sup_case(r, m1, m2, s1, d_top, delta):
+    """
+    Return an upper bound of log |F(h(y))| on the disc |y - m2| <= delta (module doc).
+
+    For 0 < delta < r - m2; NaN elsewhere.
+    """
+    if not 0.0 < delta < d_top:
+        return math.nan
+    m2_sq = m2 * m2
+    cos = 2.0 * delta / (math.sqrt(8.0 * delta * delta + m2_sq) + m2)     # <= 1/sqrt(2)
+    yv = (delta * cos + m2) * delta * math.sqrt(1.0 - cos * cos)   # (m2 + delta cos) delta sin
+    im2 = (d_top - delta) * ((r + m2) + delta)
+    im2 = min(yv, yv * yv / im2)
+    h_max = math.sqrt(min(2.0 * delta * delta + r * r, (r + delta) * (r + delta) - m2_sq))
+    inv_var = 0.5 / (s1 * s1)
+    x = im2 * inv_var                            # X and K of the module docstring
+    k = max(m1 - h_max, 0.0)
+    k = k * k * inv_var
+    near = x + math.log1p(math.exp(-x)) if m1 < h_max else x - k     # there log(e**x + 1)
+    bound = _SQRT_2_OVER_PI * h_max / s1        # (0 when the disc reaches the edge: log -inf)
+    bound = (math.log(bound) if bound > 0.0 else -math.inf) + x - k
+    return min(near, bound)
+
+
+@kernel
+def _log_sups(rows, delta):
+    out = np.empty(delta.size)
+    for i in range(delta.size):
+        out[i] = log_sup_case(rows[R, i], rows[M1, i], rows[M2, i], rows[S1, i],
+                              rows[D_TOP, i], delta[i])
+    return out
 
 
 def log_sup_inner_factor(geo: Geometry, delta: np.ndarray) -> np.ndarray:
-    """
-    Return an upper bound of log |F(h(y))| on the discs |y - m2| <= delta (module doc).
-
-    For 0 < delta < r - m2; NaN or inf elsewhere.
-    """
-    r, m1, m2, s1 = geo.r, geo.m1, geo.m2, geo.s1
-    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        m2_sq = m2 * m2
-        cos = 8.0 * delta
-        cos *= delta
-        cos += m2_sq
-        np.sqrt(cos, out=cos)
-        cos += m2
-        np.divide(2.0 * delta, cos, out=cos)     # <= 1/sqrt(2)
-        yv = delta * cos
-        yv += m2
-        yv *= delta
-        sin = cos * cos
-        np.subtract(1.0, sin, out=sin)
-        yv *= np.sqrt(sin, out=sin)              # (m2 + delta cos) delta sin
-        im2 = geo.d_top - delta
-        im2 *= (r + m2) + delta
-        np.divide(yv * yv, im2, out=im2)
-        np.minimum(yv, im2, out=im2)
-        h_max = 2.0 * delta
-        h_max *= delta
-        h_max += r * r
-        reach = r + delta
-        reach *= reach
-        reach -= m2_sq
-        np.minimum(h_max, reach, out=h_max)
-        np.sqrt(h_max, out=h_max)
-        inv_var = s1 * s1
-        np.divide(0.5, inv_var, out=inv_var)
-        x = im2                                  # X and K of the module docstring
-        x *= inv_var
-        k = m1 - h_max
-        np.maximum(k, 0.0, out=k)
-        k *= k
-        k *= inv_var
-        near = x - k
-        close = np.flatnonzero(m1 < h_max)       # there log(e**x + 1), only where needed
-        if close.size:
-            x_close = x.take(close)
-            near[close] = x_close + np.log1p(np.exp(-x_close))
-        bound = _SQRT_2_OVER_PI * h_max
-        bound /= s1
-        np.log(bound, out=bound)
-        bound += x
-        bound -= k
-        return np.minimum(near, bound, out=near)
+    """Return ``log_sup_case`` of every case of ``geo`` and its disc radius ``delta``."""
+    return _log_sups(geo.rows, np.ascontiguousarray(delta, dtype=float))
 
 
 def _choice_table(admission: np.ndarray) -> tuple[np.ndarray, float]:
@@ -314,92 +315,113 @@ def _lookup_table(choice: np.ndarray) -> np.ndarray:
     return np.concatenate([np.full((1, choice.shape[1]), -1, np.int8), table])
 
 
-def choose_rules(geo: Geometry) -> np.ndarray:
-    """Return per case the index into RULES of the fewest nodes proven, or -1 (panels)."""
-    delta = disc_radius(geo)
-    row = grid_index(delta / geo.s2)
-    width = _CHOICE.shape[1]
-    with np.errstate(invalid='ignore'):
-        step = log_sup_inner_factor(geo, delta)
-        step -= _CHOICE_LOW
-        step /= _LOG_M_STEP
-        np.ceil(step, out=step)
-    # No finite bound (NaN): the last column, no rule; below the grid (row -1): no rule.
-    np.fmin(step, width - 1, out=step)
-    np.maximum(step, 0, out=step)
-    row += 1
-    row *= width
-    row += step.astype(np.intp)
-    return _LOOKUP.ravel().take(row)
-
-
-def disc_radius(geo: Geometry) -> np.ndarray:
+@kernel
+def disc_radius_case(d_top, s2):
     """
     Return delta = rho s2, the radius in y of the disc the bound is taken on.
 
     rho = min(d, 25) with d = (r - m2)/s2, lowered by a relative 1e-12 against rounding:
     beyond 25 kappa hardly decreases while M grows.
     """
-    return np.minimum(geo.d_top * (1.0 - 1e-12), _RHO_CAP * geo.s2)
+    return min(d_top * (1.0 - 1e-12), _RHO_CAP * s2)
 
 
-def hermite_integral(geo: Geometry, rule: HermiteRule,
-                     reflected: np.ndarray | None = None) -> np.ndarray:
+@kernel
+def _disc_radii(rows):
+    out = np.empty(rows.shape[1])
+    for i in range(rows.shape[1]):
+        out[i] = disc_radius_case(rows[D_TOP, i], rows[S2, i])
+    return out
+
+
+def disc_radius(geo: Geometry) -> np.ndarray:
+    """Return ``disc_radius_case`` of every case."""
+    return _disc_radii(geo.rows)
+
+
+@kernel
+def choose_rule(rows, i):
+    """Return for case ``i`` the index into RULES of the fewest nodes proven, or -1 (panels)."""
+    s2 = rows[S2, i]
+    delta = disc_radius_case(rows[D_TOP, i], s2)
+    row = grid_index_of(delta / s2)
+    step = np.ceil((log_sup_case(rows[R, i], rows[M1, i], rows[M2, i], rows[S1, i],
+                                 rows[D_TOP, i], delta) - _CHOICE_LOW) / _LOG_M_STEP)
+    last = _LOOKUP.shape[1] - 1
+    # No finite bound (NaN): the last column, no rule; below the grid (row -1): no rule.
+    step = last if np.isnan(step) else max(min(step, last), 0.0)
+    return _LOOKUP[row + 1, int(step)]
+
+
+@kernel
+def _rules_of(rows):
+    out = np.empty(rows.shape[1], np.intp)
+    for i in range(rows.shape[1]):
+        out[i] = choose_rule(rows, i)
+    return out
+
+
+def choose_rules(geo: Geometry) -> np.ndarray:
+    """Return per case the index into RULES of the fewest nodes proven, or -1 (panels)."""
+    return _rules_of(geo.rows)
+
+
+@kernel
+def reflected_term_needed(rows, i, k):
     """
-    Return Q_n of F, or of 1 - F where the mean is inside: E[G(Z)] by the rule.
-
-    y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
-    r - m2.  The reflected term is left out where ``reflected_term_needed`` says so (or
-    ``reflected``, its value when the caller has it); the callers put the cases that keep
-    it last, so that they are a view.  Nodes along the rows, cases along the columns (long
-    contiguous inner loops).
-    """
-    t = by_rows(np.multiply, rule.x[:, None], geo.s2, np.empty((rule.n, len(geo))))
-    h = _half_chord(geo, t)
-    hmm = h_minus_m1(h, t, geo.m1, geo.m2, geo.d0, geo.quotient)
-    if reflected is None:
-        reflected = reflected_term_needed(geo, rule.x[-1])
-    reflected = _as_last_columns(reflected)
-    val = twice_inner_factor(h, hmm, geo.m1, geo.s1, geo.sign, reflected)
-    # einsum, not @: the matrix product wakes OpenBLAS's threads, which then spin.
-    return 0.5 * np.einsum('j,ji->i', rule.w, val)
-
-
-def reflected_term_needed(geo: Geometry, last_node: float | np.ndarray) -> np.ndarray:
-    """
-    Return per case whether a rule with largest node ``last_node`` keeps the reflected term.
+    Return whether RULES[k] keeps the reflected term for case ``i``.
 
     It is left out when b = -(h + m1)/s1 < -8.5 at every node, Phi(-8.5) = 1e-17: h is
     concave in y, so smallest at the outermost node on the side of the edge nearer to m2.
-    The same arithmetic as the nodes of ``hermite_integral``.
+    The same arithmetic as the nodes of ``hermite_case``.
     """
-    h = _half_chord(geo, last_node * geo.s2)
-    h += geo.m1
-    h /= geo.s1
-    return h < _B_CUT
+    last = _NODES[k, _COUNTS[k] - 1]
+    h = half_chord(rows[D_TOP, i], rows[R, i] + rows[M2, i], last * rows[S2, i])
+    return (h + rows[M1, i]) / rows[S1, i] < _B_CUT
 
 
-def _half_chord(geo: Geometry, t: np.ndarray) -> np.ndarray:
-    """Return h = sqrt((r - m2 - t)(r + m2 + t)) at y - m2 = t, from the accurate r - m2."""
-    if t.ndim == 1:
-        h = geo.d_top - t
-        top = geo.r + geo.m2
-        top += t
-    else:                                        # nodes x cases
-        h = by_rows(np.subtract, geo.d_top, t, np.empty_like(t))
-        top = by_rows(np.add, geo.r + geo.m2, t, np.empty_like(t))
-    h *= top
-    return np.sqrt(h, out=h)
+@kernel
+def hermite_case(rows, i, k):
+    """
+    Return Q_n of F, or of 1 - F where the mean is inside: E[G(Z)] by RULES[k], case ``i``.
+
+    y - m2 = s2 x at the nodes, h = sqrt((r - m2 - t)(r + m2 + t)) from the accurate
+    r - m2.  The reflected term is left out where ``reflected_term_needed`` says so.
+    """
+    r, m1, m2, s1, s2, d_top, d0 = (rows[R, i], rows[M1, i], rows[M2, i], rows[S1, i],
+                                    rows[S2, i], rows[D_TOP, i], rows[D0, i])
+    quotient = s1 < QUOTIENT_SIGMA * r
+    sign = -1.0 if rows[DIST, i] < r else 1.0
+    reflected = reflected_term_needed(rows, i, k)
+    total = 0.0
+    for j in range(_COUNTS[k]):
+        t = _NODES[k, j] * s2
+        h = half_chord(d_top, r + m2, t)
+        hmm = h_minus_m1(h, t, m1, m2, d0, quotient)
+        total += _WEIGHTS[k, j] * twice_inner_factor(h, hmm, m1, s1, sign, reflected)
+    return 0.5 * total
 
 
-def _as_last_columns(mask: np.ndarray) -> bool | slice | np.ndarray:
-    """Return ``mask`` as False, True or a slice where it selects none, all or a suffix."""
-    start = mask.size - np.count_nonzero(mask)
-    if start == mask.size:
-        return False
-    return slice(start, None) if mask[start:].all() else mask
+@kernel
+def _hermite_all(rows, k):
+    out = np.empty(rows.shape[1])
+    for i in range(rows.shape[1]):
+        out[i] = hermite_case(rows, i, k)
+    return out
+
+
+def hermite_integral(geo: Geometry, rule: HermiteRule) -> np.ndarray:
+    """Return ``hermite_case`` of every case of ``geo`` with ``rule`` (one of RULES)."""
+    return _hermite_all(geo.rows, _RULE_N.index(rule.n))
 
 
 _RULE_ERRORS = _rule_errors()
 _CHOICE, _CHOICE_LOW = _choice_table(admission_table())
 _LOOKUP = _lookup_table(_CHOICE)
+# The rules for the kernels: nodes and weights padded with zeros, and their counts.
+_NODES = np.zeros((len(RULES), max(_RULE_N)))
+_WEIGHTS = np.zeros((len(RULES), max(_RULE_N)))
+for _k, _rule in enumerate(RULES):
+    _NODES[_k, :_rule.n] = _rule.x
+    _WEIGHTS[_k, :_rule.n] = _rule.w
+_COUNTS = np.array(_RULE_N)

@@ -54,6 +54,12 @@ is a mean on the edge along the major axis with s1 = 0.011 r, where eps r / s1 =
 err up to 3e-7), 4e-16 on 800 cases of the default scenario.  The tests check 1e-10
 absolute against the reference everywhere, 1e-14 on the fast paths.
 
+Implementation
+--------------
+Each case goes through the steps on its own, in numba kernels (``disc_case``; the
+quadratures in ``disc_hermite`` and ``disc_panels``); the functions on arrays loop over the
+cases in one kernel call.
+
 Input
 -----
 Non-finite input, a negative radius, a covariance that is not symmetric (mismatch above
@@ -65,23 +71,29 @@ radius 0 gives P = 0.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.special import ndtr
 
-from .disc_geometry import finish, Geometry, principal_axes_of_planes, take_columns
-from .disc_hermite import choose_rules, hermite_integral, reflected_term_needed, RULES
-from .disc_panels import panel_integral
+from .disc_geometry import (D0, D_TOP, finish_case, frame, is_line, M1, M2, ndtr, R, S1,
+                            S2, set_case)
+from .disc_hermite import choose_rule, hermite_case
+from .disc_panels import panel_case
+from .jit import kernel
 
-__all__ = ['disc_probability', 'disc_probability_of_planes']
+__all__ = ['check_case', 'disc_case', 'disc_probability', 'disc_probability_of_planes',
+           'panel_probabilities', 'raise_for']
 
 _PRUNE = 9.0          # sigmas beyond which 0 or 1 is returned (error < 1e-17)
 _HUGE_SIGMA = 1e-17   # r / s1 below which 0 is returned (P <= 0.8 r / s1)
 _SYM_TOL = 1e-9
 _PSD_TOL = 1e-10
-# The largest node of each rule, and 0 for the panels (index -1).
-_LAST_NODE = np.array([rule.x[-1] for rule in RULES] + [0.0])
-# Where the cases of each rule start and end among the cases sorted by rule (-1: panels).
-_RULE_BOUNDS = np.arange(-1, len(RULES) + 1)
+# What check_case returns for each refusal, in the order the checks are made.
+_ERRORS = {1: 'disc_probability: mean, cov and radius must be finite',
+           2: 'disc_probability: radius must be >= 0',
+           3: 'disc_probability: cov must be symmetric',
+           4: 'disc_probability: cov is not positive semi-definite (negative variance)',
+           5: 'disc_probability: cov is not positive semi-definite (negative eigenvalue)'}
 
 
 def disc_probability(mean: np.ndarray, cov: np.ndarray,
@@ -116,149 +128,157 @@ def disc_probability_of_planes(mean: np.ndarray, cov: np.ndarray,
     ``mean`` (2, m) holds x, y and ``cov`` (4, m) xx, xy, yx, yy; ``radius`` is a scalar
     or has shape (m,).  The same checks and errors as :func:`disc_probability`.
     """
-    radius = np.asarray(radius, dtype=float)     # a scalar stays one: no broadcast operand
-    if radius.ndim:
-        radius = np.broadcast_to(radius, mean.shape[1:])
-    if not (np.isfinite(mean).all() and np.isfinite(cov).all()
-            and np.isfinite(radius).all()):
-        raise ValueError('disc_probability: mean, cov and radius must be finite')
-    if (radius < 0).any():
-        raise ValueError('disc_probability: radius must be >= 0')
-    return _disc_probability_flat(mean, cov, radius)
-
-
-def _check_cov(cov):
-    """
-    Raise ValueError unless every covariance (planes xx, xy, yx, yy) is symmetric PSD.
-
-    Return the entries divided by ``big`` = the larger variance (1 where both are 0), and
-    ``big``, so that nothing overflows.
-    """
-    c00, c01, c10, c11 = cov
-    asym = c01 - c10
-    np.abs(asym, out=asym)
-    scale = np.maximum(np.abs(c00), np.abs(c11))
-    scale *= _SYM_TOL
-    if (asym > scale).any():
-        raise ValueError('disc_probability: cov must be symmetric')
-    if (c00 < 0).any() or (c11 < 0).any():
-        raise ValueError('disc_probability: cov is not positive semi-definite '
-                         '(negative variance)')
-    big = np.maximum(c00, c11)
-    positive = big > 0
-    if not positive.all():
-        big = np.where(positive, big, 1.0)
-    a = c00 / big
-    c = c11 / big
-    b = c01 / big
-    b += c10 / big
-    b *= 0.5                                     # 0.5 (c01 / big + c10 / big)
-    # det = lam1 lam2 >= -tol lam1**2 (with lam1 <= 2 big); the rounding error of det is
-    # far below the tolerance.
-    det = a * c
-    det -= b * b
-    if (det < -2.0 * _PSD_TOL).any():
-        raise ValueError('disc_probability: cov is not positive semi-definite '
-                         '(negative eigenvalue)')
-    return a, b, c, big
-
-
-def _trivial(mean, radius, a, b, c, big):
-    """
-    Return the masks of the cases with P = 0 and with P = 1 to 1e-17 (step 1).
-
-    In the caller's units (mean as planes x, y), from the scaled covariance entries of
-    ``_check_cov``.
-    """
-    mx, my = mean
-    dist = np.hypot(mx, my)
-    sbig = np.sqrt(big)
-    half_diff = a - c
-    half_diff *= 0.5                             # |a|, |b|, |c| <= 1: no overflow
-    s1 = half_diff * half_diff
-    s1 += b * b
-    np.sqrt(s1, out=s1)
-    s1 += 0.5 * (a + c)
-    np.sqrt(s1, out=s1)
-    s1 *= sbig
-    away = dist > 0
-    if away.all():
-        ux = mx / dist
-        uy = my / dist
-    else:
-        with np.errstate(divide='ignore', invalid='ignore'):
-            ux = np.where(away, mx / dist, 1.0)
-            uy = np.where(away, my / dist, 0.0)
-    su = ux * ux
-    su *= a
-    su += 2.0 * ux * uy * b
-    uy *= uy
-    uy *= c
-    su += uy
-    np.maximum(su, 0.0, out=su)
-    np.sqrt(su, out=su)
-    su *= sbig
-    su *= _PRUNE
-    zero = dist - radius > su                    # includes zero covariance outside
-    zero |= radius <= 0
-    zero |= radius < _HUGE_SIGMA * s1            # P <= 2 r / (sqrt(2 pi) s1) < 1e-17
-    one = radius - dist > _PRUNE * s1            # includes zero covariance inside
-    one &= ~zero
-    degenerate = s1 == 0                         # zero covariance on the circle: 0
-    if degenerate.any():
-        zero |= degenerate & ~one
-    return zero, one
-
-
-def _disc_probability_flat(mean, cov, radius):
-    zero, one = _trivial(mean, radius, *_check_cov(cov))
-    out = one.astype(float)
-    rest = zero | one
-    np.logical_not(rest, out=rest)
-    idx = np.flatnonzero(rest)
-    if idx.size == 0:
-        return out
-    geo = principal_axes_of_planes(take_columns(mean, idx), take_columns(cov, idx),
-                                   np.take(radius, idx) if radius.ndim
-                                   else np.full(idx.size, radius))
-    line = geo.line
-    if line.any():
-        out[idx[line]] = _line_probability(geo.take(line))
-        idx, geo = idx[~line], geo.take(~line)
-    if idx.size:
-        _quadrature(geo, out, idx)
+    mean = np.ascontiguousarray(mean, dtype=float)
+    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius, dtype=float),
+                                                  mean.shape[1:]))
+    out, rows, pending, error = _probabilities(mean, np.ascontiguousarray(cov, dtype=float),
+                                               radius)
+    raise_for(error)
+    if pending.size:
+        out[pending] = panel_probabilities(rows, pending)
     return out
 
 
-def _line_probability(geo: Geometry) -> np.ndarray:
+def raise_for(error: int) -> None:
+    """Raise the ValueError of a code of ``check_case`` (0: none)."""
+    if error:
+        raise ValueError(_ERRORS[error])
+
+
+def panel_probabilities(rows: np.ndarray, pending: np.ndarray) -> np.ndarray:
+    """
+    Return P_H of the cases ``pending`` (columns of the frames ``rows``) by the panels.
+
+    The cases ``disc_case`` leaves to the panels: a kernel of its own, compiled only when a
+    run needs it (the realistic encounters seldom do).
+    """
+    return _panel_probabilities(rows, pending)
+
+
+@kernel
+def _panel_probabilities(rows, pending):
+    out = np.empty(pending.size)
+    for k in range(pending.size):
+        out[k] = finish_case(rows, pending[k], panel_case(rows, pending[k]))
+    return out
+
+
+@kernel
+def _probabilities(mean, cov, radius):
+    """
+    Return P_H of every case, the frames, the cases left to the panels and the first refusal.
+
+    The refusal is that of ``check_case`` (0 if none; then nothing else is computed).
+    """
+    m = radius.size
+    out = np.zeros(m)
+    rows = np.empty((8, m))
+    pending = np.empty(m, np.intp)
+    error = 0
+    for i in range(m):
+        code = check_case(mean[0, i], mean[1, i], cov[0, i], cov[1, i], cov[2, i],
+                          cov[3, i], radius[i])
+        if code and (not error or code < error):
+            error = code
+    count = 0
+    if not error:
+        for i in range(m):
+            out[i] = disc_case(mean[0, i], mean[1, i], cov[0, i], cov[1, i], cov[2, i],
+                               cov[3, i], radius[i], rows, i)
+            if out[i] < 0.0:
+                pending[count] = i
+                count += 1
+    return out, rows, pending[:count], error
+
+
+@kernel
+def _scaled_covariance(c00, c01, c10, c11):
+    """
+    Return the entries a, b, c divided by ``big`` = the larger variance (1 where both are 0).
+
+    And ``big``, so that nothing overflows.
+    """
+    big = max(c00, c11)
+    if not big > 0.0:
+        big = 1.0
+    return c00 / big, (c01 / big + c10 / big) * 0.5, c11 / big, big
+
+
+@kernel
+def check_case(mx, my, c00, c01, c10, c11, radius):
+    """
+    Return the first check a case fails, 0 if none (see ``raise_for``).
+
+    Checks: finite; radius >= 0; the covariance symmetric, with no negative variance and
+    det = lam1 lam2 >= -tol lam1**2 (lam1 <= 2 big; the rounding error of det is far below
+    the tolerance).
+    """
+    for value in (mx, my, c00, c01, c10, c11, radius):
+        if not math.isfinite(value):
+            return 1
+    if radius < 0.0:
+        return 2
+    if abs(c01 - c10) > max(abs(c00), abs(c11)) * _SYM_TOL:
+        return 3
+    if c00 < 0.0 or c11 < 0.0:
+        return 4
+    a, b, c, _ = _scaled_covariance(c00, c01, c10, c11)
+    if a * c - b * b < -2.0 * _PSD_TOL:
+        return 5
+    return 0
+
+
+@kernel
+def _trivial(mx, my, radius, a, b, c, big):
+    """
+    Return 0 or 1 where P is that to 1e-17 (step 1), else -1.
+
+    In the caller's units, from the scaled covariance entries of ``_scaled_covariance``.
+    """
+    dist = math.hypot(mx, my)
+    sbig = math.sqrt(big)
+    half_diff = (a - c) * 0.5                    # |a|, |b|, |c| <= 1: no overflow
+    s1 = math.sqrt(math.sqrt(half_diff * half_diff + b * b) + 0.5 * (a + c)) * sbig
+    ux, uy = (mx / dist, my / dist) if dist > 0.0 else (1.0, 0.0)
+    su = ux * ux * a + 2.0 * ux * uy * b + uy * uy * c
+    su = math.sqrt(max(su, 0.0)) * sbig * _PRUNE
+    if dist - radius > su or radius <= 0.0 or radius < _HUGE_SIGMA * s1:
+        return 0.0                               # (P <= 2 r / (sqrt(2 pi) s1) < 1e-17)
+    if radius - dist > _PRUNE * s1:              # includes zero covariance inside
+        return 1.0
+    return 0.0 if s1 == 0.0 else -1.0            # zero covariance on the circle: 0
+
+
+@kernel
+def disc_case(mx, my, c00, c01, c10, c11, radius, rows, i):
+    """
+    Return P_H of one case that passes ``check_case``, or -1 where the panels are needed.
+
+    Steps 1 to 4a of the module docstring; the case's frame goes into column ``i`` of
+    ``rows`` (8, m) when it has one, for ``panel_probabilities`` where -1 is returned.
+    """
+    a, b, c, big = _scaled_covariance(c00, c01, c10, c11)
+    p = _trivial(mx, my, radius, a, b, c, big)
+    if p >= 0.0:
+        return p
+    set_case(rows, i, frame(mx, my, c00, c01, c10, c11, radius))
+    if is_line(rows[R, i], rows[S1, i], rows[S2, i]):
+        return _line_probability(rows, i)
+    rule = choose_rule(rows, i)
+    if rule < 0:
+        return -1.0
+    return finish_case(rows, i, hermite_case(rows, i, rule))
+
+
+@kernel
+def _line_probability(rows, i):
     """Rank-1 covariance: the 1-D Gaussian on the line y = m2 through the disc (step 3)."""
-    chord = geo.d_top > 0
-    h = np.sqrt(np.maximum(geo.d_top, 0.0) * (geo.r + geo.m2))
-    hpm = h + geo.m1
-    with np.errstate(divide='ignore', invalid='ignore'):
-        a = np.where(hpm > 0, geo.d0 / hpm, 0.0) / geo.s1   # (h - m1)/s1, no cancellation
-    b = -hpm / geo.s1
-    p = np.where(a > 0, 1.0 - ndtr(-a) - ndtr(b), ndtr(a) - ndtr(b))
-    return np.where(chord, np.clip(p, 0.0, 1.0), 0.0)
-
-
-def _quadrature(geo: Geometry, out: np.ndarray, idx: np.ndarray) -> None:
-    """Set ``out[idx]``: Gauss-Hermite where a bound proves it (step 4a), panels elsewhere (4b)."""
-    rule = choose_rules(geo)
-    # Each rule's cases contiguous, those that keep the reflected term last: views.  (The
-    # panels' cases may have no chord at the node 0: NaN there, and False.)
-    with np.errstate(invalid='ignore'):
-        reflected = reflected_term_needed(geo, _LAST_NODE[rule])
-    reflected &= rule >= 0
-    key = 2 * rule
-    key += reflected
-    order = np.argsort(key, kind='stable')
-    ranked, reflected = geo.take(order).with_derived_rows(), reflected[order]
-    ends = np.searchsorted(rule[order], _RULE_BOUNDS)
-    total = np.empty(len(geo))
-    for k, (lo, hi) in enumerate(zip(ends[:-1].tolist(), ends[1:].tolist()), start=-1):
-        if hi > lo:
-            part = ranked.take(slice(lo, hi))
-            total[lo:hi] = (panel_integral(part) if k < 0
-                            else hermite_integral(part, RULES[k], reflected[lo:hi]))
-    out[idx[order]] = finish(ranked, total)
+    d_top = rows[D_TOP, i]
+    if not d_top > 0.0:
+        return 0.0
+    s1 = rows[S1, i]
+    hpm = math.sqrt(d_top * (rows[R, i] + rows[M2, i])) + rows[M1, i]
+    a = (rows[D0, i] / hpm if hpm > 0.0 else 0.0) / s1    # (h - m1)/s1, no cancellation
+    b = -hpm / s1
+    p = (1.0 - ndtr(-a)) - ndtr(b) if a > 0.0 else ndtr(a) - ndtr(b)
+    return min(max(p, 0.0), 1.0)

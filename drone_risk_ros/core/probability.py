@@ -9,18 +9,21 @@ paper's Sec. 3 has none), ``P = P_H * P_V``: ``P_V`` in closed form here, ``P_H`
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.special import ndtr
+import math
 
-from .disc_geometry import take_columns
-from .disc_probability import disc_probability_of_planes
+import numpy as np
+
+from .disc_geometry import ndtr
+from .disc_probability import check_case, disc_case, panel_probabilities, raise_for
+from .jit import kernel
 
 # Below this vertical probability P_H is not evaluated and P is set to 0: the absolute
 # error of doing so is below this bound, since P_H <= 1.
 NEGLIGIBLE = 1e-16
 
 
-def vertical_probability(mean_z: np.ndarray, var_z: np.ndarray, height: float) -> np.ndarray:
+@kernel
+def vertical_case(mean_z, var_z, height):
     """
     P(|z| <= h/2) for z ~ N(mean_z, var_z), closed form (paper Eq. 28).
 
@@ -28,20 +31,29 @@ def vertical_probability(mean_z: np.ndarray, var_z: np.ndarray, height: float) -
     are taken on the side of the mean where they are small, so nothing cancels in the
     tails.
     """
-    mean_z = np.asarray(mean_z, dtype=float)
-    sd = np.sqrt(np.maximum(np.asarray(var_z, dtype=float), 0.0))
     half = 0.5 * height
-    spread = sd > 0
-    everywhere = spread.all()                  # (the common case: no np.where needed)
-    safe = sd if everywhere else np.where(spread, sd, 1.0)
-    m = np.abs(mean_z)     # symmetric interval: only |mean| matters
-    upper = half - m
-    upper /= safe
-    lower = -half - m
-    lower /= safe
-    p = ndtr(upper)
-    p -= ndtr(lower)
-    return p if everywhere else np.where(spread, p, (m <= half).astype(float))
+    m = abs(mean_z)        # symmetric interval: only |mean| matters
+    if not var_z > 0.0:
+        return 1.0 if m <= half else 0.0
+    sd = math.sqrt(var_z)
+    return ndtr((half - m) / sd) - ndtr((-half - m) / sd)
+
+
+@kernel
+def _vertical_all(mean_z, var_z, height):
+    out = np.empty(mean_z.size)
+    for i in range(mean_z.size):
+        out[i] = vertical_case(mean_z[i], var_z[i], height)
+    return out
+
+
+def vertical_probability(mean_z: np.ndarray, var_z: np.ndarray, height: float) -> np.ndarray:
+    """Return ``vertical_case`` elementwise (the arrays broadcast together)."""
+    mean_z, var_z = np.broadcast_arrays(np.asarray(mean_z, dtype=float),
+                                        np.asarray(var_z, dtype=float))
+    p = _vertical_all(np.ascontiguousarray(mean_z).ravel(), np.ascontiguousarray(var_z).ravel(),
+                      float(height))
+    return p.reshape(mean_z.shape)
 
 
 def collision_probability(mean: np.ndarray, cov: np.ndarray, radius: float,
@@ -65,16 +77,51 @@ def collision_probability_of_planes(mean: np.ndarray, cov: np.ndarray, radius: f
     Return :func:`collision_probability` of cases given as planes of entries.
 
     ``mean`` (3, ...) holds x, y, z and ``cov`` (5, ...) xx, xy, yx, yy, zz (the
-    horizontal-vertical terms are 0 in this model): each entry contiguous over the cases,
-    and the cases P_H is needed for are gathered in one indexing of each.
+    horizontal-vertical terms are 0 in this model).  P_H is evaluated (and its input
+    checked, as by disc_probability) only where P_V > NEGLIGIBLE.
     """
-    p = vertical_probability(mean[2], cov[4], height)
-    live = np.flatnonzero(p > NEGLIGIBLE)
-    out = np.zeros(p.size)
-    if live.size:
-        horizontal = disc_probability_of_planes(take_columns(mean[:2].reshape(2, -1), live),
-                                                take_columns(cov[:4].reshape(4, -1), live),
-                                                radius)
-        horizontal *= p.reshape(-1).take(live)
-        out[live] = horizontal
-    return out.reshape(p.shape)
+    shape = mean.shape[1:]
+    p, rows, pending, error = _collision_all(
+        np.ascontiguousarray(mean, dtype=float).reshape(3, -1),
+        np.ascontiguousarray(cov, dtype=float).reshape(5, -1), float(radius), float(height))
+    raise_for(error)
+    if pending.size:
+        p[pending] *= panel_probabilities(rows, pending)
+    return p.reshape(shape)
+
+
+@kernel
+def _collision_all(mean, cov, radius, height):
+    """
+    Return P = P_V P_H of every case, the frames, the cases left to the panels and a refusal.
+
+    The refusal is the first of ``check_case`` on the P_H input (0: none); the cases left to
+    the panels (see ``disc_case``) hold P_V, to be multiplied by their P_H.
+    """
+    m = mean.shape[1]
+    out = np.empty(m)
+    rows = np.empty((8, m))
+    pending = np.empty(m, np.intp)
+    count = 0
+    error = 0
+    for i in range(m):
+        out[i] = vertical_case(mean[2, i], cov[4, i], height)
+        if out[i] > NEGLIGIBLE:
+            code = check_case(mean[0, i], mean[1, i], cov[0, i], cov[1, i], cov[2, i],
+                              cov[3, i], radius)
+            if code and (not error or code < error):
+                error = code
+    if error:
+        return out, rows, pending[:0], error
+    for i in range(m):
+        if not out[i] > NEGLIGIBLE:
+            out[i] = 0.0
+            continue
+        p = disc_case(mean[0, i], mean[1, i], cov[0, i], cov[1, i], cov[2, i], cov[3, i],
+                      radius, rows, i)
+        if p < 0.0:
+            pending[count] = i
+            count += 1
+        else:
+            out[i] *= p
+    return out, rows, pending[:count], error

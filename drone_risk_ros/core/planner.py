@@ -35,10 +35,10 @@ import numpy as np
 from .collision_roots import CollisionQuartics
 from .flight_plan import FlightPlan
 from .reach import (
-    DronePerformance, reach_distance_rate, reach_offset, signed_reach_distance,
+    DronePerformance, reach_offset, signed_reach_distance,
 )
 from .root_finding import (
-    first_passage, least_on_grid, local_minima, safe_newton, zoom_minima,
+    first_crossings, first_passage, least_on_grid, local_minima, zoom_minima,
 )
 from .trajectory import norm, PiecewiseTrajectory
 
@@ -351,12 +351,12 @@ class CoursePlanner:
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                         f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
         """Root of reach_distance(t) = tol in [lo, hi] (outside at lo, inside at hi)."""
-        def f(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            position, velocity = self.plan.state(t)
-            value, rate = reach_distance_rate(position - self.x_d, velocity, t - self.t_s,
-                                              self.drone)
-            return value - tol, rate
-        return safe_newton(f, lo, hi, f_lo, f_hi)
+        traj, drone = self.plan.trajectory, self.drone
+        tol, lo, hi, f_lo, f_hi = (np.ascontiguousarray(v, dtype=float)
+                                   for v in (tol, lo, hi, f_lo, f_hi))
+        return first_crossings(tol, lo, hi, f_lo, f_hi, traj.start_times,
+                               traj.coefficient_rows, self.x_d, self.t_s, float(drone.speed),
+                               float(drone.max_climb_rate), float(drone.max_descent_rate))
 
     def closest_time(self) -> float:
         """Time of least envelope distance (cached)."""

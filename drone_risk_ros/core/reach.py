@@ -10,9 +10,11 @@ intercept; the nearest reachable point gives its course.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
+from .jit import kernel
 from .trajectory import norm
 
 
@@ -45,28 +47,30 @@ def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerforma
     return np.where(outside > 0, outside, np.maximum(radial, vertical))
 
 
-def reach_distance_rate(rel: np.ndarray, velocity: np.ndarray, tau: np.ndarray,
-                        drone: DronePerformance) -> tuple[np.ndarray, np.ndarray]:
-    """Return the signed reach distance and its rate of change (the CA at ``velocity``)."""
-    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
-    hn = np.hypot(rel[..., 0], rel[..., 1])
-    radial = hn - drone.speed * tau
-    radial_rate = (np.einsum('...i,...i->...', rel[..., :2], velocity[..., :2])
-                   / np.where(hn > 0, hn, 1.0) - drone.speed)
-    z, vz = rel[..., 2], velocity[..., 2]
-    above = z - drone.max_climb_rate * tau
-    below = -z - drone.max_descent_rate * tau
+@kernel
+def reach_distance_rate(rx, ry, rz, vx, vy, vz, tau, speed, climb, descent):
+    """
+    Return the signed reach distance at ``rel`` (rx, ry, rz) and its rate of change.
+
+    The CA moving at (vx, vy, vz); ``climb`` and ``descent`` are the drone's rates (see
+    ``signed_reach_distance``, whose value this is).
+    """
+    tau = max(tau, 0.0)
+    hn = math.hypot(rx, ry)
+    radial = hn - speed * tau
+    radial_rate = (rx * vx + ry * vy) / (hn if hn > 0.0 else 1.0) - speed
+    above = rz - climb * tau
+    below = -rz - descent * tau
     up = above >= below
-    vertical = np.where(up, above, below)
-    vertical_rate = np.where(up, vz - drone.max_climb_rate, -vz - drone.max_descent_rate)
-    r_out, v_out = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
-    outside = np.hypot(r_out, v_out)
-    is_out = outside > 0
-    out_rate = (r_out * radial_rate + v_out * vertical_rate) / np.where(is_out, outside, 1.0)
-    deeper = radial >= vertical
-    value = np.where(is_out, outside, np.where(deeper, radial, vertical))
-    rate = np.where(is_out, out_rate, np.where(deeper, radial_rate, vertical_rate))
-    return value, rate
+    vertical = above if up else below
+    vertical_rate = vz - climb if up else -vz - descent
+    r_out, v_out = max(radial, 0.0), max(vertical, 0.0)
+    outside = math.hypot(r_out, v_out)
+    if outside > 0.0:
+        return outside, (r_out * radial_rate + v_out * vertical_rate) / outside
+    if radial >= vertical:
+        return radial, radial_rate
+    return vertical, vertical_rate
 
 
 def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:

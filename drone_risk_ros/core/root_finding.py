@@ -2,14 +2,20 @@
 One-dimensional numerics of the planner, vectorised over many problems at once.
 
 First passages below levels on a sampled function, its local minima refined by zooming in,
-and roots in brackets by Illinois regula falsi or by safeguarded Newton steps.
+and roots in brackets by Illinois regula falsi or, for the envelope's first crossings, by
+safeguarded Newton steps in a numba kernel.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
+
+from .jit import kernel
+from .reach import reach_distance_rate
+from .trajectory import state_at
 
 ZOOM_ROUNDS = 4
 ZOOM_POINTS = 129
@@ -80,36 +86,54 @@ def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.n
     return ends[1]
 
 
-def safe_newton(f: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], lo: np.ndarray,
-                hi: np.ndarray, f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
+@kernel
+def first_crossings(tol, lo, hi, f_lo, f_hi, starts, rows, x_d, t_s, speed, climb, descent):
     """
-    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi), from values and slopes.
+    Root of reach distance = tol in each bracket [lo, hi] (outside at lo, inside at hi).
 
-    ``f(t)`` returns the values and the derivatives.  Newton steps (quadratic where ``f``
-    is smooth) from a secant start; a step that would leave the bracket, which shrinks with
-    every evaluation, is replaced by its midpoint, so a kink cannot stall it.  It stops once
-    ``f`` is within 1e-9 of 0 (that point is returned) or the bracket is narrower than
-    1e-12 s (its inside end is returned).
+    The CA on the trajectory of ``starts`` and ``rows`` (``state_at``) seen from ``x_d``,
+    the drone sighted at ``t_s`` with its speed, climb and descent rates.  Newton steps
+    (quadratic where the distance is smooth) from a secant start; a step that would leave
+    the bracket, which shrinks with every evaluation, is replaced by its midpoint, so a
+    kink cannot stall it.  It stops once every bracket has the distance within 1e-9 of tol
+    (that point is returned) or is narrower than 1e-12 s (its inside end is returned);
+    until then all take their steps, in lockstep.
     """
-    a, b = np.asarray(lo, dtype=float).copy(), np.asarray(hi, dtype=float).copy()
-    fa, fb = np.asarray(f_lo, dtype=float), np.asarray(f_hi, dtype=float)
-    x = np.minimum(np.maximum(b - fb * (b - a) / np.where(fb - fa < 0, fb - fa, -1.0), a), b)
-    found = np.zeros(a.shape, dtype=bool)
-    no_step = np.full(a.shape, np.inf)
+    n = tol.size
+    a, b, x = lo.copy(), hi.copy(), np.empty(n)
+    found = np.zeros(n, np.bool_)
+    value_at, slope = np.empty(n), np.empty(n)
+    for i in range(n):
+        dv = f_hi[i] - f_lo[i]
+        x[i] = min(max(b[i] - f_hi[i] * (b[i] - a[i]) / (dv if dv < 0.0 else -1.0), a[i]),
+                   b[i])
     for _ in range(MAX_ITERATIONS):
-        fx, dfx = f(x)
-        outside = fx > 0
-        a, b = np.where(outside, x, a), np.where(outside, b, x)
-        found = np.abs(fx) <= 1e-9
-        stop = found | (b - a <= 1e-12)
-        if np.count_nonzero(stop) == stop.size:
+        stopped = 0
+        for i in range(n):
+            px, py, pz, vx, vy, vz = state_at(x[i], starts, rows)
+            value, slope[i] = reach_distance_rate(px - x_d[0], py - x_d[1], pz - x_d[2],
+                                                  vx, vy, vz, x[i] - t_s, speed, climb,
+                                                  descent)
+            fx = value - tol[i]
+            if fx > 0.0:
+                a[i] = x[i]
+            else:
+                b[i] = x[i]
+            found[i] = abs(fx) <= 1e-9
+            stopped += found[i] or b[i] - a[i] <= 1e-12
+            value_at[i] = fx
+        if stopped == n:
             break
-        # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
-        ratio = np.divide(fx, dfx, out=no_step.copy(), where=dfx != 0)
-        step = x - ratio
-        inside = (step > a) & (step < b)
-        x = np.where(found, x, np.where(inside, step, 0.5 * (a + b)))
-    return np.where(found, x, b)
+        for i in range(n):
+            if found[i]:
+                continue
+            # A zero slope gives no step (an infinite one, outside the bracket): bisect there.
+            step = x[i] - (value_at[i] / slope[i] if slope[i] != 0.0 else math.inf)
+            x[i] = step if a[i] < step < b[i] else 0.5 * (a[i] + b[i])
+    for i in range(n):
+        if not found[i]:
+            x[i] = b[i]
+    return x
 
 
 def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,

@@ -7,6 +7,8 @@ from functools import cached_property
 
 import numpy as np
 
+from .jit import kernel
+
 
 @dataclass(frozen=True, eq=False)
 class PiecewiseTrajectory:
@@ -66,6 +68,11 @@ class PiecewiseTrajectory:
         return np.ascontiguousarray(np.concatenate(
             (self.positions, self.velocities, 0.5 * self.accelerations, self.accelerations),
             axis=1).T)
+
+    @property
+    def coefficient_rows(self) -> np.ndarray:
+        """Return what ``state_at`` takes: the rows of ``_columns`` (12, K), C-contiguous."""
+        return self._columns
 
     @cached_property
     def _position_columns(self) -> np.ndarray:
@@ -149,6 +156,32 @@ class PiecewiseTrajectory:
         cumulative, speed0, along = self._flown
         k, tau = self._local(t)
         return cumulative.take(k) + speed0.take(k) * tau + 0.5 * along.take(k) * tau ** 2
+
+
+@kernel
+def state_at(t, starts, rows):
+    """
+    Return the position and velocity at time ``t`` (six doubles), as ``state`` does.
+
+    ``starts`` are the segments' start times, ``rows`` their ``coefficient_rows``.
+    """
+    lo, hi = 1, starts.size                      # the segment: starts[k] <= t < starts[k + 1]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if starts[mid] <= t:
+            lo = mid + 1
+        else:
+            hi = mid
+    k = lo - 1
+    tau = max(t, starts[0]) - starts[k]
+    tau2 = tau * tau
+    still = t < starts[0]                        # before the first segment: standing still
+    return ((rows[0, k] + rows[3, k] * tau) + rows[6, k] * tau2,
+            (rows[1, k] + rows[4, k] * tau) + rows[7, k] * tau2,
+            (rows[2, k] + rows[5, k] * tau) + rows[8, k] * tau2,
+            0.0 if still else rows[3, k] + rows[9, k] * tau,
+            0.0 if still else rows[4, k] + rows[10, k] * tau,
+            0.0 if still else rows[5, k] + rows[11, k] * tau)
 
 
 def _position_rows(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:

@@ -24,12 +24,12 @@ import resource
 import sys
 import time
 
-from drone_risk_ros.core import assess, Assessor, load_scenario
-from drone_risk_ros.core.monte_carlo import DEFAULT_CHUNK, monte_carlo
+from bench_report import machine, publish  # noqa: I100 - bench/ on path
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess, Assessor
+from drone_risk_ros.core.series.monte_carlo import DEFAULT_CHUNK, monte_carlo
 import numpy as np
 from scipy.special import erfc
-
-from bench_report import machine, publish  # noqa: I100 - bench/ on path
 
 SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)

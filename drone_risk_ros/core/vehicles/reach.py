@@ -1,0 +1,86 @@
+"""
+What the intruding drone can reach: its performance, the reachable cylinder and distances.
+
+In ``tau`` seconds the drone can reach a vertical cylinder around its sighting: horizontal
+speed up to ``speed``, vertical speed within its climb and descent limits.  The CA's signed
+distance to it (negative inside) and that distance's rate of change drive the envelope
+intercept; the nearest reachable point gives its course.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .trajectory import norm
+from ..jit import kernel
+
+
+@dataclass(frozen=True)
+class DronePerformance:
+    """What the intruder can do: speed (m/s), climb and descent rates (m/s, positive)."""
+
+    speed: float
+    max_climb_rate: float
+    max_descent_rate: float
+
+
+def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance
+                          ) -> np.ndarray:
+    """
+    Signed distance from ``rel`` to the cylinder reachable after ``tau`` (< 0: inside).
+
+    With the radial excess ``e_r = |rel_xy| - V tau`` and the vertical excess ``e_z``
+    (above the climb or below the descent limit): outside it is the Euclidean distance
+    ``hypot(max(e_r, 0), max(e_z, 0))`` to the nearest reachable point; inside, minus the
+    depth ``max(e_r, e_z)`` (the distance to the nearest face).  It is continuous, so the
+    first passage below a level L >= 0 (L = 0 included) has a sign change to refine.
+    """
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    radial = np.hypot(rel[..., 0], rel[..., 1])
+    radial -= drone.speed * tau
+    z = rel[..., 2]
+    vertical = np.maximum(z - drone.max_climb_rate * tau, -z - drone.max_descent_rate * tau)
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    return np.where(outside > 0, outside, np.maximum(radial, vertical))
+
+
+@kernel
+def reach_distance_rate(rx, ry, rz, vx, vy, vz, tau, speed, climb, descent):
+    """
+    Return the signed reach distance at ``rel`` (rx, ry, rz) and its rate of change.
+
+    The CA moving at (vx, vy, vz); ``climb`` and ``descent`` are the drone's rates (see
+    ``signed_reach_distance``, whose value this is).
+    """
+    tau = max(tau, 0.0)
+    hn = math.hypot(rx, ry)
+    radial = hn - speed * tau
+    radial_rate = (rx * vx + ry * vy) / (hn if hn > 0.0 else 1.0) - speed
+    above = rz - climb * tau
+    below = -rz - descent * tau
+    up = above >= below
+    vertical = above if up else below
+    vertical_rate = vz - climb if up else -vz - descent
+    r_out, v_out = max(radial, 0.0), max(vertical, 0.0)
+    outside = math.hypot(r_out, v_out)
+    if outside > 0.0:
+        return outside, (r_out * radial_rate + v_out * vertical_rate) / outside
+    if radial >= vertical:
+        return radial, radial_rate
+    return vertical, vertical_rate
+
+
+def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:
+    """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    h = rel[..., :2]
+    hn = norm(h)[..., None]
+    reach = np.minimum(hn, drone.speed * tau[..., None])
+    hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
+    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
+    vert = np.minimum(np.maximum(rel[..., 2], -drone.max_descent_rate * tau),
+                      drone.max_climb_rate * tau)
+    return np.concatenate((hor, vert[..., None]), axis=-1)

@@ -1,0 +1,348 @@
+"""
+Per-track state of the node: each drone track's latest fix, its place in the queue, its result.
+
+Pure Python, no rclpy: the node keeps one :class:`TrackTable` under its lock. A track is
+named by the detection stack's id (``child_frame_id`` of its Odometry fixes); the
+``sightings`` topics feed the one anonymous track :data:`ANONYMOUS_TRACK`.
+
+Scheduling: a track with fixes newer than its result is *dirty*. It keeps up to
+:data:`BACKLOG` of them, oldest first, dropping the oldest beyond (coalescing), and when
+it is taken, those that have waited longer than :data:`MAX_WAIT` (but the newest). The next
+computation takes at most :data:`BATCH` fixes in rounds over the dirty tracks, least
+recently served first: each track's oldest queued fix, then each one's next, and so on. So
+a burst of fixes, or a computation held up for a few fix periods, still gets every fix a
+series of its own; many tracks reporting at once share computations (the fixes of one are
+assessed together, which costs less than one by one); a flood never queues more than
+BACKLOG fixes per track; a node with more work than it can do answers fresh fixes, not ever
+older ones; and a track reporting at 100 Hz cannot delay one reporting at 1 Hz by more than
+the computation already running (of at most BATCH fixes).
+
+Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
+setting starts a new generation and queues every track again, and each track keeps its
+previous result, marked *superseded*, until its new one exists (so the combined risk and the
+alert never lose a track to a re-plan). A superseded result is combined with the new ones
+only when it lies on the new generation's time *grid* (liftoff, time step and horizon); if
+one does not, :meth:`TrackTable.held` says so and the node holds its outputs until that
+track is re-planned.
+"""
+
+from collections import Counter
+from dataclasses import dataclass
+from dataclasses import field
+import heapq
+from typing import Any, Dict, Hashable, Iterator, List, Optional, Tuple
+
+import numpy as np
+
+from .alerting import AlertState
+from .input_guard import Refusal
+
+#: Track id of fixes from ``sightings`` and ``sightings_with_covariance`` (no id of their own).
+ANONYMOUS_TRACK = 'sightings'
+#: Longest track id accepted (ids are kept per live track and shown in every output).
+MAX_ID_LENGTH = 128
+#: Fixes a track keeps queued; beyond, the oldest is dropped unassessed (coalesced). 16 absorb
+#: a burst of 0.16 s of fixes at 100 Hz (a sender or network stall that delivers them at once).
+BACKLOG = 16
+#: Most fixes assessed in one computation: what a 1 Hz track may wait behind.
+BATCH = 4
+#: A queued fix that has waited longer than this (s since its arrival) is dropped when taken,
+#: unless it is its track's newest: an overloaded node answers fresh fixes.
+MAX_WAIT = 0.25
+
+# What a track's latest fix has come to.
+WAITING = 'waiting_for_departure'   # kept: no flight plan or liftoff time to assess it against
+PENDING = 'pending'                 # queued for a computation (a new fix, plan or setting)
+ASSESSED = 'assessed'               # its result answers its latest fix
+BEYOND_HORIZON = 'beyond_horizon'   # the plan in force ends before the fix
+TOO_MUCH_WORK = 'too_much_work'     # the series from the fix exceeds the core's work limits
+FAILED = 'failed'                   # the core raised on it (see the log)
+STATES = (WAITING, PENDING, ASSESSED, BEYOND_HORIZON, TOO_MUCH_WORK, FAILED)
+
+
+@dataclass(frozen=True, eq=False)
+class Fix:
+    """An accepted fix as received: absolute stamp (ns), position, covariance or None."""
+
+    stamp_ns: int
+    position: np.ndarray
+    covariance: Optional[np.ndarray]
+    received: float = 0.0      # time.perf_counter() on arrival, for compute_ms
+    done_before: int = 0       # computations finished when it was accepted
+
+
+@dataclass(eq=False)
+class Track:
+    """One live track."""
+
+    track_id: str
+    serial: int                 # unique per track for the node's life (RViz marker ids)
+    fix: Fix                    # latest accepted fix
+    updated_ns: int             # node time of the latest accepted fix
+    alert: AlertState
+    backlog: List[Fix] = field(default_factory=list)   # queued fixes, oldest first
+    served: int = -1            # job number of its latest computation (-1: none yet)
+    state: str = PENDING
+    detail: str = ''
+    result: Any = None          # core Update answering result_fix
+    result_fix: Optional[Fix] = None
+    result_grid: Hashable = None    # the time grid of the generation that computed it
+    superseded: bool = False    # result is of an older generation (a re-plan is queued)
+    requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
+    waited: int = 0             # computations finished between result_fix and its own
+    compute_ms: float = float('nan')   # arrival of result_fix to its result
+
+    @property
+    def dirty(self) -> bool:
+        """Return whether fixes wait for a computation."""
+        return bool(self.backlog)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One fix of a track to assess, for one generation."""
+
+    track_id: str
+    fix: Fix
+    generation: int
+    waited: int
+    last: bool = True           # the last fix of its computation
+    replan: bool = False        # a fix queued again by a new generation (not a new fix)
+
+
+@dataclass
+class TrackTable:
+    """The live tracks, at most ``max_tracks``, dropped ``timeout_ns`` after their last fix."""
+
+    max_tracks: int
+    timeout_ns: int
+    on_threshold: float
+    off_threshold: float
+    generation: int = 0
+    grid: Hashable = None       # the current generation's time grid (see invalidate)
+    done: int = 0               # computations finished (stored or discarded), not fixes
+    dropped: int = 0            # tracks timed out
+    coalesced: int = 0          # queued fixes dropped unassessed (a full or stale backlog)
+    _tracks: Dict[str, Track] = field(default_factory=dict)
+    _jobs: int = 0
+    _serials: int = 0
+
+    # --- admission -------------------------------------------------------------------------
+
+    @staticmethod
+    def check_id(track_id: str, reserved_ok: bool = False) -> Optional[Refusal]:
+        """Refuse an empty, overlong or (on the tracks topic) the anonymous track id."""
+        if not track_id:
+            return Refusal('bad_track_id', 'no track id (child_frame_id is empty)')
+        if len(track_id) > MAX_ID_LENGTH:
+            return Refusal('bad_track_id', f'track id of {len(track_id)} characters (limit '
+                                           f'{MAX_ID_LENGTH})')
+        if '\ufffd' in track_id:
+            return Refusal('bad_track_id', f'track id {track_id!r} is not valid UTF-8 (or '
+                                           'holds U+FFFD): ids that differ only in invalid '
+                                           'bytes would merge')
+        if track_id == ANONYMOUS_TRACK and not reserved_ok:
+            return Refusal('bad_track_id', f'{ANONYMOUS_TRACK!r} is reserved for the fixes '
+                                           'of the sightings topics')
+        return None
+
+    def admit(self, track_id: str) -> Optional[Refusal]:
+        """Refuse a new track id when the table is full (existing tracks always pass)."""
+        if track_id in self._tracks or len(self._tracks) < self.max_tracks:
+            return None
+        return Refusal('too_many_tracks', f'{len(self._tracks)} live tracks (max_tracks '
+                                          f'{self.max_tracks}): new track {track_id!r} '
+                                          'refused until one times out')
+
+    def last_stamp(self, track_id: str) -> Optional[int]:
+        """Stamp of the track's latest accepted fix (None: no such track)."""
+        track = self._tracks.get(track_id)
+        return track.fix.stamp_ns if track is not None else None
+
+    def accept(self, track_id: str, fix: Fix, now_ns: int, waiting: bool = False) -> Track:
+        """Store the track's newest fix (creating the track) and queue it (see BACKLOG)."""
+        fix = Fix(fix.stamp_ns, fix.position, fix.covariance, fix.received, self.done)
+        track = self._tracks.get(track_id)
+        if track is None:
+            self._serials += 1
+            track = Track(track_id, self._serials, fix, now_ns,
+                          AlertState(self.on_threshold, self.off_threshold))
+            self._tracks[track_id] = track
+        track.fix, track.updated_ns = fix, now_ns
+        track.backlog.append(fix)
+        if len(track.backlog) > BACKLOG:
+            del track.backlog[0]
+            self.coalesced += 1
+        track.state, track.detail = WAITING if waiting else PENDING, ''
+        return track
+
+    # --- life cycle ------------------------------------------------------------------------
+
+    def expire(self, now_ns: int) -> List[Track]:
+        """
+        Drop the tracks without a fix for longer than the timeout; return them.
+
+        A track updated after ``now_ns`` goes too: the clock went back (a bag played
+        again), and its newer stamps would refuse every fix to come as out of order.
+        """
+        old = [t for t in self._tracks.values()
+               if not 0 <= now_ns - t.updated_ns <= self.timeout_ns]
+        for track in old:
+            del self._tracks[track.track_id]
+        self.dropped += len(old)
+        return old
+
+    def clear(self) -> List[Track]:
+        """Drop every track (e.g. when the frame changes); return them."""
+        old = list(self._tracks.values())
+        self._tracks.clear()
+        return old
+
+    def invalidate(self, grid: Hashable = None, keep: bool = True) -> None:
+        """
+        Start a new generation on time grid ``grid``: queue every track again.
+
+        Each track keeps its result, marked superseded, until its new one is stored (with
+        ``keep`` False, e.g. without a departure to compute them on, the results go). The
+        grid is whatever identifies the samples of a series (the node gives liftoff, time
+        step and horizon): results of different grids cannot be combined.
+        """
+        self.generation += 1
+        self.grid = grid
+        for track in self._tracks.values():
+            if not keep:
+                track.result, track.result_fix = None, None
+                track.alert.reset()
+            track.superseded = track.result is not None
+            if not track.backlog:
+                track.backlog = [track.fix]
+                track.requeued = track.fix
+            track.state, track.detail = PENDING, ''
+
+    def held(self) -> bool:
+        """Return whether a superseded result lies on another grid than the current one."""
+        return any(t.result is not None and t.result_grid != self.grid
+                   for t in self._tracks.values())
+
+    def replanning(self) -> int:
+        """Return how many tracks still wait for their result of the current generation."""
+        return sum(t.superseded for t in self._tracks.values())
+
+    def set_thresholds(self, on_threshold: float, off_threshold: float) -> None:
+        """Change the alert thresholds of every track (and of tracks to come), apply them."""
+        self.on_threshold, self.off_threshold = on_threshold, off_threshold
+        for track in self._tracks.values():
+            track.alert.set_thresholds(on_threshold, off_threshold)
+            if track.result is not None:
+                track.alert.update(_peak(track.result))
+
+    def mark_waiting(self) -> None:
+        """Mark the queued tracks as waiting for a departure (there is none)."""
+        for track in self._tracks.values():
+            if track.dirty:
+                track.state = WAITING
+
+    # --- scheduling ------------------------------------------------------------------------
+
+    def has_dirty(self) -> bool:
+        """Return whether some track waits for a computation."""
+        return any(t.dirty for t in self._tracks.values())
+
+    def take(self, now: float = 0.0) -> List[Job]:
+        """
+        Take at most BATCH queued fixes, in rounds over the dirty tracks served least recently.
+
+        Each round takes the oldest queued fix of each dirty track, the track served least
+        recently first (ties: the oldest track first). Empty when no track is dirty. A track
+        with fixes left stays dirty, behind the other dirty tracks. ``now`` is on the clock of
+        ``Fix.received``; the fixes that have waited longer than MAX_WAIT, but the newest,
+        are dropped first.
+        """
+        # At most BATCH fixes, and round one takes one of each track: only the first BATCH
+        # tracks can be served, so only theirs are pruned of stale fixes.
+        # nsmallest: linear in the tracks (a sort of them all per computation made a re-plan
+        # of N tracks cost N^2 log N); it keeps the order of ties (the oldest track first).
+        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.dirty),
+                                key=lambda t: t.served)
+        if not dirty:
+            return []
+        self._jobs += 1
+        for track in dirty:
+            self._drop_stale(track, now)
+        taken: List[Tuple[Track, Fix]] = []
+        for depth in range(BATCH):
+            taken += [(t, t.backlog[depth]) for t in dirty if depth < len(t.backlog)]
+        taken = taken[:BATCH]
+        for track, count in Counter(t for t, _ in taken).items():
+            track.backlog = track.backlog[count:]
+            track.served, track.state = self._jobs, PENDING
+        return [Job(t.track_id, f, self.generation, self.done - f.done_before,
+                    k == len(taken) - 1, f is t.requeued) for k, (t, f) in enumerate(taken)]
+
+    def _drop_stale(self, track: Track, now: float) -> None:
+        """Drop the queued fixes that waited longer than MAX_WAIT, except the newest."""
+        fresh = [f for f in track.backlog[:-1] if now - f.received <= MAX_WAIT]
+        self.coalesced += len(track.backlog) - 1 - len(fresh)
+        track.backlog = fresh + track.backlog[-1:]
+
+    def finish(self, job: Job, result: Any = None, state: str = ASSESSED, detail: str = '',
+               compute_ms: float = float('nan')) -> Optional[Track]:
+        """
+        Store what a job gave: a result, or the state that kept it from one.
+
+        Returns the track, or None when the result no longer applies (the track was
+        dropped, or a new generation started meanwhile: the track keeps its previous
+        result). A track with a newer fix keeps the result and stays ``pending``.
+        """
+        self.done += job.last
+        track = self._tracks.get(job.track_id)
+        if track is None or job.generation != self.generation:
+            return None
+        track.superseded = False
+        if job.fix is track.requeued:
+            track.requeued = None
+        if result is not None:
+            track.result, track.result_fix, track.waited = result, job.fix, job.waited
+            track.result_grid, track.compute_ms = self.grid, compute_ms
+            track.alert.update(_peak(result))
+        else:
+            track.result, track.result_fix = None, None
+            track.alert.reset()
+        if job.fix is track.fix:
+            track.state, track.detail = state, detail
+        return track
+
+    # --- reading ---------------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        """Return the number of live tracks."""
+        return len(self._tracks)
+
+    def __iter__(self) -> Iterator[Track]:
+        """Iterate over the live tracks, sorted by id."""
+        return iter(sorted(self._tracks.values(), key=lambda t: t.track_id))
+
+    def get(self, track_id: str) -> Optional[Track]:
+        """Return the track of that id, or None."""
+        return self._tracks.get(track_id)
+
+    def assessed(self) -> List[Track]:
+        """Return the tracks with a result (superseded ones too), sorted by id."""
+        return [t for t in self if t.result is not None]
+
+    def newest_stamp(self) -> Optional[int]:
+        """Return the stamp of the newest accepted fix of any live track (None: no track)."""
+        return max((t.fix.stamp_ns for t in self._tracks.values()), default=None)
+
+    def counts(self) -> Tuple[int, Dict[str, int]]:
+        """Return the number of live tracks and how many are in each state."""
+        by_state = dict.fromkeys(STATES, 0)
+        for track in self._tracks.values():
+            by_state[track.state] += 1
+        return len(self._tracks), by_state
+
+
+def _peak(result: Any) -> float:
+    """Return the peak probability of a result (0 for a series without samples)."""
+    peak = result.peak['probability']
+    return float(peak) if peak is not None else 0.0

@@ -1,0 +1,314 @@
+"""Per-track state: admission, ordering, backlog, fair scheduling, timeouts (pure Python)."""
+
+from dataclasses import dataclass
+
+from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
+from drone_risk_ros.tracking.track_table import ASSESSED
+from drone_risk_ros.tracking.track_table import BACKLOG
+from drone_risk_ros.tracking.track_table import BATCH
+from drone_risk_ros.tracking.track_table import BEYOND_HORIZON
+from drone_risk_ros.tracking.track_table import Fix
+from drone_risk_ros.tracking.track_table import MAX_ID_LENGTH
+from drone_risk_ros.tracking.track_table import MAX_WAIT
+from drone_risk_ros.tracking.track_table import PENDING
+from drone_risk_ros.tracking.track_table import TrackTable
+from drone_risk_ros.tracking.track_table import WAITING
+import numpy as np
+
+NS = 1_000_000_000
+
+
+@dataclass
+class FakeUpdate:
+    """What the table reads of a core Update: its peak."""
+
+    peak: dict
+
+
+def fix(stamp_s: float) -> Fix:
+    return Fix(int(stamp_s * NS), np.zeros(3), None)
+
+
+def table(max_tracks: int = 4, timeout_s: float = 10.0) -> TrackTable:
+    return TrackTable(max_tracks, int(timeout_s * NS), 0.01, 0.005)
+
+
+def update(p: float) -> FakeUpdate:
+    return FakeUpdate({'t': 1.0, 'probability': p})
+
+
+def test_ids():
+    assert TrackTable.check_id('radar-1') is None
+    assert TrackTable.check_id('').reason == 'bad_track_id'
+    assert TrackTable.check_id('x' * (MAX_ID_LENGTH + 1)).reason == 'bad_track_id'
+    assert TrackTable.check_id('x' * MAX_ID_LENGTH) is None
+    # The anonymous id belongs to the sightings topics only.
+    assert TrackTable.check_id(ANONYMOUS_TRACK).reason == 'bad_track_id'
+    assert TrackTable.check_id(ANONYMOUS_TRACK, reserved_ok=True) is None
+    # Invalid UTF-8 decodes to U+FFFD: distinct ids would merge into one track.
+    refusal = TrackTable.check_id(b'radar-\xff'.decode('utf-8', 'replace'))
+    assert refusal.reason == 'bad_track_id' and 'UTF-8' in refusal.detail
+
+
+def test_admission_is_bounded_and_keeps_existing_tracks():
+    tracks = table(max_tracks=2)
+    for name in ('a', 'b'):
+        assert tracks.admit(name) is None
+        tracks.accept(name, fix(1.0), NS)
+    refusal = tracks.admit('c')
+    assert refusal.reason == 'too_many_tracks' and "'c'" in refusal.detail
+    assert tracks.admit('a') is None          # a live track always gets its fixes in
+    assert len(tracks) == 2 and tracks.get('c') is None
+
+
+def test_each_track_keeps_its_own_latest_stamp():
+    tracks = table()
+    tracks.accept('a', fix(5.0), NS)
+    tracks.accept('b', fix(3.0), NS)
+    assert tracks.last_stamp('a') == 5 * NS and tracks.last_stamp('b') == 3 * NS
+    assert tracks.last_stamp('c') is None
+    assert tracks.newest_stamp() == 5 * NS
+
+
+def test_the_backlog_keeps_the_newest_fixes_oldest_first():
+    tracks = table()
+    stamps = [1.0 + 0.01 * i for i in range(BACKLOG + 2)]
+    for s in stamps:
+        tracks.accept('a', fix(s), NS)
+    assert tracks.coalesced == 2
+    batches = []
+    while tracks.has_dirty():
+        batches.append([j.fix.stamp_ns for j in tracks.take()])
+    assert [len(b) for b in batches[:-1]] == [BATCH] * (len(batches) - 1)
+    assert sum(batches, []) == [int(s * NS) for s in stamps[2:]]
+    assert tracks.take() == []
+
+
+def test_a_long_backlog_shares_its_computations_in_rounds():
+    tracks = table()
+    for s in range(BATCH + 1):
+        tracks.accept('fast', fix(1.0 + 0.01 * s), NS)
+    tracks.accept('slow', fix(1.0), NS)
+    jobs = tracks.take()
+    assert [j.track_id for j in jobs] == ['fast', 'slow'] + ['fast'] * (BATCH - 2)
+    assert [j.fix.stamp_ns for j in jobs if j.track_id == 'fast'] == [
+        int((1.0 + 0.01 * s) * NS) for s in range(BATCH - 1)]      # oldest first
+    assert [j.last for j in jobs] == [False] * (BATCH - 1) + [True]
+    assert [j.track_id for j in tracks.take()] == ['fast', 'fast']
+    assert not tracks.has_dirty()
+
+
+def test_stale_queued_fixes_are_dropped_but_the_newest():
+    tracks = table()
+    for received in (0.0, 0.1, 0.5):
+        tracks.accept('a', Fix(int((1.0 + received) * NS), np.zeros(3), None, received), NS)
+    jobs = tracks.take(now=0.1 + MAX_WAIT + 0.01)
+    assert [j.fix.received for j in jobs] == [0.5] and tracks.coalesced == 2
+    tracks.accept('a', Fix(2 * NS, np.zeros(3), None, 1.0), NS)
+    assert [j.fix.received for j in tracks.take(now=100.0)] == [1.0]   # the newest stays
+
+
+def test_each_queued_fix_gets_its_own_result():
+    tracks = table()
+    for s in (1.0, 2.0):
+        tracks.accept('a', fix(s), NS)
+    first, second = tracks.take()
+    track = tracks.finish(first, update(0.5))
+    # Answered, but a newer fix waits for its own result: still pending.
+    assert track.result_fix is first.fix and track.state == PENDING
+    track = tracks.finish(second, update(0.001))
+    assert track.result_fix is second.fix and track.state == ASSESSED
+    assert not track.alert.active              # the newest result's peak is below threshold
+    assert tracks.done == 1 and tracks.coalesced == 0      # one computation for both
+
+
+def test_least_recently_served_goes_first():
+    """A track reporting often cannot delay another by more than the running computation."""
+    tracks = table()
+    tracks.accept('fast', fix(1.00), NS)
+    [running] = tracks.take()                  # 'fast' is being computed ...
+    tracks.accept('fast', fix(1.01), NS)       # ... while its next fix arrives first,
+    tracks.accept('slow', fix(1.005), NS)      # then one of the slow track.
+    tracks.finish(running, update(0.0))
+    jobs = tracks.take()
+    assert [j.track_id for j in jobs] == ['slow', 'fast']
+    assert jobs[0].waited == 1                 # only the computation that was running
+
+
+def test_a_computation_of_queued_fixes_counts_once_in_waited():
+    tracks = table()
+    for s in (1.00, 1.01, 1.02):
+        tracks.accept('fast', fix(s), NS)
+    running = tracks.take()                    # three fixes in one computation ...
+    tracks.accept('slow', fix(1.015), NS)      # ... while a slow fix arrives
+    for job in running:
+        tracks.finish(job, update(0.0))
+    [job] = tracks.take()
+    assert job.track_id == 'slow' and job.waited == 1
+
+
+def test_round_robin_over_more_dirty_tracks_than_a_computation_takes():
+    """Tracks that always have a newer fix are served in turn, the flooding one too."""
+    names = 'abcdef'
+    tracks = table(max_tracks=len(names))
+    for name in names:
+        tracks.accept(name, fix(1.0), NS)
+    served, stamp = [], 1.0
+    for _ in range(6):
+        jobs = tracks.take()
+        served.append(''.join(j.track_id for j in jobs))
+        for job in jobs:
+            tracks.finish(job, update(0.0))
+        for name in ['a', 'a'] + [j.track_id for j in jobs]:   # 'a' floods, the others
+            stamp += 0.01                                       # report again once served
+            tracks.accept(name, fix(stamp), NS)
+    # BATCH tracks a computation, one fix each while other tracks wait; none waits longer
+    # than one computation for its turn.
+    assert served[:2] == ['abcd', 'efab']
+    assert all(len(set(s)) == BATCH for s in served)
+    assert all(set(a + b) == set(names) for a, b in zip(served, served[1:]))
+
+
+def test_results_and_states():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    [job] = tracks.take()
+    track = tracks.finish(job, update(0.5))
+    assert track.state == ASSESSED and track.result_fix.stamp_ns == NS
+    assert track.alert.active                  # its own peak is above the on threshold
+    assert [t.track_id for t in tracks.assessed()] == ['a']
+    # A newer fix while computing: the result is kept, the track stays queued.
+    tracks.accept('a', fix(2.0), NS)
+    assert tracks.get('a').state == PENDING and tracks.assessed()
+    [job] = tracks.take()
+    track = tracks.finish(job, None, BEYOND_HORIZON, 'too late')
+    assert (track.state, track.detail, track.result) == (BEYOND_HORIZON, 'too late', None)
+    assert not track.alert.active and tracks.assessed() == []
+
+
+def test_new_generation_requeues_and_discards_results_of_the_old_one():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    [old] = tracks.take()
+    tracks.invalidate()                        # a new flight plan while 'a' was computed
+    assert tracks.finish(old, update(0.5)) is None
+    assert tracks.assessed() == [] and tracks.has_dirty()
+    [job] = tracks.take()
+    assert job.generation == tracks.generation and job.fix.stamp_ns == NS
+    # Fixes still queued stay queued, each to be assessed on the new plan.
+    for s in (2.0, 3.0):
+        tracks.accept('a', fix(s), NS)
+    tracks.invalidate()
+    assert [j.fix.stamp_ns for j in tracks.take()] == [2 * NS, 3 * NS]
+    tracks.accept('b', fix(2.0), NS, waiting=True)
+    assert tracks.get('b').state == WAITING
+    tracks.mark_waiting()
+    assert tracks.get('b').state == WAITING
+
+
+def assessed_table(names: str, grid=('liftoff', 0.1, 69.9)) -> TrackTable:
+    """A table whose tracks each have a result (peak 0.5 for 'a', 0.001 for the others)."""
+    tracks = table(max_tracks=len(names))
+    tracks.invalidate(grid)
+    for name in names:
+        tracks.accept(name, fix(1.0), NS)
+    while tracks.has_dirty():
+        for job in tracks.take():
+            tracks.finish(job, update(0.5 if job.track_id == 'a' else 0.001))
+    return tracks
+
+
+def test_a_new_generation_keeps_each_result_until_its_new_one_exists():
+    """A re-plan of more tracks than a computation takes never leaves one out."""
+    grid = ('liftoff', 0.1, 69.9)
+    tracks = assessed_table('abcdef', grid)
+    results = {t.track_id: t.result for t in tracks}
+    tracks.invalidate(grid)                    # a new plan on the same time grid
+    assert [t.track_id for t in tracks.assessed()] == list('abcdef')
+    assert tracks.replanning() == 6 and not tracks.held()
+    assert all(t.superseded and t.state == PENDING for t in tracks)
+    assert tracks.get('a').alert.active        # its alert stays until its new result
+    jobs = tracks.take()
+    assert len(jobs) == BATCH and all(j.replan for j in jobs)
+    for job in jobs:
+        tracks.finish(job, update(0.002))
+    # Each computation replaces the results it made; the others stay, superseded.
+    assert len(tracks.assessed()) == 6 and tracks.replanning() == 6 - BATCH
+    for track in tracks:
+        new = track.track_id in {j.track_id for j in jobs}
+        assert track.superseded is not new
+        assert (track.result is results[track.track_id]) is not new
+    assert not tracks.get('a').alert.active    # re-planned: its new peak is low
+    tracks.accept('e', fix(2.0), NS)           # a new fix is not a re-plan
+    jobs = tracks.take()
+    assert [(j.track_id, j.fix.stamp_ns, j.replan) for j in jobs] == [
+        ('e', NS, True), ('f', NS, True), ('e', 2 * NS, False)]
+    for job in jobs:
+        tracks.finish(job, update(0.002))
+    assert tracks.replanning() == 0 and not tracks.has_dirty()
+
+
+def test_results_of_another_grid_hold_the_combination():
+    tracks = assessed_table('abcde')
+    tracks.invalidate(('liftoff', 0.2, 69.9))  # a new time step: the old series do not fit
+    assert tracks.held() and len(tracks.assessed()) == 5
+    while tracks.held():
+        for job in tracks.take():
+            tracks.finish(job, update(0.1))
+    assert tracks.replanning() == 0 and len(tracks.assessed()) == 5
+
+
+def test_without_a_departure_a_new_generation_drops_the_results():
+    tracks = assessed_table('ab')
+    tracks.invalidate(None, keep=False)
+    assert tracks.assessed() == [] and tracks.replanning() == 0 and not tracks.held()
+    assert not tracks.get('a').alert.active
+
+
+def test_timeout_drops_tracks_on_node_time():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('a', fix(1.0), 1 * NS)
+    tracks.accept('b', fix(1.0), 5 * NS)
+    assert tracks.expire(11 * NS) == []        # exactly the timeout: kept
+    gone = tracks.expire(11 * NS + 1)
+    assert [t.track_id for t in gone] == ['a'] and tracks.dropped == 1
+    assert [t.track_id for t in tracks] == ['b']
+    [job] = tracks.take()
+    tracks.expire(100 * NS)
+    assert tracks.finish(job, update(0.1)) is None    # dropped while computed
+
+
+def test_a_clock_that_goes_back_drops_the_tracks():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('a', fix(50.0), 50 * NS)
+    assert tracks.expire(55 * NS) == []
+    assert [t.track_id for t in tracks.expire(2 * NS)] == ['a']     # a bag played again
+
+
+def test_thresholds_reach_every_track():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.set_thresholds(0.6, 0.4)
+    tracks.finish(*tracks.take(), update(0.5))
+    assert not tracks.get('a').alert.active
+    tracks.accept('b', fix(1.0), NS)
+    assert tracks.get('b').alert.on_threshold == 0.6
+
+
+def test_new_thresholds_apply_to_the_results_in_force():
+    """A threshold change needs no re-plan: each track's alert reads its peak again."""
+    tracks = assessed_table('ab')
+    assert tracks.get('a').alert.active
+    tracks.set_thresholds(0.6, 0.55)
+    assert not tracks.get('a').alert.active and not tracks.has_dirty()
+    tracks.set_thresholds(0.5, 0.4)
+    assert tracks.get('a').alert.active and not tracks.get('b').alert.active
+
+
+def test_counts_by_state():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.accept('b', fix(1.0), NS, waiting=True)
+    live, by_state = tracks.counts()
+    assert live == 2 and by_state[PENDING] == 1 and by_state[WAITING] == 1
+    assert [t.track_id for t in tracks.clear()] == ['a', 'b'] and len(tracks) == 0

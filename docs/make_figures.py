@@ -145,7 +145,7 @@ def figures(cases: Cases) -> dict[str, Callable[[Path], None]]:
         def draw(path: Path) -> None:
             s, a = cases.get(name, *variants)
             plot_assessment(s, a, path, title=f'{title}: peak P = '
-                            f'{a.peak["probability"]:.3g} at t = {a.peak["t"]:.1f} s')
+                            f'{a.peak.probability:.3g} at t = {a.peak.t:.1f} s')
         jobs[png] = draw
 
     def series(png: str, title: str, members: list[tuple[str, str, tuple[Variant, ...]]],
@@ -289,9 +289,9 @@ def summary(cases: Cases) -> str:
             cells = [name if first else '', _variant_names(variants) if first else '',
                      f'{u.sighting.t:g}', mode, str(u.trajectories), str(v.trajectories),
                      angle, target, miss, at,
-                     f'{a.peak["probability"]:.4g}' if first else '',
-                     f'{a.peak["t"]:.1f}' if first else '',
-                     f'{paper.peak["probability"]:.4g}' if first else '']
+                     f'{a.peak.probability:.4g}' if first else '',
+                     f'{a.peak.t:.1f}' if first else '',
+                     f'{paper.peak.probability:.4g}' if first else '']
             rows.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(rows)
 
@@ -321,7 +321,7 @@ def changes(cases: Cases, baseline: dict[str, np.ndarray] | None = None) -> str:
         paper, fine, half, exact = (cases.get(name, *variants, m)[1] for m in METHODS)
         for other in (paper, fine, half, exact):
             np.testing.assert_allclose(other.t, a.t, rtol=0, atol=1e-9)
-        peak = float(a.peak['probability'])
+        peak = float(a.peak.probability)
         p, q = paper.probability, a.probability
         cells = [name, _variant_names(variants), f'{peak:.4g}',
                  ', '.join(str(u.trajectories) for u in paper.updates),

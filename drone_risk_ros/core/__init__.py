@@ -25,6 +25,7 @@ from .scenario.work import check_work, sample_count
 from .series.assessment import assess, assess_sighting, Assessment, Assessor, output_times, Update
 from .series.combined_risk import combine, CombinedRisk
 from .series.monte_carlo import monte_carlo, MonteCarloResult
+from .series.peak import Peak
 from .vehicles.flight_plan import FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
 
@@ -36,7 +37,7 @@ __all__ = [
     'MAX_COURSE_SAMPLES', 'MAX_LIST_ITEMS', 'MAX_MC_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED',
     'MAX_TIME', 'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES',
     'MAX_TRAJECTORIES', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
-    'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Phase', 'PiecewiseTrajectory', 'Planning',
+    'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Peak', 'Phase', 'PiecewiseTrajectory', 'Planning',
     'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict', 'sample_count', 'Scenario',
     'ScenarioError', 'Sighting', 'Source', 'Update', 'vector',
 ]

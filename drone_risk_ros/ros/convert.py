@@ -529,6 +529,13 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
+def course_lines(courses: Any, horizon: float) -> List[Tuple[np.ndarray, np.ndarray]]:
+    """Each course as a line from the sighting to its target (or where it is at the horizon)."""
+    ends = np.where(np.isfinite(courses.target_times), courses.target_times, horizon)
+    return [(courses.start, courses.start + v * (end - courses.start_time))
+            for v, end in zip(courses.velocities, ends)]
+
+
 def markers_msg(stamp_ns: int, frame_id: str,
                 drones: Sequence[Tuple[int, Sequence[float],
                                        Sequence[Tuple[Sequence[float], Sequence[float]]]]],

@@ -25,19 +25,16 @@ import math
 import sys
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional, Sequence, Set, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Set, Tuple
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
-from nav_msgs.msg import Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock
 from rclpy.clock import ClockType
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
@@ -45,20 +42,21 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
-from std_msgs.msg import Float64
-from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
-from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import MarkerArray
 
 from . import convert as ros_convert
 from . import params as node_params
 from .convert import LATCHED_QOS
-from .convert import RESULT_QOS
 from .convert import SIGHTING_QOS
-from ..core import Assessor
+from .model import build_model
+from .model import Model
+from .model import model_key
+from .outputs import Outputs
+from .outputs import Publication
+from .plans import Plan
+from .plans import PLAN_TOPICS
+from .plans import size_refusal
 from ..core import combine
-from ..core import Scenario
+from ..core import Peak
 from ..core import ScenarioError
 from ..share import default_scenario_path, read_scenario_dict
 from ..tracking import diagnostics
@@ -66,105 +64,24 @@ from ..tracking.alerting import alert_tracks
 from ..tracking.alerting import AlertState
 from ..tracking.fix_assessment import assess_fixes
 from ..tracking.fix_assessment import Outcome
-from ..tracking.input_guard import check_flight_plan
-from ..tracking.input_guard import check_phases
-from ..tracking.input_guard import check_plan_size
 from ..tracking.input_guard import check_sighting
 from ..tracking.input_guard import InputGuard
 from ..tracking.input_guard import REASONS
 from ..tracking.input_guard import Refusal
 from ..tracking.plan_intake import PlanMailbox
 from ..tracking.stamps import seconds_since
+from ..tracking.throttle import Throttle
 from ..tracking.track_table import ANONYMOUS_TRACK
 from ..tracking.track_table import Fix
 from ..tracking.track_table import Job
-from ..tracking.track_table import Track
 from ..tracking.track_table import TrackTable
 
 #: Messages of one kind (a refusal reason, a failure) are logged at most once per this many s.
 WARN_THROTTLE_S = 2.0
-#: Samples of the CA path drawn in the markers.
-CA_PATH_SAMPLES = 141
-
-# Where the departure in force comes from (the ``flight_plan`` key-value of /diagnostics).
-FROM_PATH = 'flight_plan topic'
-FROM_PHASES = 'flight_plan_phases topic'
-FROM_PARAMETER = 'liftoff_time parameter'
-NO_DEPARTURE = 'none'
-
-
 #: During a re-plan (fixes queued again by a new plan or setting, none of them new), the
 #: outputs are published at most this often (s): each publication costs in the number of
 #: tracks, and one per computation made a re-plan's cost grow as N^2.
 REPLAN_PUBLISH_PERIOD = 0.1
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class _Plan:
-    """A flight plan received on a topic: its liftoff and its waypoints or phases."""
-
-    source: str
-    liftoff_ns: int
-    content: Tuple[Any, ...]       # what it says, to tell an identical plan (see _model_key)
-    waypoints: Optional[List[Dict[str, Any]]] = None
-    phase_plan: Optional[ros_convert.PhasePlan] = None
-    raw: bytes = b''               # its message
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class _Model:
-    """What the computations of one generation use: scenario, its Assessor, the departure."""
-
-    scenario: Scenario
-    assessor: Assessor
-    liftoff_ns: Optional[int]      # None: no departure yet
-    departure: str
-    key: Tuple[Any, ...] = ()      # what it was built from (equal keys: the same model)
-
-    @property
-    def grid(self) -> Tuple[Any, ...]:
-        """Return the samples of its series: results of equal grids can be combined."""
-        return self.liftoff_ns, self.scenario.time_step, self.scenario.horizon
-
-
-def _model_key(values: Dict[str, Any], settings: node_params.NodeSettings,
-               plan: Optional[_Plan]) -> Tuple[Any, ...]:
-    """Return what a model is built from: the scenario parameters and the departure."""
-    scenario_values = repr([(s.name, values[s.name]) for s in node_params.SCENARIO_SPECS])
-    departure = ((plan.source, plan.liftoff_ns, plan.content) if plan is not None
-                 else settings.liftoff_ns)
-    return settings.frame_id, scenario_values, departure
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class _Output:
-    """What one publication says, taken under the lock (the worker reads it without)."""
-
-    alert: Any                     # alerting.AlertUpdate
-    peak: Dict[str, Any]
-    report: diagnostics.NodeReport
-    ids: Tuple[str, ...]
-    combined: Any                  # core CombinedRisk, or None
-    newest_ns: Optional[int]
-    drawn: Tuple[Tuple[int, Any], ...]     # (marker serial, courses) of redrawn tracks
-    gone: Tuple[int, ...]
-    frame_id: str
-    stale_after: float
-
-
-class _Throttle:
-    """At most one message per key and period (cheap, unlike a stack-inspecting throttle)."""
-
-    def __init__(self, period: float) -> None:
-        self._period = period
-        self._last: Dict[str, float] = {}
-
-    def ready(self, key: str) -> bool:
-        now = time.monotonic()
-        if now - self._last.get(key, -math.inf) < self._period:
-            return False
-        self._last[key] = now
-        return True
 
 
 # A fix as (frame_id, stamp_ns, track id, position, covariance), and whether the track id may
@@ -184,6 +101,16 @@ def _point_fix(msg: PointStamped) -> _FixFields:
 def _pose_fix(msg: PoseWithCovarianceStamped) -> _FixFields:
     frame_id, stamp_ns, position, covariance = ros_convert.pose_with_covariance_fields(msg)
     return (frame_id, stamp_ns, ANONYMOUS_TRACK, position, covariance), True
+
+
+class _PendingChange(NamedTuple):
+    """A parameter change checked by the set-parameters callback, applied after it."""
+
+    values: Dict[str, Any]
+    settings: node_params.NodeSettings
+    model: Model
+    changes: Dict[str, Any]
+    version: int                   # of the parameters and plan it was checked against
 
 
 class DroneRiskNode(Node):
@@ -211,27 +138,26 @@ class DroneRiskNode(Node):
         self._wake = threading.Condition(self._lock)
         self._values: Dict[str, Any] = values
         self._settings = settings
-        self._plan: Optional[_Plan] = None
-        self._model = self._build_model(values, settings, None)
+        self._plan: Optional[Plan] = None
+        self._model = build_model(self._base, values, settings, None)
         self._table = TrackTable(settings.max_tracks, settings.track_timeout_ns,
                                  settings.on_threshold, settings.off_threshold)
         self._guard = InputGuard(settings.limits)
         self._alert = AlertState(settings.on_threshold, settings.off_threshold)
-        self._peak: Tuple[float, float] = (0.0, math.nan)   # combined: probability, t
+        self._peak = Peak(None, None)       # of the combined series
         self._alert_ids: Tuple[str, ...] = ()
-        self._computed = self._assess_failed = self._callback_failed = 0
+        self._tally = diagnostics.Tally()
         self._latest_id: Optional[str] = None
         self._redrawn: List[str] = []       # tracks re-planned since the last publication
         self._previous: Optional[diagnostics.Counts] = None
         self._gone_markers: List[int] = []
         self._recombine = False
         self._stopping = False
-        self._candidate: Optional[Tuple[Any, ...]] = None
+        self._candidate: Optional[_PendingChange] = None
         self._version = 0               # changes of parameters or plan in force
         self._published_at = -math.inf  # time.monotonic() of the last publication
         self._plans = PlanMailbox()
-        self._throttle = _Throttle(WARN_THROTTLE_S)
-        self._risk_messages = ros_convert.TrackRiskMessages()   # worker thread only
+        self._throttle = Throttle(WARN_THROTTLE_S)
         self._loggers = {k: self.get_logger().get_child(k)
                          for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
         self._create_interfaces(settings)
@@ -244,39 +170,18 @@ class DroneRiskNode(Node):
         self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
         self._log_departure()
 
-    def _publisher(self, msg_type: Any, topic: str, qos: Any) -> Any:
-        """
-        Create a publisher without rclpy's default QoS-event handlers.
-
-        Each handler is a waitable that rclpy's executor adds to its wait set, in Python, on
-        every wake-up: the outputs' 14 handlers nearly doubled the cost of a wake-up (see
-        docs/node.md).  An incompatible subscriber is still reported in its own process
-        (``ros2 topic echo`` does so); the subscriptions keep their handlers, so that a
-        detection stack publishing with an incompatible QoS or type is reported here.
-        """
-        return self.create_publisher(msg_type, topic, qos, event_callbacks=(
-            PublisherEventCallbacks(use_default_callbacks=False)))
-
     def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
-        self._series_pub = self._publisher(Float64MultiArray, 'collision_probability',
-                                           RESULT_QOS)
-        self._risk_pub = self._publisher(JointTrajectory, 'track_risk', RESULT_QOS)
-        self._status_pub = self._publisher(DiagnosticArray, 'track_status', RESULT_QOS)
-        self._peak_pub = self._publisher(Float64, 'peak', RESULT_QOS)
-        self._alert_pub = self._publisher(Bool, 'alert', LATCHED_QOS)
-        self._diag_pub = self._publisher(DiagnosticArray, '/diagnostics', RESULT_QOS)
-        self._markers_pub = self._publisher(MarkerArray, 'markers', RESULT_QOS)
+        self._outputs = Outputs(self)
         for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
                                          (PointStamped, 'sightings', _point_fix),
                                          (PoseWithCovarianceStamped,
                                           'sightings_with_covariance', _pose_fix)):
             self.create_subscription(msg_type, topic, self._fix_callback(convert),
                                      SIGHTING_QOS)
-        # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
-        # 100,000 poses takes seconds to turn into Python objects).
-        for topic in self._PLAN_TOPICS:
-            self.create_subscription(self._PLAN_TOPICS[topic][1], topic,
-                                     self._plan_callback(topic), LATCHED_QOS, raw=True)
+        # Raw: a plan's size is read from its bytes before it is deserialized (see plans).
+        for topic, kind in PLAN_TOPICS.items():
+            self.create_subscription(kind.msg_type, topic, self._plan_callback(topic),
+                                     LATCHED_QOS, raw=True)
         # On the steady clock: health is reported even while the ROS clock stands still
         # (use_sim_time and no /clock), which is what it must then report.
         self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer),
@@ -284,7 +189,7 @@ class DroneRiskNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._guarded('parameters',
                                                             self._apply_parameters))
-        self._alert_pub.publish(Bool(data=False))
+        self._outputs.alert.publish(Bool(data=False))
 
     # --- failures and logging --------------------------------------------------------------
 
@@ -301,7 +206,7 @@ class DroneRiskNode(Node):
     def report_failure(self, kind: str, exc: BaseException) -> None:
         """Log (throttled) and count a failure the node survived."""
         with self._lock:
-            self._callback_failed += 1
+            self._tally.callback_failed += 1
         if self._throttle.ready('callback_failed'):
             self._loggers['callback_failed'].error(f'{kind} failed: {exc!r}')
 
@@ -361,22 +266,10 @@ class DroneRiskNode(Node):
 
     # --- flight plans ----------------------------------------------------------------------
 
-    # topic -> (size check of its raw message, its type, the method that converts it)
-    _PLAN_TOPICS: Dict[str, Tuple[Callable[[bytes], Optional[Refusal]], Any, str]] = {
-        'flight_plan': (lambda data: check_plan_size(ros_convert.path_pose_count(data)),
-                        Path, '_plan_from_path'),
-        'flight_plan_phases': (lambda data: check_plan_size(
-            ros_convert.phases_point_count(data), end_points=1), MultiDOFJointTrajectory,
-            '_plan_from_phases'),
-    }
-
     def _plan_callback(self, topic: str) -> Callable[[bytes], None]:
         """Check a plan's size from its bytes and leave it to the plan thread (cheap)."""
         def callback(data: bytes) -> None:
-            try:
-                refusal = self._PLAN_TOPICS[topic][0](data)
-            except ValueError as exc:
-                refusal = Refusal('plan_malformed', str(exc))
+            refusal = size_refusal(topic, data)
             if refusal is None:
                 refusal = self._plans.put(topic, data)     # a plan it replaces, unread
             if refusal is not None:
@@ -410,39 +303,18 @@ class DroneRiskNode(Node):
             in_force, values, settings, model = (self._plan, self._values, self._settings,
                                                  self._model)
         if (in_force is not None and in_force.raw == data
-                and model.key == _model_key(values, settings, in_force)):
+                and model.key == model_key(values, settings, in_force)):
             return None        # the plan in force, again: nothing changes, nothing to do
         try:
-            msg = deserialize_message(data, self._PLAN_TOPICS[topic][1])
+            msg = deserialize_message(data, PLAN_TOPICS[topic].msg_type)
         except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
             return Refusal('plan_malformed', repr(exc))
-        refusal, plan = getattr(self, self._PLAN_TOPICS[topic][2])(msg, settings.limits)
+        refusal, plan = PLAN_TOPICS[topic].convert(msg, settings.limits)
         if plan is None:
             return refusal
         return self._take_plan(dataclasses.replace(plan, raw=data), settings.frame_id)
 
-    def _plan_from_path(self, msg: Path, limits: Any
-                        ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
-        frame_id, pose_frames, stamps_ns, positions = ros_convert.path_fields(msg)
-        refusal = check_flight_plan(limits, frame_id, pose_frames, stamps_ns, positions)
-        if refusal is not None:
-            return refusal, None
-        liftoff_ns, waypoints = ros_convert.waypoints_from_path(stamps_ns, positions)
-        content = (tuple(stamps_ns), np.asarray(positions, dtype=float).tobytes())
-        return None, _Plan(FROM_PATH, liftoff_ns, content, waypoints=waypoints)
-
-    def _plan_from_phases(self, msg: MultiDOFJointTrajectory, limits: Any
-                          ) -> Tuple[Optional[Refusal], Optional[_Plan]]:
-        frame_id, liftoff_ns, times_ns, p, v, a, missing = ros_convert.phases_fields(msg)
-        refusal = check_phases(limits, frame_id, times_ns, p, v, a, missing)
-        if refusal is not None:
-            return refusal, None
-        content = (tuple(times_ns),) + tuple(np.asarray(x, dtype=float).tobytes()
-                                             for x in (p, v, a))
-        return None, _Plan(FROM_PHASES, liftoff_ns, content,
-                           phase_plan=ros_convert.PhasePlan(times_ns, p, v, a))
-
-    def _take_plan(self, plan: _Plan, frame_id: str) -> Optional[Refusal]:
+    def _take_plan(self, plan: Plan, frame_id: str) -> Optional[Refusal]:
         """Put a checked plan in force, unless the core refuses it with the parameters."""
         while True:
             with self._lock:
@@ -450,10 +322,10 @@ class DroneRiskNode(Node):
             if settings.frame_id != frame_id:
                 return Refusal('plan_wrong_frame', f'frame_id changed to '
                                                    f'{settings.frame_id!r} while it was read')
-            key = _model_key(values, settings, plan)
+            key = model_key(values, settings, plan)
             try:
                 model = (self._model if key == self._model.key
-                         else self._build_model(values, settings, plan, key))
+                         else build_model(self._base, values, settings, plan, key))
             except ScenarioError as exc:
                 return Refusal('plan_rejected', str(exc))
             with self._lock:
@@ -466,20 +338,7 @@ class DroneRiskNode(Node):
                 self._log_departure()
             return None
 
-    def _build_model(self, values: Dict[str, Any], settings: node_params.NodeSettings,
-                     plan: Optional[_Plan], key: Tuple[Any, ...] = ()) -> _Model:
-        """Build and check what the computations use; raise ScenarioError with the reason."""
-        key = key or _model_key(values, settings, plan)
-        if plan is not None:
-            scenario = node_params.evaluated_scenario(self._base, values, plan.waypoints,
-                                                      plan.phase_plan)
-            return _Model(scenario, Assessor(scenario), plan.liftoff_ns, plan.source, key)
-        scenario = node_params.evaluated_scenario(self._base, values)
-        if settings.liftoff_ns is None:
-            return _Model(scenario, Assessor(scenario), None, NO_DEPARTURE, key)
-        return _Model(scenario, Assessor(scenario), settings.liftoff_ns, FROM_PARAMETER, key)
-
-    def _new_generation(self, model: _Model) -> bool:
+    def _new_generation(self, model: Model) -> bool:
         """
         Use a new model: every track is assessed again. Call with the lock held.
 
@@ -514,19 +373,19 @@ class DroneRiskNode(Node):
             if settings is None:
                 return SetParametersResult(successful=False, reason=reason)
             plan = self._kept_plan(mine, settings)
-            key = _model_key(values, settings, plan)
+            key = model_key(values, settings, plan)
             model = (self._model if key == self._model.key
-                     else self._build_model(values, settings, plan, key))
+                     else build_model(self._base, values, settings, plan, key))
         except ScenarioError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         except Exception as exc:  # noqa: B902 - a bug must not stop the node
             self.report_failure('parameter check', exc)
             return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
-        self._candidate = (values, settings, model, mine, version)
+        self._candidate = _PendingChange(values, settings, model, mine, version)
         return SetParametersResult(successful=True)
 
     def _kept_plan(self, changes: Dict[str, Any], settings: node_params.NodeSettings
-                   ) -> Optional[_Plan]:
+                   ) -> Optional[Plan]:
         """Return the plan message that stays in force after a parameter change, if any."""
         if settings.frame_id != self._settings.frame_id:
             return None      # its coordinates mean nothing in the new frame
@@ -564,11 +423,11 @@ class DroneRiskNode(Node):
             f'{p.name}={p.value!r}' for p in params))
 
     def _rebuilt(self, values: Dict[str, Any], settings: node_params.NodeSettings,
-                 mine: Dict[str, Any], checked: _Model) -> _Model:
+                 mine: Dict[str, Any], checked: Model) -> Model:
         """Return the model of a change whose check a new plan overtook, on that plan."""
         plan = self._kept_plan(mine, settings)
         try:
-            return self._build_model(values, settings, plan)
+            return build_model(self._base, values, settings, plan)
         except ScenarioError as exc:
             self._loggers['departure'].warning(
                 f'the plan that came during the parameter check is refused with the new '
@@ -594,7 +453,7 @@ class DroneRiskNode(Node):
                     return
                 self.report_failure('worker', exc)
 
-    def _compute(self, jobs: List[Job], model: _Model) -> None:
+    def _compute(self, jobs: List[Job], model: Model) -> None:
         """
         Assess the jobs and store their results, publishing before a track's next result.
 
@@ -624,7 +483,7 @@ class DroneRiskNode(Node):
             return (self._table.replanning() > 0
                     and time.monotonic() - self._published_at < REPLAN_PUBLISH_PERIOD)
 
-    def _next_jobs(self) -> Tuple[List[Job], Optional[_Model]]:
+    def _next_jobs(self) -> Tuple[List[Job], Optional[Model]]:
         """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
         while not self._stopping:
             if self._model.liftoff_ns is not None:
@@ -637,7 +496,7 @@ class DroneRiskNode(Node):
             self._wake.wait()
         return [], None
 
-    def _assess(self, jobs: List[Job], model: _Model) -> List[Outcome]:
+    def _assess(self, jobs: List[Job], model: Model) -> List[Outcome]:
         """Assess the jobs' fixes in one call (see fix_assessment)."""
         return assess_fixes(model.assessor, model.liftoff_ns, [j.fix for j in jobs],
                             lambda k, t, exc: self._assess_error(jobs[k].track_id, t, exc))
@@ -647,7 +506,7 @@ class DroneRiskNode(Node):
         with self._lock:
             track = self._table.finish(job, *outcome, compute_ms)
             if track is not None and outcome.result is not None:
-                self._computed += 1
+                self._tally.computed += 1
                 self._latest_id = track.track_id
                 self._redrawn.append(track.track_id)
             elif track is not None:
@@ -655,7 +514,7 @@ class DroneRiskNode(Node):
 
     def _assess_error(self, track_id: str, t: float, exc: BaseException) -> None:
         with self._lock:
-            self._assess_failed += 1
+            self._tally.assess_failed += 1
         if self._throttle.ready('assess_failed'):
             self._loggers['assess_failed'].error(
                 f'assessment failed for track {track_id!r} at t = {t:.3f} s: {exc!r}')
@@ -673,7 +532,7 @@ class DroneRiskNode(Node):
 
     # --- outputs ---------------------------------------------------------------------------
 
-    def _publish(self, model: _Model) -> None:
+    def _publish(self, model: Model) -> None:
         """Publish the combination of the assessed tracks, their series and statuses."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
@@ -683,77 +542,30 @@ class DroneRiskNode(Node):
                 return
             out = self._output(now_ns)
             self._published_at = time.monotonic()
-        p = out.peak['probability']
-        # Alert and peak first: whoever reacts to the series finds them already updated.
-        self._alert_pub.publish(Bool(data=out.alert.active))
-        self._peak_pub.publish(Float64(data=float(p) if p is not None else 0.0))
-        self._publish_series(model, out, now_ns)
+        self._outputs.publish(out, model.scenario, model.liftoff_ns, now_ns)
         if out.alert.changed:
             self.get_logger().warning(
-                f'alert {"ON" if out.alert.active else "off"}: combined peak {p or 0.0:.3g}'
-                + (f' at t = {out.peak["t"]:.1f} s; track(s) {", ".join(self._alert_ids)}'
+                f'alert {"ON" if out.alert.active else "off"}: combined peak {out.peak.value:.3g}'
+                + (f' at t = {out.peak.t:.1f} s; track(s) {", ".join(self._alert_ids)}'
                    if out.alert.active else ''))
-        if self._markers_pub.get_subscription_count():
-            self._publish_markers(model.scenario, out, now_ns)
 
-    def _output(self, now_ns: int) -> _Output:
+    def _output(self, now_ns: int) -> Publication:
         """Combine the assessed tracks and take what the publication needs. Lock held."""
         assessed = self._table.assessed()
         combined = combine([t.result for t in assessed]) if assessed else None
-        peak = combined.peak if combined is not None else {'t': None, 'probability': None}
-        p = peak['probability']
-        alert = self._alert.update(float(p) if p is not None else 0.0)
+        peak = combined.peak if combined is not None else Peak(None, None)
+        alert = self._alert.update(peak.value)
         self._alert_ids = tuple(alert_tracks(alert.active, [
-            (t.track_id, t.alert.active, float(t.result.peak['probability'] or 0.0))
-            for t in assessed]))
-        self._peak = (float(p) if p is not None else 0.0,
-                      float(peak['t']) if p is not None else math.nan)
+            (t.track_id, t.alert.active, t.result.peak.value) for t in assessed]))
+        self._peak = peak
         redrawn, self._redrawn = dict.fromkeys(self._redrawn), []
         drawn = tuple((t.serial, t.result.courses) for t in map(self._table.get, redrawn)
                       if t is not None and t.result is not None)
         gone, self._gone_markers = tuple(self._gone_markers), []
-        return _Output(alert, peak, self._report(now_ns), tuple(t.track_id for t in assessed),
-                       combined, max((t.result_fix.stamp_ns for t in assessed), default=None),
-                       drawn, gone, self._settings.frame_id, self._settings.limits.stale_after)
-
-    def _publish_series(self, model: _Model, out: _Output, now_ns: int) -> None:
-        combined = out.combined
-        if combined is not None:
-            t, probability, each = combined.t, combined.probability, combined.each
-        else:
-            t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
-        self._series_pub.publish(ros_convert.series_msg(t, probability))
-        # One point per sample and track: a few ms to build and serialize, so only for
-        # someone listening (as the markers).
-        if self._risk_pub.get_subscription_count():
-            self._risk_pub.publish(self._risk_messages.build(
-                out.frame_id, model.liftoff_ns or 0, list(out.ids), t, each))
-        name = self.get_name()
-        statuses = [ros_convert.diagnostic_status(
-            f'{name}: combined risk', '', *diagnostics.combined_status(
-                out.report, out.ids, float(t[0]) if t.size else math.nan, out.newest_ns))]
-        statuses += [ros_convert.diagnostic_status(
-            f'{name}: track {tr.track_id}', tr.track_id,
-            *diagnostics.track_status(tr, out.stale_after))
-            for tr in out.report.tracks]
-        self._status_pub.publish(ros_convert.diagnostic_array(now_ns, statuses))
-
-    def _publish_markers(self, scenario: Scenario, out: _Output, now_ns: int) -> None:
-        plan = scenario.aircraft.flight_plan
-        drones = []
-        for serial, courses in out.drawn:
-            ends = np.where(np.isfinite(courses.target_times), courses.target_times,
-                            scenario.horizon)
-            drones.append((serial, courses.start, [
-                (courses.start, courses.start + v * (end - courses.start_time))
-                for v, end in zip(courses.velocities, ends)]))
-        zone = scenario.collision_zone
-        peak_t = out.peak['t']
-        self._markers_pub.publish(ros_convert.markers_msg(
-            now_ns, out.frame_id, drones, list(out.gone),
-            plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
-            plan.position(float(peak_t)) if peak_t is not None else None,
-            zone.radius, zone.height, out.alert.active))
+        return Publication(
+            alert, peak, self._report(now_ns), tuple(t.track_id for t in assessed), combined,
+            max((t.result_fix.stamp_ns for t in assessed), default=None), drawn, gone,
+            self._settings.frame_id, self._settings.limits.stale_after)
 
     def _on_timer(self) -> None:
         """Drop timed-out tracks, publish /diagnostics."""
@@ -769,51 +581,18 @@ class DroneRiskNode(Node):
         for track in gone:
             self.get_logger().info(f'track {track.track_id!r} timed out (or the clock went back): '
                                    'dropped')
-        level, message, values = diagnostics.node_status(report, previous)
-        self._diag_pub.publish(ros_convert.diagnostic_array(now_ns, [
-            ros_convert.diagnostic_status(f'{self.get_name()}: collision risk',
-                                          self.get_fully_qualified_name(), level, message,
-                                          values)]))
+        self._outputs.health(report, previous, now_ns)
 
     def _report(self, now_ns: int) -> diagnostics.NodeReport:
         """Collect the state for the diagnostics functions. Call with the lock held."""
         model = self._model
-        tracks = tuple(_track_report(t, now_ns, model.liftoff_ns) for t in self._table)
-        latest = next((r for r in tracks if r.track_id == self._latest_id), None)
-        g = self._guard
-        counts = diagnostics.Counts(g.received, g.accepted, g.plans_received, g.plans_accepted,
-                                    self._computed, self._assess_failed,
-                                    self._callback_failed, dict(g.counts),
-                                    self._table.coalesced)
-        return diagnostics.NodeReport(
-            departure=model.departure, liftoff_ns=model.liftoff_ns,
-            horizon=model.scenario.horizon, alert=self._alert.active,
-            alert_tracks=self._alert_ids, peak=self._peak[0], peak_time=self._peak[1],
-            tracks=tracks, max_tracks=self._table.max_tracks,
-            tracks_dropped=self._table.dropped, counts=counts,
-            stale_after=self._settings.limits.stale_after,
-            max_trajectories=model.scenario.planning.max_trajectories, latest=latest)
-
-
-def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]
-                  ) -> diagnostics.TrackReport:
-    """One track as the diagnostics functions read it."""
-    base = diagnostics.TrackReport(
-        track.track_id, track.state, track.detail, track.fix.stamp_ns,
-        seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active,
-        superseded=track.superseded)
-    result, fix = track.result, track.result_fix
-    if result is None or fix is None or liftoff_ns is None:
-        return base
-    peak = result.peak
-    return dataclasses.replace(
-        base, answers_stamp_ns=fix.stamp_ns,
-        fix_time=seconds_since(fix.stamp_ns, liftoff_ns),
-        series_start=float(result.t[0]) if len(result.t) else math.nan,
-        peak=float(peak['probability']) if peak['probability'] is not None else math.nan,
-        peak_time=float(peak['t']) if peak['t'] is not None else math.nan,
-        mode=result.mode, trajectories=result.trajectories, converged=result.converged,
-        angles=result.collision_angle_deg, waited=track.waited, compute_ms=track.compute_ms)
+        departure = diagnostics.Departure(model.departure, model.liftoff_ns,
+                                          model.scenario.horizon,
+                                          model.scenario.planning.max_trajectories)
+        return diagnostics.node_report(departure, self._table, self._guard, self._tally,
+                                       self._alert.active, self._alert_ids, self._peak,
+                                       self._latest_id, self._settings.limits.stale_after,
+                                       now_ns)
 
 
 def _spin(executor: SingleThreadedExecutor, node: DroneRiskNode) -> None:

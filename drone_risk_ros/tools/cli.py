@@ -210,7 +210,7 @@ def summary(name: str, scenario: Scenario, assessment: Assessment) -> str:
     lines.append(f'{len(t)} samples, t = {t[0]:.2f} .. {t[-1]:.2f} s after liftoff '
                  f'(step {scenario.time_step:g} s)')
     peak = assessment.peak
-    lines.append(f'peak P = {_fmt_p(peak["probability"])} at t = {peak["t"]:.2f} s')
+    lines.append(f'peak P = {_fmt_p(peak.probability)} at t = {peak.t:.2f} s')
     lines.append(f'updates ({len(assessment.updates)}; planning: '
                  f'{scenario.planning.method}):')
     lines.append(f'  {"t [s]":>9}  {"mode":<16}  {"courses":>7}  {"collision angle [deg]":<22}'
@@ -284,7 +284,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         result = monte_carlo(scenario, n, args.seed, assessment=assessment)
         rows.append(comparison_row(assessment.t, assessment.probability, result))
     report = {'scenario': args.scenario, 'seed': args.seed, 'times': len(assessment.t),
-              'peak': assessment.peak, 'rows': rows}
+              'peak': assessment.peak.to_dict(), 'rows': rows}
     if args.json:
         _write(to_json(report))
     else:

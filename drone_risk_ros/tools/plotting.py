@@ -362,9 +362,9 @@ def _draw_probability_panel(ax_p: Any, ax_log: Any, assessment: Any,
     if len(t_all):
         _draw_probability(ax_p, ax_log, t_all, p_all, 'P(t), weighted mean over the courses',
                           colour='k')
-        right = peak['t'] > t_all[0] + 0.75 * (t_all[-1] - t_all[0])
-        ax_p.annotate(f'peak P = {peak["probability"]:.3g}\nat t = {peak["t"]:.1f} s',
-                      (peak['t'], peak['probability']), xytext=(-14 if right else 14, -12),
+        right = peak.t > t_all[0] + 0.75 * (t_all[-1] - t_all[0])
+        ax_p.annotate(f'peak P = {peak.probability:.3g}\nat t = {peak.t:.1f} s',
+                      (peak.t, peak.probability), xytext=(-14 if right else 14, -12),
                       textcoords='offset points', fontsize=9, va='top',
                       ha='right' if right else 'left',
                       arrowprops={'arrowstyle': '-', 'lw': 0.6})
@@ -465,10 +465,10 @@ def _draw_zone(views: _Views, scenario: Any, peak: dict[str, Any]) -> list[Any]:
     """Draw the collision zone around the CA at the peak; return its legend entry."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle, Rectangle
-    if peak['t'] is None or not peak['probability'] > 0:
+    if peak.t is None or not peak.probability > 0:
         return []
     zone = scenario.collision_zone
-    tp = peak['t']
+    tp = peak.t
     cp = scenario.aircraft.flight_plan.position(tp)
     views.ax_xy.add_patch(Circle(cp[:2], zone.radius, fill=False, ec='k', ls='--', lw=0.9))
     views.ax_xy.plot(*cp[:2], '^', color='k', ms=6)
@@ -557,8 +557,8 @@ def assessment_figure(scenario: Any, assessment: Any, title: str | None = None) 
     ax_z.grid(True, alpha=0.3)
     if title is None:
         title = 'drone-CA encounter'
-        if peak['t'] is not None:
-            title += f': peak P = {peak["probability"]:.3g} at t = {peak["t"]:.1f} s'
+        if peak.t is not None:
+            title += f': peak P = {peak.probability:.3g} at t = {peak.t:.1f} s'
     fig.suptitle(title, fontsize=11)
     views.limits()
     # The legend of both views goes below them, where it hides nothing.

@@ -8,18 +8,24 @@ computed and some are dropped unassessed; ERROR when something failed. The
 collision alarm is not a health problem: it is the ``alert`` topic and a key-value here.
 """
 
+import dataclasses
 from dataclasses import dataclass
 import math
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
+from .input_guard import InputGuard
 from .input_guard import PLAN_REASONS
 from .input_guard import REASONS
 from .input_guard import SIGHTING_REASONS
 from .stamps import seconds
+from .stamps import seconds_since
 from .stamps import stamp_text
 from .track_table import ASSESSED
 from .track_table import FAILED
 from .track_table import PENDING
+from .track_table import Track
+from .track_table import TrackTable
+from ..core import Peak
 
 #: Diagnostic levels (the values of diagnostic_msgs/DiagnosticStatus).
 OK, WARN, ERROR = 0, 1, 2
@@ -106,6 +112,60 @@ class NodeReport:
     max_trajectories: int
     latest: Optional[TrackReport] = None   # the track computed last
     clock_missing: bool = False        # the node clock reads 0 (use_sim_time, no /clock yet)
+
+
+@dataclass
+class Tally:
+    """What the node counts besides its input guard: computations and failures."""
+
+    computed: int = 0
+    assess_failed: int = 0
+    callback_failed: int = 0
+
+
+@dataclass(frozen=True)
+class Departure:
+    """The departure in force, as reported: where it came from, its liftoff and horizon."""
+
+    source: str
+    liftoff_ns: Optional[int]
+    horizon: float
+    max_trajectories: int
+
+
+def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]) -> TrackReport:
+    """Return one track as the diagnostics functions read it."""
+    base = TrackReport(track.track_id, track.state, track.detail, track.fix.stamp_ns,
+                       seconds_since(now_ns, track.fix.stamp_ns), None,
+                       alert=track.alert.active, superseded=track.superseded)
+    result, fix = track.result, track.result_fix
+    if result is None or fix is None or liftoff_ns is None:
+        return base
+    peak = result.peak
+    return dataclasses.replace(
+        base, answers_stamp_ns=fix.stamp_ns, fix_time=seconds_since(fix.stamp_ns, liftoff_ns),
+        series_start=float(result.t[0]) if len(result.t) else NAN,
+        peak=peak.probability if peak.probability is not None else NAN,
+        peak_time=peak.time_or_nan, mode=result.mode, trajectories=result.trajectories,
+        converged=result.converged, angles=result.collision_angle_deg, waited=track.waited,
+        compute_ms=track.compute_ms)
+
+
+def node_report(departure: Departure, table: TrackTable, guard: InputGuard, tally: Tally,
+                alert: bool, alert_tracks: Tuple[str, ...], peak: Peak,
+                latest_id: Optional[str], stale_after: float, now_ns: int) -> NodeReport:
+    """Return the node's state as the diagnostics functions read it."""
+    tracks = tuple(track_report(t, now_ns, departure.liftoff_ns) for t in table)
+    counts = Counts(guard.received, guard.accepted, guard.plans_received, guard.plans_accepted,
+                    tally.computed, tally.assess_failed, tally.callback_failed,
+                    dict(guard.counts), table.coalesced)
+    return NodeReport(
+        departure=departure.source, liftoff_ns=departure.liftoff_ns,
+        horizon=departure.horizon, alert=alert, alert_tracks=alert_tracks,
+        peak=peak.value, peak_time=peak.time_or_nan, tracks=tracks,
+        max_tracks=table.max_tracks, tracks_dropped=table.dropped, counts=counts,
+        stale_after=stale_after, max_trajectories=departure.max_trajectories,
+        latest=next((r for r in tracks if r.track_id == latest_id), None))
 
 
 def _stale(track: TrackReport, stale_after: float) -> bool:

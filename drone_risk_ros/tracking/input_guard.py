@@ -299,13 +299,3 @@ class InputGuard:
             return 1
         self.counts[refusal.reason] += 1
         return 0
-
-    @property
-    def refused(self) -> int:
-        """Return the number of refused fixes."""
-        return sum(self.counts[r] for r in SIGHTING_REASONS)
-
-    @property
-    def plans_refused(self) -> int:
-        """Return the number of refused flight plans."""
-        return sum(self.counts[r] for r in PLAN_REASONS)

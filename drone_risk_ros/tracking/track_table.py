@@ -234,7 +234,7 @@ class TrackTable:
         for track in self._tracks.values():
             track.alert.set_thresholds(on_threshold, off_threshold)
             if track.result is not None:
-                track.alert.update(_peak(track.result))
+                track.alert.update(track.result.peak.value)
 
     def mark_waiting(self) -> None:
         """Mark the queued tracks as waiting for a departure (there is none)."""
@@ -304,7 +304,7 @@ class TrackTable:
         if result is not None:
             track.result, track.result_fix, track.waited = result, job.fix, job.waited
             track.result_grid, track.compute_ms = self.grid, compute_ms
-            track.alert.update(_peak(result))
+            track.alert.update(result.peak.value)
         else:
             track.result, track.result_fix = None, None
             track.alert.reset()
@@ -329,20 +329,3 @@ class TrackTable:
     def assessed(self) -> List[Track]:
         """Return the tracks with a result (superseded ones too), sorted by id."""
         return [t for t in self if t.result is not None]
-
-    def newest_stamp(self) -> Optional[int]:
-        """Return the stamp of the newest accepted fix of any live track (None: no track)."""
-        return max((t.fix.stamp_ns for t in self._tracks.values()), default=None)
-
-    def counts(self) -> Tuple[int, Dict[str, int]]:
-        """Return the number of live tracks and how many are in each state."""
-        by_state = dict.fromkeys(STATES, 0)
-        for track in self._tracks.values():
-            by_state[track.state] += 1
-        return len(self._tracks), by_state
-
-
-def _peak(result: Any) -> float:
-    """Return the peak probability of a result (0 for a series without samples)."""
-    peak = result.peak['probability']
-    return float(peak) if peak is not None else 0.0

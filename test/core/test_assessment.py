@@ -74,7 +74,7 @@ def test_each_stretch_comes_from_the_latest_sighting():
         shared = np.isin(np.round(alone.t, 6), np.round(result.t[stretch], 6))
         np.testing.assert_allclose(alone.probability[shared], result.probability[stretch],
                                    rtol=1e-9, atol=1e-15)
-    assert result.peak['probability'] == pytest.approx(result.probability.max())
+    assert result.peak.probability == pytest.approx(result.probability.max())
 
 
 @pytest.mark.parametrize('block', [300, 2000])
@@ -162,7 +162,7 @@ def test_to_dict_has_the_design_fields():
 
 def test_empty_sightings_give_an_empty_series():
     result = assess(load_scenario({'drone': {'sightings': []}}))
-    assert len(result.t) == 0 and result.peak == {'t': None, 'probability': None}
+    assert len(result.t) == 0 and result.peak.to_dict() == {'t': None, 'probability': None}
 
 
 # A fixed family (M = 5): with convergence on, M itself could change with the zone.
@@ -208,7 +208,7 @@ def test_a_sighting_after_the_last_sample_has_an_empty_series(method, known):
     assert sc.horizon == 69.9
     result = assess(sc)
     late = result.updates[1]
-    assert late.t.size == 0 and late.probability.size == 0 and late.peak['t'] is None
+    assert late.t.size == 0 and late.probability.size == 0 and late.peak.t is None
     assert late.first_sample == 350      # the next multiple of the step, where none is left
     # The earlier sighting owns the whole series, as it would alone.
     alone = assess_sighting(sc, sc.drone.sightings[0])

@@ -47,8 +47,8 @@ def test_three_series_from_different_starts():
                                atol=1e-15)
     for row, s in zip(combined.each, series):
         np.testing.assert_array_equal(row, s.probability[120 - s.first_sample:])
-    assert combined.peak['probability'] == combined.probability.max()
-    assert combined.peak['t'] == combined.t[np.argmax(combined.probability)]
+    assert combined.peak.probability == combined.probability.max()
+    assert combined.peak.t == combined.t[np.argmax(combined.probability)]
 
 
 def test_one_series_is_itself_exactly():
@@ -86,7 +86,7 @@ def test_series_past_the_last_sample():
     empty = FakeSeries(np.empty(0), np.empty(0), 700)
     combined = combine([fake(0, 699, 1), empty])
     assert combined.t.size == 0 and combined.each.shape == (2, 0)
-    assert combined.peak == {'t': None, 'probability': None}
+    assert combined.peak.to_dict() == {'t': None, 'probability': None}
 
 
 def test_core_updates_line_up():

@@ -63,7 +63,7 @@ def test_example_loads_and_assesses(path):
     assert len(assessment.t) > 1
     assert np.all(np.isfinite(assessment.probability))
     assert np.all((assessment.probability >= 0.0) & (assessment.probability <= 1.0))
-    assert assessment.peak['probability'] > 0.0
+    assert assessment.peak.probability > 0.0
     assert len(assessment.updates) == len(scenario.drone.sightings)
     for update in assessment.updates:
         assert update.mode in MODES
@@ -86,9 +86,9 @@ def test_fig08_collision_peaks_near_35_s_far_above_the_noncollision_case():
     # times above the non-collision case, at the peak and at 35 s itself.
     _, hit = run('fig08_collision')
     _, miss = run('fig08_noncollision')
-    assert abs(hit.peak['t'] - 35.0) <= 1.5
-    assert hit.peak['probability'] > 0.5
-    assert hit.peak['probability'] >= 10.0 * miss.peak['probability']
+    assert abs(hit.peak.t - 35.0) <= 1.5
+    assert hit.peak.probability > 0.5
+    assert hit.peak.probability >= 10.0 * miss.peak.probability
     assert value_at(hit, 35.0) >= 10.0 * value_at(miss, 35.0)
 
 
@@ -97,9 +97,9 @@ def test_fig08_collision_peaks_near_35_s_far_above_the_noncollision_case():
 def test_fig10_peak_during_the_turn_and_decay_once_leaving():
     scenario, a = run('fig10_three_stage')
     assert list(scenario.drone.trajectory.times) == [0.0, 34.0, 43.0]
-    assert 34.0 <= a.peak['t'] <= 43.0
-    assert value_at(a, 60.0) < 1e-6 * a.peak['probability']
-    assert value_at(a, 20.0) < 1e-6 * a.peak['probability']
+    assert 34.0 <= a.peak.t <= 43.0
+    assert value_at(a, 60.0) < 1e-6 * a.peak.probability
+    assert value_at(a, 20.0) < 1e-6 * a.peak.probability
 
 
 # --- Fig. 12 / 13: three given trajectories ---------------------------------------------
@@ -116,7 +116,7 @@ def test_fig12_trajectories_reach_the_ca_path_when_the_paper_says(name, t_drone,
 def test_fig12_trajectory2_is_the_most_dangerous():
     # Paper: trajectories 1 and 3 are staggered in time with the CA ("more likely to avoid
     # the CA"), trajectory 2 meets it (t_CA = t_D = 27.4 s): a high probability.
-    peaks = {k: run(f'fig12_trajectory{k}')[1].peak['probability'] for k in (1, 2, 3)}
+    peaks = {k: run(f'fig12_trajectory{k}')[1].peak.probability for k in (1, 2, 3)}
     assert peaks[2] > peaks[1] and peaks[2] > peaks[3]
     assert peaks[2] > 0.9
 
@@ -165,7 +165,7 @@ def test_fig15_probability_grows_with_the_zone(kind, sizes):
     for small, big in zip(runs, runs[1:]):
         np.testing.assert_array_equal(small.t, big.t)
         assert np.all(big.probability >= small.probability - 1e-12)
-        assert big.peak['probability'] > small.peak['probability']
+        assert big.peak.probability > small.peak.probability
 
 
 # --- Fig. 6 / 7: the drone's error ----------------------------------------------------
@@ -187,7 +187,7 @@ def test_fig07_probability_falls_as_the_drone_error_grows():
     t_meet = float(first.target_times[0])
     at_meet = [value_at(a, t_meet) for a in runs]
     assert all(x > y for x, y in zip(at_meet, at_meet[1:])), at_meet
-    peaks = [a.peak['probability'] for a in runs]
+    peaks = [a.peak.probability for a in runs]
     assert all(x > y for x, y in zip(peaks, peaks[1:])), peaks
 
 

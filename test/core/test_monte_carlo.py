@@ -100,7 +100,7 @@ def test_analytic_agrees_with_monte_carlo_at_every_time(name, seed):
     scenario, analytic = _case(name)
     mc = monte_carlo(scenario, SAMPLES, seed=seed, assessment=analytic)
     np.testing.assert_array_equal(mc.t, analytic.t)
-    assert analytic.peak['probability'] > 0.1     # a case where a collision is likely
+    assert analytic.peak.probability > 0.1     # a case where a collision is likely
     z = _z_scores(analytic, mc)
     worst = int(np.argmax(np.abs(z)))
     assert np.abs(z[worst]) <= Z_MAX, (

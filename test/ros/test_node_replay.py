@@ -181,7 +181,7 @@ def test_replay_matches_core(bag_name, probe, tmp_path):
     recorded = read_bag(DATA / bag_name)
     fixes = recorded.fixes
     expected = [predicted(recorded.scenario([f])) for f in fixes]
-    peaks = [float(a.peak['probability']) for a in expected]
+    peaks = [float(a.peak.probability) for a in expected]
     on, off = choose_thresholds(peaks)
     want_alerts = alert_sequence(peaks, on, off)
 
@@ -250,7 +250,7 @@ class Predictions:
             np.testing.assert_allclose(cycle.track(track_id), want.probability[-n:], rtol=0,
                                        atol=1e-12)
             values = cycle.tracks[track_id][2]
-            assert float(values['peak_probability']) == want.peak['probability']
+            assert float(values['peak_probability']) == want.peak.probability
             assert values['planning_mode'] == want.updates[0].mode
         np.testing.assert_allclose(cycle.series[1], 1.0 - np.prod(1.0 - cycle.each, axis=0),
                                    rtol=0, atol=1e-12)

@@ -75,7 +75,7 @@ class Checker:
             np.testing.assert_allclose(cycle.track(track_id), want.probability[want.t.size - n:],
                                        rtol=0, atol=1e-12)
             values = cycle.tracks[track_id][2]
-            assert float(values['peak_probability']) == want.peak['probability']
+            assert float(values['peak_probability']) == want.peak.probability
         independent = 1.0 - np.prod(1.0 - cycle.each, axis=0)
         np.testing.assert_allclose(cycle.series[1], independent, rtol=0, atol=1e-12)
 

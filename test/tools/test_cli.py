@@ -145,7 +145,7 @@ def test_summary_and_plot(coarse_path: Path, tmp_path: Path,
     assert status == 0, err
     result = assess(load_scenario(coarse_path))
     peak = result.peak
-    assert f'peak P = {peak["probability"]:.4g} at t = {peak["t"]:.2f} s' in out
+    assert f'peak P = {peak.probability:.4g} at t = {peak.t:.2f} s' in out
     rows = [line.split() for line in out.splitlines()
             if line.split() and line.split()[0] in ('0.00', '20.00')]
     assert len(rows) == len(result.updates) == 2

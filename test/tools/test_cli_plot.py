@@ -136,7 +136,7 @@ def test_many_sightings_draw_a_bounded_picture(tmp_path: Path) -> None:
     assert len(result.updates) == n
     drawn = plotting.drawn_updates(result.updates)
     # The latest update, and the one in force at the combined peak, are among those drawn.
-    at_peak = max(k for k, u in enumerate(result.updates) if u.sighting.t <= result.peak['t'])
+    at_peak = max(k for k, u in enumerate(result.updates) if u.sighting.t <= result.peak.t)
     assert len(drawn) == plotting.MAX_DRAWN_UPDATES and {n - 1, at_peak} <= set(drawn)
     fig = plotting.assessment_figure(scenario, result)
     labels = _labels(fig)

@@ -214,7 +214,7 @@ def test_two_drones_bag_makes_the_alert_go_on_and_off(make_bags):
     for fix in make_bags.ENCOUNTERS['two_drones'].fixes:
         sighting = (fix.t_ns / NS, fix.position,
                     None if fix.covariance is None else np.array(fix.covariance))
-        peak = predicted(scenario_for([sighting])).peak['probability']
+        peak = predicted(scenario_for([sighting])).peak.probability
         peaks.setdefault(fix.track_id, []).append(peak)
     assert peaks['drone_2'][0] >= 0.01 and peaks['drone_2'][-1] < 0.005
     assert max(peaks['drone_1']) < 0.005
@@ -436,7 +436,7 @@ def test_demo_shows_two_drones_and_the_alert(make_bags):
             fix = fixes[words[0], int(words[2].replace('.', ''))]
             sighting = (fix.t_ns / NS, fix.position,
                         None if fix.covariance is None else np.array(fix.covariance))
-            want = predicted(scenario_for([sighting])).peak['probability']
+            want = predicted(scenario_for([sighting])).peak.probability
             assert f'peak {want:9.3e} ' in line, line
             shown.append(words[0])
     assert set(shown) == {'drone_1', 'drone_2'}

@@ -31,8 +31,8 @@ def test_every_assessed_scenario_is_drawn(data: dict) -> None:
     # What is drawn: the peak's probability in the title, a line for every drawn sighting.
     title = fig.texts[0].get_text() if fig.texts else ''
     peak = result.peak
-    if peak['t'] is not None:
-        assert f'peak P = {peak["probability"]:.3g}' in title
+    if peak.t is not None:
+        assert f'peak P = {peak.probability:.3g}' in title
     drawn = plotting.drawn_updates(result.updates)
     plan_view = next(ax for ax in fig.axes if ax.get_title() == 'plan view')
     named = sorted(int(t.get_text()[1:]) - 1 for t in plan_view.texts

@@ -5,6 +5,7 @@ import math
 
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core.scenario.limits import MAX_LIST_ITEMS
+from drone_risk_ros.tracking.diagnostics import Counts
 from drone_risk_ros.tracking.input_guard import check_covariance
 from drone_risk_ros.tracking.input_guard import check_flight_plan
 from drone_risk_ros.tracking.input_guard import check_horizon
@@ -132,14 +133,16 @@ def test_flight_plan_checks():
 
 def test_guard_counts_add_up():
     guard = InputGuard(LIMITS)
-    assert set(guard.counts) == set(REASONS) and guard.refused == guard.plans_refused == 0
+    assert set(guard.counts) == set(REASONS) and not any(guard.counts.values())
     guard.fix(None)
     guard.fix(Refusal('out_of_order', ''))
     guard.fix(Refusal('too_many_tracks', ''))
     guard.plan(Refusal('plan_empty', ''))
     guard.plan(None)
-    assert (guard.received, guard.accepted, guard.refused) == (3, 1, 2)
-    assert (guard.plans_received, guard.plans_accepted, guard.plans_refused) == (2, 1, 1)
+    counts = Counts(guard.received, guard.accepted, guard.plans_received,
+                    guard.plans_accepted, by_reason=guard.counts)
+    assert (counts.received, counts.accepted, counts.refused) == (3, 1, 2)
+    assert (counts.plans_received, counts.plans_accepted, counts.plans_refused) == (2, 1, 1)
     assert guard.counts['out_of_order'] == guard.counts['too_many_tracks'] == 1
     assert set(SIGHTING_REASONS).isdisjoint(PLAN_REASONS)
 

@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass
 
+from drone_risk_ros.core import Peak
 from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
 from drone_risk_ros.tracking.track_table import ASSESSED
 from drone_risk_ros.tracking.track_table import BACKLOG
@@ -22,7 +23,7 @@ NS = 1_000_000_000
 class FakeUpdate:
     """What the table reads of a core Update: its peak."""
 
-    peak: dict
+    peak: Peak
 
 
 def fix(stamp_s: float) -> Fix:
@@ -34,7 +35,7 @@ def table(max_tracks: int = 4, timeout_s: float = 10.0) -> TrackTable:
 
 
 def update(p: float) -> FakeUpdate:
-    return FakeUpdate({'t': 1.0, 'probability': p})
+    return FakeUpdate(Peak(1.0, p))
 
 
 def test_ids():
@@ -67,7 +68,7 @@ def test_each_track_keeps_its_own_latest_stamp():
     tracks.accept('b', fix(3.0), NS)
     assert tracks.last_stamp('a') == 5 * NS and tracks.last_stamp('b') == 3 * NS
     assert tracks.last_stamp('c') is None
-    assert tracks.newest_stamp() == 5 * NS
+    assert max(t.fix.stamp_ns for t in tracks) == 5 * NS
 
 
 def test_the_backlog_keeps_the_newest_fixes_oldest_first():
@@ -309,6 +310,6 @@ def test_counts_by_state():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
     tracks.accept('b', fix(1.0), NS, waiting=True)
-    live, by_state = tracks.counts()
-    assert live == 2 and by_state[PENDING] == 1 and by_state[WAITING] == 1
+    assert len(tracks) == 2
+    assert [(t.track_id, t.state) for t in tracks] == [('a', PENDING), ('b', WAITING)]
     assert [t.track_id for t in tracks.clear()] == ['a', 'b'] and len(tracks) == 0

@@ -18,6 +18,7 @@ import numpy as np
 
 from .encounter import AircraftGrid, Encounter
 from .families import paper_family
+from .peak import Peak
 from .tolerance_quadrature import quadrature_steps, run_together
 from ..planning.planner import Courses, given_courses
 from ..scenario.limits import PAPER
@@ -67,9 +68,9 @@ class Update:
         return float(np.min(a)), float(np.max(a))
 
     @property
-    def peak(self) -> dict[str, float | None]:
+    def peak(self) -> Peak:
         """Largest probability of this update's series and its (first) time."""
-        return _peak(self.t, self.probability)
+        return Peak.of(self.t, self.probability)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready planning result (an ``updates`` entry of ``drone-risk assess --json``)."""
@@ -104,21 +105,14 @@ class Assessment:
     updates: list[Update]
 
     @property
-    def peak(self) -> dict[str, float | None]:
+    def peak(self) -> Peak:
         """Largest probability and its (first) time; ``None`` values for an empty series."""
-        return _peak(self.t, self.probability)
+        return Peak.of(self.t, self.probability)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready result (what ``drone-risk assess --json`` prints)."""
         return {'t': self.t.tolist(), 'probability': self.probability.tolist(),
-                'peak': self.peak, 'updates': [u.to_dict() for u in self.updates]}
-
-
-def _peak(t: np.ndarray, p: np.ndarray) -> dict[str, float | None]:
-    if len(t) == 0:
-        return {'t': None, 'probability': None}
-    i = int(np.argmax(p))
-    return {'t': float(t[i]), 'probability': float(p[i])}
+                'peak': self.peak.to_dict(), 'updates': [u.to_dict() for u in self.updates]}
 
 
 def _opt(x: float) -> float | None:

@@ -18,6 +18,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
+from .peak import Peak
+
 __all__ = ['CombinedRisk', 'combine']
 
 
@@ -39,12 +41,9 @@ class CombinedRisk:
     each: np.ndarray           # (K, N) P_k(t), in the order of the updates
 
     @property
-    def peak(self) -> dict[str, float | None]:
+    def peak(self) -> Peak:
         """Largest combined probability and its (first) time; ``None`` for no samples."""
-        if not len(self.t):
-            return {'t': None, 'probability': None}
-        i = int(np.argmax(self.probability))
-        return {'t': float(self.t[i]), 'probability': float(self.probability[i])}
+        return Peak.of(self.t, self.probability)
 
 
 def combine(updates: Sequence[Series]) -> CombinedRisk:

@@ -1,0 +1,123 @@
+"""
+The node's outputs: its publishers, and how one publication goes out on them.
+
+A :class:`Publication` is taken under the node's lock (an immutable snapshot); publishing it
+needs no lock. The alert and the peak go first, so that whoever reacts to the series finds
+them already updated; the per-sample track risk and the markers are built only for someone
+listening (a few ms each).
+"""
+
+import dataclasses
+import math
+from typing import Any, Optional, Tuple
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from std_msgs.msg import Bool
+from std_msgs.msg import Float64
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from . import convert
+from .convert import LATCHED_QOS
+from .convert import RESULT_QOS
+from ..core import Peak
+from ..core import Scenario
+from ..tracking import diagnostics
+
+#: Samples of the CA path drawn in the markers.
+CA_PATH_SAMPLES = 141
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Publication:
+    """What one publication says, taken under the lock (published without it)."""
+
+    alert: Any                     # alerting.AlertUpdate
+    peak: Peak
+    report: diagnostics.NodeReport
+    ids: Tuple[str, ...]
+    combined: Any                  # core CombinedRisk, or None
+    newest_ns: Optional[int]
+    drawn: Tuple[Tuple[int, Any], ...]     # (marker serial, courses) of redrawn tracks
+    gone: Tuple[int, ...]
+    frame_id: str
+    stale_after: float
+
+
+class Outputs:
+    """The node's publishers; :meth:`publish` sends one publication, :meth:`health` one report."""
+
+    def __init__(self, node: Node) -> None:
+        self._name = node.get_name()
+        self._full_name = node.get_fully_qualified_name()
+        self._series = _publisher(node, Float64MultiArray, 'collision_probability')
+        self._risk = _publisher(node, JointTrajectory, 'track_risk')
+        self._status = _publisher(node, DiagnosticArray, 'track_status')
+        self._peak = _publisher(node, Float64, 'peak')
+        self.alert = _publisher(node, Bool, 'alert', LATCHED_QOS)
+        self._diagnostics = _publisher(node, DiagnosticArray, '/diagnostics')
+        self._markers = _publisher(node, MarkerArray, 'markers')
+        self._risk_messages = convert.TrackRiskMessages()   # the publishing thread only
+
+    def publish(self, out: Publication, scenario: Scenario, liftoff_ns: Optional[int],
+                now_ns: int) -> None:
+        """Publish the alert, the peak, the series, the statuses and (if wanted) markers."""
+        self.alert.publish(Bool(data=out.alert.active))
+        self._peak.publish(Float64(data=out.peak.value))
+        combined = out.combined
+        if combined is not None:
+            t, probability, each = combined.t, combined.probability, combined.each
+        else:
+            t, probability, each = np.empty(0), np.empty(0), np.empty((0, 0))
+        self._series.publish(convert.series_msg(t, probability))
+        if self._risk.get_subscription_count():
+            self._risk.publish(self._risk_messages.build(
+                out.frame_id, liftoff_ns or 0, list(out.ids), t, each))
+        statuses = [convert.diagnostic_status(
+            f'{self._name}: combined risk', '', *diagnostics.combined_status(
+                out.report, out.ids, float(t[0]) if t.size else math.nan, out.newest_ns))]
+        statuses += [convert.diagnostic_status(
+            f'{self._name}: track {tr.track_id}', tr.track_id,
+            *diagnostics.track_status(tr, out.stale_after))
+            for tr in out.report.tracks]
+        self._status.publish(convert.diagnostic_array(now_ns, statuses))
+        if self._markers.get_subscription_count():
+            self._publish_markers(scenario, out, now_ns)
+
+    def _publish_markers(self, scenario: Scenario, out: Publication, now_ns: int) -> None:
+        plan = scenario.aircraft.flight_plan
+        drones = [(serial, courses.start, convert.course_lines(courses, scenario.horizon))
+                  for serial, courses in out.drawn]
+        zone = scenario.collision_zone
+        peak_t = out.peak.t
+        self._markers.publish(convert.markers_msg(
+            now_ns, out.frame_id, drones, list(out.gone),
+            plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
+            plan.position(float(peak_t)) if peak_t is not None else None,
+            zone.radius, zone.height, out.alert.active))
+
+    def health(self, report: diagnostics.NodeReport,
+               previous: Optional[diagnostics.Counts], now_ns: int) -> None:
+        """Publish the node's health on /diagnostics."""
+        level, message, values = diagnostics.node_status(report, previous)
+        self._diagnostics.publish(convert.diagnostic_array(now_ns, [
+            convert.diagnostic_status(f'{self._name}: collision risk', self._full_name,
+                                      level, message, values)]))
+
+
+def _publisher(node: Node, msg_type: Any, topic: str, qos: Any = RESULT_QOS) -> Any:
+    """
+    Create a publisher without rclpy's default QoS-event handlers.
+
+    Each handler is a waitable that rclpy's executor adds to its wait set, in Python, on
+    every wake-up: the outputs' 14 handlers nearly doubled the cost of a wake-up (see
+    docs/node.md).  An incompatible subscriber is still reported in its own process
+    (``ros2 topic echo`` does so); the subscriptions keep their handlers, so that a
+    detection stack publishing with an incompatible QoS or type is reported here.
+    """
+    return node.create_publisher(msg_type, topic, qos, event_callbacks=(
+        PublisherEventCallbacks(use_default_callbacks=False)))

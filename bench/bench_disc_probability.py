@@ -34,15 +34,15 @@ import time
 
 from drone_risk_ros.core.probability import disc_geometry
 from drone_risk_ros.core.probability import hermite as disc_hermite
-from drone_risk_ros.core.probability.disc import _scaled_covariance, _trivial, disc_probability
+from drone_risk_ros.core.probability.disc import disc_probability, trivial_probability
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent / 'test'))
+sys.path.insert(0, str(HERE.parent / 'references'))
 from bench_report import machine, publish  # noqa: E402, I100
+from disc_mpmath import reference  # noqa: E402, I100
 from simpson_baseline import simpson_disc_probability  # noqa: E402, I100
-from test_disc_probability import reference  # noqa: E402, I100
 
 SECTION = '## P_H (disc probability)'
 SIMPSON_W = tuple(2 ** k for k in range(2, 15))
@@ -146,7 +146,7 @@ def assess_cases():
 def paths(mean, cov, radius):
     """Return the cases per path (trivial, rank 1, per Gauss-Hermite rule, panels)."""
     cov4 = cov.reshape(-1, 4)
-    trivial = np.array([_trivial(m[0], m[1], r, *_scaled_covariance(*c)) >= 0.0
+    trivial = np.array([trivial_probability(m[0], m[1], *c, r) >= 0.0
                         for m, c, r in zip(mean, cov4, radius)], dtype=bool)
     idx = np.flatnonzero(~trivial)
     geo = disc_geometry.principal_axes(mean[idx], cov[idx], radius[idx])

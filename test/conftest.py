@@ -7,9 +7,14 @@ fails. With DRONE_RISK_ROS_REQUIRE_ALL=1 every optional dependency must be insta
 """
 
 import os
+from pathlib import Path
+import sys
 
-import optional_deps
-import pytest
+# The independent references (references/), shared with the benchmarks.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'references'))
+
+import optional_deps  # noqa: E402, I100 - test/ itself is on the path already
+import pytest  # noqa: E402
 
 
 def pytest_configure(config):

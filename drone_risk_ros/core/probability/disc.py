@@ -250,6 +250,13 @@ def _trivial(mx, my, radius, a, b, c, big):
 
 
 @kernel
+def trivial_probability(mx, my, c00, c01, c10, c11, radius):
+    """Return P_H where it is 0 or 1 to 1e-17 without a quadrature (step 1), else -1."""
+    a, b, c, big = _scaled_covariance(c00, c01, c10, c11)
+    return _trivial(mx, my, radius, a, b, c, big)
+
+
+@kernel
 def disc_case(mx, my, c00, c01, c10, c11, radius, rows, i):
     """
     Return P_H of one case that passes ``check_case``, or -1 where the panels are needed.
@@ -257,8 +264,7 @@ def disc_case(mx, my, c00, c01, c10, c11, radius, rows, i):
     Steps 1 to 4a of the module docstring; the case's frame goes into column ``i`` of
     ``rows`` (8, m) when it has one, for ``panel_probabilities`` where -1 is returned.
     """
-    a, b, c, big = _scaled_covariance(c00, c01, c10, c11)
-    p = _trivial(mx, my, radius, a, b, c, big)
+    p = trivial_probability(mx, my, c00, c01, c10, c11, radius)
     if p >= 0.0:
         return p
     set_case(rows, i, frame(mx, my, c00, c01, c10, c11, radius))

@@ -6,6 +6,7 @@ talks to it through a probe node in its own rclpy Context and domain, spun by a 
 executor thread. Every wait is a bounded poll; nothing asserts on timing.
 """
 
+import contextlib
 import dataclasses
 import os
 from pathlib import Path
@@ -13,7 +14,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from drone_risk_ros.ros import convert as ros_convert
@@ -432,6 +433,24 @@ class Probe:
 
 
 # --- what the core predicts --------------------------------------------------------------------
+
+@contextlib.contextmanager
+def wall_clock_node(domain: int, log: Path, **params: Any) -> Iterator[Tuple[Any, Any, int]]:
+    """
+    Run the node on the wall clock with a departure 5 s ago; yield (node, probe, liftoff_ns).
+
+    ``params`` are node parameters beside ``liftoff_time``; the node must stop cleanly.
+    """
+    liftoff_s = float(int(time.time()) - 5)
+    probe = Probe(domain)
+    node = NodeProcess(domain, {'liftoff_time': liftoff_s, **params}, log)
+    try:
+        probe.wait_for_node()
+        yield node, probe, int(liftoff_s) * NS
+    finally:
+        probe.close()
+        assert node.stop() == 0, node.output()
+
 
 def scenario_for(sightings: Sequence[Tuple[float, Sequence[float], Optional[np.ndarray]]],
                  waypoints: Optional[List[Dict[str, Any]]] = None,

@@ -18,10 +18,10 @@ from drone_risk_ros.tracking.track_table import ANONYMOUS_TRACK
 from drone_risk_ros.tracking.track_table import BACKLOG
 from node_harness import assert_series_equal
 from node_harness import domain_id
-from node_harness import NodeProcess
 from node_harness import predicted
 from node_harness import Probe
 from node_harness import scenario_for
+from node_harness import wall_clock_node
 import numpy as np
 import pytest
 
@@ -38,16 +38,8 @@ def flood_position(i: int):
 
 @pytest.fixture
 def node_and_probe(tmp_path):
-    liftoff_s = float(int(time.time()) - 5)
-    probe = Probe(DOMAIN)
-    node = NodeProcess(DOMAIN, {'liftoff_time': liftoff_s, 'diagnostics_period': 0.2},
-                       tmp_path / 'node.log')
-    try:
-        probe.wait_for_node()
-        yield node, probe, int(liftoff_s) * NS
-    finally:
-        probe.close()
-        assert node.stop() == 0, node.output()
+    with wall_clock_node(DOMAIN, tmp_path / 'node.log', diagnostics_period=0.2) as running:
+        yield running
 
 
 def test_flood_is_coalesced(node_and_probe):

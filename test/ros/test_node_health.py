@@ -17,6 +17,7 @@ from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import Probe
 from node_harness import wait_for
+from node_harness import wall_clock_node
 import numpy as np
 
 DOMAIN = domain_id(12)
@@ -51,13 +52,9 @@ def big_plan(liftoff_ns: int, k: int):
 
 
 def test_a_flood_of_the_largest_plans_stops_nothing(tmp_path):
-    liftoff_s = float(int(time.time()) - 5)
-    probe = Probe(DOMAIN)
-    node = NodeProcess(DOMAIN, {'liftoff_time': liftoff_s, 'diagnostics_period': 0.2},
-                       tmp_path / 'node.log')
-    try:
-        probe.wait_for_node()
-        plans = [big_plan(int(liftoff_s) * NS, k) for k in range(4)]
+    with wall_clock_node(DOMAIN, tmp_path / 'node.log', diagnostics_period=0.2) as running:
+        _, probe, liftoff_ns = running
+        plans = [big_plan(liftoff_ns, k) for k in range(4)]
         before = len(probe.diagnostics)
         sent = []
         for k in range(12):             # a plan every 0.25 s, each taking long to read
@@ -82,6 +79,3 @@ def test_a_flood_of_the_largest_plans_stops_nothing(tmp_path):
         assert values['callback_failed'] == '0', values
         # ... and /diagnostics kept coming while the plans were read (at 5 Hz for 3 s).
         assert during >= 5, f'{during} diagnostics during the flood'
-    finally:
-        probe.close()
-        assert node.stop() == 0, node.output()

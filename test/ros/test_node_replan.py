@@ -14,9 +14,9 @@ from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.tracking.stamps import stamp_text
 from node_harness import domain_id
-from node_harness import NodeProcess
 from node_harness import Probe
 from node_harness import wait_for
+from node_harness import wall_clock_node
 import pytest
 from rclpy.parameter import Parameter
 
@@ -33,16 +33,9 @@ def far_position(k: int) -> Tuple[float, float, float]:
 
 @pytest.fixture
 def node_and_probe(tmp_path):
-    liftoff_s = float(int(time.time()) - 5)
-    probe = Probe(DOMAIN)
-    node = NodeProcess(DOMAIN, {'liftoff_time': liftoff_s, 'diagnostics_period': 0.2,
-                                'max_tracks': 16}, tmp_path / 'node.log')
-    try:
-        probe.wait_for_node()
-        yield node, probe, int(liftoff_s) * NS
-    finally:
-        probe.close()
-        assert node.stop() == 0, node.output()
+    with wall_clock_node(DOMAIN, tmp_path / 'node.log', diagnostics_period=0.2,
+                         max_tracks=16) as running:
+        yield running
 
 
 def now_ns(probe: Probe) -> int:

@@ -5,7 +5,8 @@ Its public face: the node, the command line and the tools use the core only thro
 names (test/test_layout.py checks it). The limits are exported so that other modules use them
 rather than copies. The subpackages follow the method's stages: :mod:`.scenario` (the model
 and its checks), :mod:`.vehicles`, :mod:`.planning` (collision courses), :mod:`.probability`
-(one case) and :mod:`.series` (the time series, assessments, Monte-Carlo).
+(one case) and :mod:`.series` (the time series, assessments, Monte-Carlo); :mod:`.jit` is
+the kernels' JIT policy, :mod:`.warm_up` compiles them before a process takes input.
 """
 
 from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN
@@ -28,6 +29,7 @@ from .series.monte_carlo import monte_carlo, MonteCarloResult
 from .series.peak import Peak
 from .vehicles.flight_plan import FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
+from .warm_up import warm_up
 
 __all__ = [
     'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario',
@@ -39,5 +41,5 @@ __all__ = [
     'MAX_TRAJECTORIES', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
     'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Peak', 'Phase', 'PiecewiseTrajectory', 'Planning',
     'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict', 'sample_count', 'Scenario',
-    'ScenarioError', 'Sighting', 'Source', 'Update', 'vector',
+    'ScenarioError', 'Sighting', 'Source', 'Update', 'vector', 'warm_up',
 ]

@@ -17,7 +17,7 @@ per-user directory under the system's temporary directory as ``NUMBA_CACHE_DIR``
 
 numba checks a cached kernel against its own source file only, not against the kernels and
 tables it uses from other files; so the cache key here also holds a hash of every source
-file of the kernel's top-level package: an edit anywhere in it compiles the kernels anew.
+file of the core: an edit anywhere in it compiles the kernels anew.
 """
 
 from __future__ import annotations
@@ -66,13 +66,16 @@ class _PackageCache(FunctionCache):
 
 @functools.lru_cache(maxsize=None)
 def _package_hash(module: str) -> str:
-    """Return the hash of the sources of the top-level package of ``module`` (or its file)."""
-    top = __import__(module.split('.')[0])
-    source = Path(inspect.getfile(top))
-    files = sorted(source.parent.rglob('*.py')) if source.name == '__init__.py' else [source]
+    """
+    Return the hash of the sources of the core (the kernels' package; ``module`` unused).
+
+    Only the core: kernels call nothing outside it, and an edit of the node or the tools need
+    not compile them anew.
+    """
+    core = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for path in files:
-        digest.update(str(path.relative_to(source.parent)).encode())
+    for path in sorted(core.rglob('*.py')):
+        digest.update(str(path.relative_to(core)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 

@@ -58,6 +58,7 @@ from .plans import size_refusal
 from ..core import combine
 from ..core import Peak
 from ..core import ScenarioError
+from ..core import warm_up
 from ..share import default_scenario_path, read_scenario_dict
 from ..tracking import diagnostics
 from ..tracking.alerting import alert_tracks
@@ -160,6 +161,10 @@ class DroneRiskNode(Node):
         self._throttle = Throttle(WARN_THROTTLE_S)
         self._loggers = {k: self.get_logger().get_child(k)
                          for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
+        # Compile the kernels (or load them from numba's cache) before any input can come:
+        # the first fix is then answered as fast as the next ones.
+        ready = warm_up(self._model.scenario)
+        self.get_logger().info(f'numerical kernels ready in {ready:.2f} s')
         self._create_interfaces(settings)
         self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
                                         daemon=True)

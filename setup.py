@@ -37,6 +37,7 @@ setup(
         'numpy',
         'scipy',
         'pyyaml',
+        'pyproj',     # WGS84 fixes (tracking/geodetic.py)
     ],
     extras_require={
         'plot': ['matplotlib'],

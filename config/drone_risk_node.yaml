@@ -27,6 +27,9 @@
       max_future: 1.0                # s: refuse fixes stamped further ahead of the clock
       stale_after: 5.0               # s: refuse older fixes; diagnostics warn about stale tracks
       max_abs_coordinate: 100000.0   # m: refuse positions beyond this in any coordinate
+      max_origin_distance: 50000.0   # m: refuse WGS84 fixes farther from the origin
+    # origin: [51.47, -0.4543, 25.0] # lat, lon (deg), altitude above the ellipsoid (m) of the
+    #                                # frame's origin (ENU); unset: tracks_wgs84 is refused
     diagnostics_period: 1.0          # s (node clock) between /diagnostics and timeout checks
     # Model overrides, for example:
     # time_step: 0.1

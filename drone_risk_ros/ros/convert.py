@@ -32,6 +32,8 @@ from rclpy.qos import DurabilityPolicy
 from rclpy.qos import HistoryPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
+from sensor_msgs.msg import NavSatFix
+from sensor_msgs.msg import NavSatStatus
 from std_msgs.msg import ColorRGBA
 from std_msgs.msg import Float64MultiArray
 from std_msgs.msg import MultiArrayDimension
@@ -42,6 +44,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import Marker
 from visualization_msgs.msg import MarkerArray
 
+from ..tracking.geodetic import GeodeticFix
+from ..tracking.geodetic import Wgs84
 from ..tracking.stamps import NS_PER_S
 from ..tracking.stamps import seconds_since
 from ..tracking.stamps import seconds_to_ns
@@ -134,6 +138,67 @@ def odometry_fields(msg: Odometry
     """
     return (msg.header.frame_id, stamp_to_ns(msg.header.stamp), msg.child_frame_id,
             _xyz(msg.pose.pose.position), _position_covariance(msg.pose.covariance))
+
+
+#: NavSatStatus values of a usable fix. STATUS_UNKNOWN (not set by the sender) counts as one:
+#: a detection stack that is not a GNSS receiver (radar, Remote ID) need not set it.
+_FIX_STATUSES = {NavSatStatus.STATUS_UNKNOWN, NavSatStatus.STATUS_FIX,
+                 NavSatStatus.STATUS_SBAS_FIX, NavSatStatus.STATUS_GBAS_FIX}
+
+
+def _navsat_covariance(msg: NavSatFix) -> Tuple[Optional[np.ndarray], str]:
+    """
+    Return (covariance or None, why unusable) of a NavSatFix by its covariance type.
+
+    UNKNOWN: None (the scenario's ``drone.sighting_covariance`` applies); APPROXIMATED and
+    KNOWN: the 3x3 ENU ``position_covariance`` as given; DIAGONAL_KNOWN: its diagonal only
+    (the sender vouches for nothing else).
+    """
+    kind = int(msg.position_covariance_type)
+    cov = np.asarray(msg.position_covariance, dtype=float).reshape(3, 3)
+    if kind == NavSatFix.COVARIANCE_TYPE_UNKNOWN:
+        return None, ''
+    if kind == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN:
+        return np.diag(np.diag(cov)), ''
+    if kind in (NavSatFix.COVARIANCE_TYPE_APPROXIMATED, NavSatFix.COVARIANCE_TYPE_KNOWN):
+        return cov.copy(), ''
+    return None, f'position_covariance_type {kind} is none of 0 to 3'
+
+
+def navsatfix_fields(msg: NavSatFix) -> GeodeticFix:
+    """
+    Split a WGS84 track fix: the track id is ``header.frame_id`` (NavSatFix has no other).
+
+    ``status.status`` NO_FIX (or a value that is no NavSatStatus) says there is no fix.
+    """
+    status = int(msg.status.status)
+    no_fix = ('' if status in _FIX_STATUSES else
+              'status STATUS_NO_FIX' if status == NavSatStatus.STATUS_NO_FIX else
+              f'status {status} is no NavSatStatus value')
+    covariance, bad = _navsat_covariance(msg)
+    return GeodeticFix(msg.header.frame_id, stamp_to_ns(msg.header.stamp), float(msg.latitude),
+                       float(msg.longitude), float(msg.altitude), covariance, no_fix, bad)
+
+
+def navsatfix_msg(track_id: str, stamp_ns: int, wgs84: Wgs84,
+                  covariance: Optional[np.ndarray] = None,
+                  covariance_type: Optional[int] = None,
+                  status: int = NavSatStatus.STATUS_FIX) -> NavSatFix:
+    """Build a WGS84 track fix; a covariance is KNOWN unless ``covariance_type`` says."""
+    msg = NavSatFix()
+    msg.header.frame_id = track_id
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.status.status = status
+    msg.status.service = NavSatStatus.SERVICE_GPS
+    msg.latitude, msg.longitude, msg.altitude = (float(v) for v in wgs84)
+    if covariance is not None:
+        msg.position_covariance = array.array(
+            'd', np.asarray(covariance, dtype=float).reshape(-1).tobytes())
+    msg.position_covariance_type = (covariance_type if covariance_type is not None
+                                    else NavSatFix.COVARIANCE_TYPE_KNOWN
+                                    if covariance is not None
+                                    else NavSatFix.COVARIANCE_TYPE_UNKNOWN)
+    return msg
 
 
 def path_fields(msg: Path) -> Tuple[str, List[str], List[int], np.ndarray]:
@@ -529,12 +594,18 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
+def wgs84_text(where: Wgs84) -> str:
+    """Return a WGS84 position as a marker's text: degrees to 1e-7 (about 1 cm), m."""
+    lat, lon, alt = where
+    return f'{lat:.7f} {lon:.7f} {alt:.1f} m'
+
+
 def markers_msg(stamp_ns: int, frame_id: str,
                 drones: Sequence[Tuple[int, Sequence[float],
                                        Sequence[Tuple[Sequence[float], Sequence[float]]]]],
                 deleted: Sequence[int], ca_path: np.ndarray,
                 zone_center: Optional[Sequence[float]], zone_radius: float, zone_height: float,
-                alert: bool) -> MarkerArray:
+                alert: bool, wgs84: Optional[Sequence[Wgs84]] = None) -> MarkerArray:
     """
     Build the markers: per track its fix and planned courses, the CA path and the zone (RViz).
 
@@ -542,7 +613,9 @@ def markers_msg(stamp_ns: int, frame_id: str,
     re-planned; their markers (namespaces ``sighting`` and ``drone_courses``, that id)
     replace the previous ones. ``deleted`` are the marker ids of tracks gone. The CA path and
     the collision zone (at the CA's nominal position at the time of the combined peak; None:
-    not drawn) have id 0.
+    not drawn) have id 0. With ``wgs84`` (the drones' fixes as latitude, longitude,
+    altitude: the node has an origin) each drone also gets a text marker (namespace
+    ``sighting_wgs84``, its id) above its fix, reading ``<lat> <lon> <alt> m``.
     """
     stamp = ns_to_stamp(max(stamp_ns, 0))
     markers: List[Marker] = []
@@ -554,9 +627,9 @@ def markers_msg(stamp_ns: int, frame_id: str,
         m.pose.orientation.w = 1.0
         return m
 
+    namespaces = ('sighting', 'drone_courses') + (('sighting_wgs84',) if wgs84 else ())
     for marker_id in deleted:
-        markers += [new(ns, marker_id, Marker.SPHERE, Marker.DELETE)
-                    for ns in ('sighting', 'drone_courses')]
+        markers += [new(ns, marker_id, Marker.SPHERE, Marker.DELETE) for ns in namespaces]
     for marker_id, position, courses in drones:
         drone = new('sighting', marker_id, Marker.SPHERE)
         drone.pose.position = _point(position)
@@ -570,6 +643,13 @@ def markers_msg(stamp_ns: int, frame_id: str,
         if not lines.points:
             lines.action = Marker.DELETE
         markers += [drone, lines]
+    for (marker_id, position, _), where in zip(drones, wgs84 or ()):
+        label = new('sighting_wgs84', marker_id, Marker.TEXT_VIEW_FACING)
+        label.pose.position = _point(np.asarray(position, dtype=float) + (0.0, 0.0, 40.0))
+        label.scale.z = 20.0
+        label.color = _color(1.0, 1.0, 1.0)
+        label.text = wgs84_text(where)
+        markers.append(label)
 
     ca = new('aircraft_path', 0, Marker.LINE_STRIP)
     ca.scale.x = 5.0

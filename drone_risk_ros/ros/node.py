@@ -44,6 +44,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
 from std_msgs.msg import Float64MultiArray
@@ -269,7 +270,8 @@ class DroneRiskNode(Node):
         for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
                                          (PointStamped, 'sightings', _point_fix),
                                          (PoseWithCovarianceStamped,
-                                          'sightings_with_covariance', _pose_fix)):
+                                          'sightings_with_covariance', _pose_fix),
+                                         (NavSatFix, 'tracks_wgs84', self._wgs84_fix)):
             self.create_subscription(msg_type, topic, self._fix_callback(convert),
                                      SIGHTING_QOS)
         # Raw: a plan's size is read from its bytes before it is deserialized (a Path of
@@ -337,16 +339,22 @@ class DroneRiskNode(Node):
                 self._refused('fix', refusal)
         return callback
 
-    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool) -> Optional[Refusal]:
+    def _wgs84_fix(self, msg: NavSatFix) -> Tuple[Any, bool, Optional[Refusal]]:
+        refusal, fields = self._settings.geodetic.fix(ros_convert.navsatfix_fields(msg))
+        return fields, False, refusal
+
+    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool,
+                refusal: Optional[Refusal] = None) -> Optional[Refusal]:
         """Check one fix and keep it as its track's newest; return the refusal or None."""
         frame_id, stamp_ns, track_id, position, covariance = fields
         received = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
             model = self._model
-            refusal = (check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
-                                      covariance, self._table.last_stamp(track_id),
-                                      model.liftoff_ns, model.scenario.horizon)
+            refusal = (refusal
+                       or check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
+                                         covariance, self._table.last_stamp(track_id),
+                                         model.liftoff_ns, model.scenario.horizon)
                        or TrackTable.check_id(track_id, reserved_ok)
                        or self._table.admit(track_id))
             if refusal is None:
@@ -739,7 +747,7 @@ class DroneRiskNode(Node):
         self._status_pub.publish(ros_convert.diagnostic_array(now_ns, statuses))
 
     def _publish_markers(self, scenario: Scenario, out: _Output, now_ns: int) -> None:
-        plan = scenario.aircraft.flight_plan
+        plan, geodetic = scenario.aircraft.flight_plan, self._settings.geodetic
         drones = []
         for serial, courses in out.drawn:
             ends = np.where(np.isfinite(courses.target_times), courses.target_times,
@@ -753,7 +761,8 @@ class DroneRiskNode(Node):
             now_ns, out.frame_id, drones, list(out.gone),
             plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
             plan.position(float(peak_t)) if peak_t is not None else None,
-            zone.radius, zone.height, out.alert.active))
+            zone.radius, zone.height, out.alert.active,
+            [geodetic.to_wgs84(d[1]) for d in drones] if geodetic.frame else None))
 
     def _on_timer(self) -> None:
         """Drop timed-out tracks, publish /diagnostics."""
@@ -778,7 +787,8 @@ class DroneRiskNode(Node):
     def _report(self, now_ns: int) -> diagnostics.NodeReport:
         """Collect the state for the diagnostics functions. Call with the lock held."""
         model = self._model
-        tracks = tuple(_track_report(t, now_ns, model.liftoff_ns) for t in self._table)
+        tracks = tuple(_track_report(t, now_ns, model.liftoff_ns, self._settings.geodetic)
+                       for t in self._table)
         latest = next((r for r in tracks if r.track_id == self._latest_id), None)
         g = self._guard
         counts = diagnostics.Counts(g.received, g.accepted, g.plans_received, g.plans_accepted,
@@ -795,13 +805,14 @@ class DroneRiskNode(Node):
             max_trajectories=model.scenario.planning.max_trajectories, latest=latest)
 
 
-def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]
-                  ) -> diagnostics.TrackReport:
+def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int],
+                  geodetic: Any) -> diagnostics.TrackReport:
     """One track as the diagnostics functions read it."""
     base = diagnostics.TrackReport(
         track.track_id, track.state, track.detail, track.fix.stamp_ns,
         seconds_since(now_ns, track.fix.stamp_ns), None, alert=track.alert.active,
-        superseded=track.superseded)
+        superseded=track.superseded, position=tuple(map(float, track.fix.position)),
+        wgs84=geodetic.to_wgs84(track.fix.position))
     result, fix = track.result, track.result_fix
     if result is None or fix is None or liftoff_ns is None:
         return base

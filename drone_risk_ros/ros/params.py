@@ -31,6 +31,7 @@ from rcl_interfaces.msg import FloatingPointRange
 from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
 
 from ..core import check_uncertainty_values
 from ..core import check_work
@@ -39,6 +40,10 @@ from ..core import Scenario
 from ..core import ScenarioError
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
+from ..tracking.geodetic import check_origin
+from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
+from ..tracking.geodetic import geodetic_input
+from ..tracking.geodetic import GeodeticInput
 from ..tracking.input_guard import GuardLimits
 from ..tracking.stamps import seconds_to_ns
 
@@ -161,6 +166,11 @@ NODE_SPECS: Tuple[Spec, ...] = (
          'warn about tracks whose latest fix is older (s)', 1e-3, 1e9, default=5.0),
     Spec('input.max_abs_coordinate', DOUBLE, 'refuse positions with a coordinate larger in '
          'magnitude (m)', 1.0, 1e9, default=1.0e5),
+    Spec('origin', VECTOR3, 'latitude, longitude (deg) and altitude above the WGS84 ellipsoid '
+         "(m) of the frame's origin, its x east, y north, z up; unset: no WGS84 input",
+         default=None, read_only=True, constraints='unset, or 3 numbers'),
+    Spec('input.max_origin_distance', DOUBLE, 'refuse WGS84 fixes farther than this from the '
+         'origin, horizontally (m)', 1.0, 1e7, default=DEFAULT_MAX_DISTANCE),
     Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
          '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
 )
@@ -337,6 +347,7 @@ class NodeSettings:
     off_threshold: float
     limits: GuardLimits
     diagnostics_period: float
+    geodetic: GeodeticInput
 
 
 def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
@@ -348,8 +359,11 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
     reason = check_thresholds(on, off)
     if reason is not None:
         return None, reason
+    reason = check_origin(values['origin'])
+    if reason is not None:
+        return None, reason
     for name in ('liftoff_time', 'track_timeout', 'input.max_future', 'input.stale_after',
-                 'input.max_abs_coordinate'):
+                 'input.max_abs_coordinate', 'input.max_origin_distance'):
         if not math.isfinite(float(values[name])):
             return None, f'{name}: must be finite (got {values[name]!r})'
     liftoff = float(values['liftoff_time'])
@@ -361,7 +375,9 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         track_timeout_ns=seconds_to_ns(float(values['track_timeout'])),
                         max_tracks=int(values['max_tracks']),
                         on_threshold=on, off_threshold=off, limits=limits,
-                        diagnostics_period=float(values['diagnostics_period'])), None
+                        diagnostics_period=float(values['diagnostics_period']),
+                        geodetic=geodetic_input(frame_id, values['origin'],
+                                                values['input.max_origin_distance'])), None
 
 
 # --- rclpy ---------------------------------------------------------------------------------
@@ -401,6 +417,9 @@ def declare(node: Any, scenario: Mapping[str, Any]) -> Dict[str, Any]:
     for spec in ALL_SPECS:
         if spec.name == 'scenario':
             continue
-        param = node.declare_parameter(spec.name, defaults[spec.name], descriptor(spec))
+        default = defaults[spec.name]
+        if default is None:     # unset unless given: declared by its type alone
+            default = Parameter.Type(_ROS_TYPES[spec.kind])
+        param = node.declare_parameter(spec.name, default, descriptor(spec))
         values[spec.name] = param.value
     return values

@@ -51,6 +51,8 @@ class TrackReport:
     waited: int = 0                    # computations finished between its fix and its own
     compute_ms: float = NAN            # arrival of the fix to its series being ready
     superseded: bool = False           # its series predates the latest plan or setting
+    position: Optional[Tuple[float, ...]] = None   # its latest accepted fix (node frame, m)
+    wgs84: Optional[Tuple[float, ...]] = None      # the same in WGS84 (None: no origin)
 
 
 @dataclass(frozen=True)
@@ -253,6 +255,8 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'state': track.state,
         'detail': track.detail,
         'fix_stamp': stamp_text(track.fix_stamp_ns),
+        'position': list(track.position) if track.position is not None else '',
+        'position_wgs84': list(track.wgs84) if track.wgs84 is not None else '',
         'age': track.age,
         'answers_stamp': (stamp_text(track.answers_stamp_ns)
                           if track.answers_stamp_ns is not None else ''),

@@ -25,9 +25,12 @@ from ..core import ScenarioError
 
 #: Why a fix can be refused, in the order the checks run.
 SIGHTING_REASONS: Tuple[str, ...] = (
+    'no_origin',          # a WGS84 fix (NavSatFix) while the origin parameter is unset
+    'no_fix',             # a WGS84 fix whose status says it has none (see tracking.geodetic)
+    'too_far',            # a WGS84 fix beyond input.max_origin_distance from the origin
     'wrong_frame',        # header.frame_id is not the node's frame_id
-    'non_finite',         # NaN or Inf in the position
-    'absurd_coordinate',  # |coordinate| above input.max_abs_coordinate
+    'non_finite',         # NaN or Inf in the position (or a WGS84 fix's latitude, ...)
+    'absurd_coordinate',  # |coordinate| above input.max_abs_coordinate (or a latitude > 90)
     'bad_covariance',     # not what a scenario file may give (finite, bounded, symmetric, PSD)
     'no_clock',           # the node clock reads 0 (use_sim_time before the first /clock)
     'out_of_order',       # stamp not newer than the track's last accepted fix

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
 from rclpy.serialization import serialize_message
+from sensor_msgs.msg import NavSatFix
+from sensor_msgs.msg import NavSatStatus
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -255,3 +257,51 @@ def test_track_risk_messages_reuse_their_points():
         assert (liftoff, got_ids) == (5 * NS, ids)
         np.testing.assert_allclose(got_t, t, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(got, each)
+
+
+COV = np.array([[4.0, 1.0, 0.0], [1.0, 9.0, 0.0], [0.0, 0.0, 2.0]])
+
+
+@pytest.mark.parametrize('kind, want', [
+    (NavSatFix.COVARIANCE_TYPE_UNKNOWN, None),
+    (NavSatFix.COVARIANCE_TYPE_APPROXIMATED, COV),
+    (NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN, np.diag([4.0, 9.0, 2.0])),
+    (NavSatFix.COVARIANCE_TYPE_KNOWN, COV),
+])
+def test_navsatfix_covariance_by_its_type(kind, want):
+    msg = serialize_message(ros_convert.navsatfix_msg('d1', 7 * NS, (51.5, -0.45, 80.0), COV,
+                                                      kind))
+    fix = ros_convert.navsatfix_fields(deserialize_message(msg, NavSatFix))
+    assert (fix.track_id, fix.stamp_ns) == ('d1', 7 * NS)
+    assert (fix.latitude, fix.longitude, fix.altitude) == (51.5, -0.45, 80.0)
+    assert fix.no_fix == fix.bad_covariance == ''
+    if want is None:
+        assert fix.covariance is None
+    else:
+        np.testing.assert_array_equal(fix.covariance, want)
+
+
+def test_navsatfix_without_a_fix_or_with_an_unknown_covariance_type():
+    msg = ros_convert.navsatfix_msg('d1', NS, (51.5, -0.45, 80.0),
+                                    status=NavSatStatus.STATUS_NO_FIX)
+    assert ros_convert.navsatfix_fields(msg).no_fix == 'status STATUS_NO_FIX'
+    msg.status.status = 5
+    assert 'no NavSatStatus value' in ros_convert.navsatfix_fields(msg).no_fix
+    for status in (NavSatStatus.STATUS_UNKNOWN, NavSatStatus.STATUS_SBAS_FIX,
+                   NavSatStatus.STATUS_GBAS_FIX):
+        msg.status.status = status
+        assert ros_convert.navsatfix_fields(msg).no_fix == ''
+    msg.position_covariance_type = 4
+    assert 'position_covariance_type 4' in ros_convert.navsatfix_fields(msg).bad_covariance
+
+
+def test_markers_carry_the_wgs84_position_when_given():
+    drones = [(3, (10.0, 20.0, 30.0), [])]
+    args = (5, 'map', drones, [7], np.zeros((0, 3)), None, 500.0, 300.0, False)
+    plain = ros_convert.markers_msg(*args)
+    assert not [m for m in plain.markers if m.ns == 'sighting_wgs84']
+    labelled = ros_convert.markers_msg(*args, wgs84=[(51.4700001, -0.4543, 55.0)])
+    labels = [m for m in labelled.markers if m.ns == 'sighting_wgs84']
+    assert [(m.id, m.action) for m in labels] == [(7, Marker.DELETE), (3, Marker.ADD)]
+    assert labels[1].text == '51.4700001 -0.4543000 55.0 m'
+    assert labels[1].type == Marker.TEXT_VIEW_FACING

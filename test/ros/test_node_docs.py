@@ -14,6 +14,8 @@ DEFAULTS = node_params.parameter_defaults(read_scenario_dict({}))
 
 
 def _text(value) -> str:
+    if value is None:
+        return 'unset'
     if isinstance(value, str):
         return f'`{value}`' if value else "`''`"
     if isinstance(value, bool):

@@ -143,7 +143,8 @@ def test_defaults_are_the_scenario_values(merged):
         kind = {node_params.DOUBLE: float, node_params.INTEGER: int, node_params.STRING: str,
                 node_params.BOOL: bool, node_params.VECTOR3: list,
                 node_params.MATRIX3: list}[spec.kind]
-        assert type(value) is kind, spec.name
+        assert type(value) is kind or (value is None and spec.default is None), spec.name
+    assert values['origin'] is None     # unset: declared by its type alone
 
 
 def test_unchanged_parameters_give_the_scenario(merged):

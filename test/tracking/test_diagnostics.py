@@ -162,3 +162,14 @@ def test_superseded_results_are_named():
     level, message, values = track_status(r.tracks[0], 5.0)
     assert level == OK and 'superseded' in message and values['superseded'] is True
     assert track_status(r.tracks[1], 5.0)[2]['superseded'] is False
+
+
+def test_no_collision_angle_is_written_as_nothing():
+    # A closest approach (or a given path) has no collision angle: '' rather than [nan, nan].
+    ca = track(mode='closest_approach', angles=None)
+    assert track_status(ca, 5.0)[2]['collision_angle_deg'] == ''
+    assert node_status(report(tracks=(ca,), latest=ca), None)[2]['collision_angle_deg'] == ''
+    assert node_status(report(), None)[2]['collision_angle_deg'] == ''    # no track computed
+    hit = track(angles=(12.5, 30.0))
+    assert track_status(hit, 5.0)[2]['collision_angle_deg'] == [12.5, 30.0]
+    assert node_status(report(latest=hit), None)[2]['collision_angle_deg'] == [12.5, 30.0]

@@ -8,7 +8,7 @@ and its checks), :mod:`.vehicles`, :mod:`.planning` (collision courses), :mod:`.
 (one case) and :mod:`.series` (the time series, assessments, Monte-Carlo).
 """
 
-from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN
+from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN, MIXED
 from .scenario.building import (build_scenario, check_uncertainty_values, load_scenario,
                                 read_scenario_dict, Source)
 from .scenario.checks import covariance
@@ -35,7 +35,7 @@ __all__ = [
     'FlightPlan', 'GIVEN', 'KnownTrajectory', 'load_scenario', 'MAGNITUDE_LIMIT',
     'MAX_COURSE_SAMPLES', 'MAX_LIST_ITEMS', 'MAX_MC_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED',
     'MAX_TIME', 'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES',
-    'MAX_TRAJECTORIES', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
+    'MAX_TRAJECTORIES', 'MIXED', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
     'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Phase', 'PiecewiseTrajectory', 'Planning',
     'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict', 'sample_count', 'Scenario',
     'ScenarioError', 'Sighting', 'Source', 'Update',

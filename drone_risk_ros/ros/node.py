@@ -823,7 +823,8 @@ def _track_report(track: Track, now_ns: int, liftoff_ns: Optional[int],
         series_start=float(result.t[0]) if len(result.t) else math.nan,
         peak=float(peak['probability']) if peak['probability'] is not None else math.nan,
         peak_time=float(peak['t']) if peak['t'] is not None else math.nan,
-        mode=result.mode, trajectories=result.trajectories, converged=result.converged,
+        mode=result.mode, mode_changes=result.mode_changes, trajectories=result.trajectories,
+        converged=result.converged,
         angles=result.collision_angle_deg, waited=track.waited, compute_ms=track.compute_ms)
 
 

@@ -28,6 +28,7 @@ from .arg_types import non_negative_integer, positive
 from ..core import assess, Assessment, MAX_MC_SAMPLES, monte_carlo, Scenario
 from ..core import ScenarioError
 from ..share import load_scenario
+from ..tracking.diagnostics import mode_change_text
 
 PROG = 'drone-risk'
 DEFAULT_SAMPLES = (5000, 10000, 50000, 100000, 200000)
@@ -220,6 +221,8 @@ def summary(name: str, scenario: Scenario, assessment: Assessment) -> str:
         angle_text = '-' if angle is None else f'{angle[0]:.2f} .. {angle[1]:.2f}'
         lines.append(f'  {u.sighting.t:9.2f}  {u.mode:<16}  {u.trajectories:7d}  '
                      f'{angle_text:<22}  {_first_collision(u.courses)}')
+    lines += [f'  mixed at t = {u.sighting.t:.2f} s: {mode_change_text(u.mode_changes)}'
+              for u in assessment.updates if u.mode_changes]
     return '\n'.join(lines)
 
 

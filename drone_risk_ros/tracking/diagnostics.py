@@ -53,6 +53,7 @@ class TrackReport:
     superseded: bool = False           # its series predates the latest plan or setting
     position: Optional[Tuple[float, ...]] = None   # its latest accepted fix (node frame, m)
     wgs84: Optional[Tuple[float, ...]] = None      # the same in WGS84 (None: no origin)
+    mode_changes: Tuple[Tuple[float, str, str], ...] = ()  # a mixed mode's (core Update)
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,12 @@ class NodeReport:
     max_trajectories: int
     latest: Optional[TrackReport] = None   # the track computed last
     clock_missing: bool = False        # the node clock reads 0 (use_sim_time, no /clock yet)
+
+
+def mode_change_text(changes: Sequence[Tuple[float, str, str]]) -> str:
+    """Say where a mixed update's mode changes along the tolerance L ('' for none)."""
+    return '; '.join(f'{below} for L < {tol:.6g} m, {above} from there'
+                     for tol, below, above in changes)
 
 
 def _stale(track: TrackReport, stale_after: float) -> bool:
@@ -209,6 +216,7 @@ def _node_values(report: NodeReport) -> Dict[str, Any]:
         'track': latest.track_id if latest else '',
         'sighting_time': latest.fix_time if latest else NAN,
         'planning_mode': latest.mode if latest else 'none',
+        'mode_changes': mode_change_text(latest.mode_changes) if latest else '',
         'trajectories': latest.trajectories if latest else 0,
         'max_trajectories': report.max_trajectories,
         'collision_angle_deg': list(latest.angles) if latest and latest.angles else '',
@@ -265,6 +273,7 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'peak_probability': track.peak,
         'peak_time': track.peak_time,
         'planning_mode': track.mode,
+        'mode_changes': mode_change_text(track.mode_changes),
         'trajectories': track.trajectories,
         'converged': track.converged,
         'collision_angle_deg': list(track.angles) if track.angles else '',

@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+from pathlib import Path
 import warnings
 
 from drone_risk_ros import load_scenario
@@ -13,6 +14,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
+ROOT = Path(__file__).resolve().parents[2]
 UPDATES = {'drone': {'sightings': [
     {'t': 0.0, 'position': [1800.0, 1500.0, 500.0]},
     {'t': 22.5, 'position': [2120.0, 2188.0, 105.7]},
@@ -218,3 +220,24 @@ def test_a_sighting_after_the_last_sample_has_an_empty_series(method, known):
     # ... and only the late one alone gives an empty assessment.
     assert assess(dataclasses.replace(sc, drone=dataclasses.replace(
         sc.drone, sightings=sc.drone.sightings[1:]))).t.size == 0
+
+
+@pytest.mark.parametrize('method', ['quadrature', 'paper'])
+def test_an_update_whose_courses_mix_modes_is_mixed(method):
+    # Fig. 14's first sighting: below the closest approach's miss distance no tolerance L
+    # intercepts (closest approach); from it on the envelope does. The update says so.
+    scenario = load_scenario(ROOT / 'examples' / 'fig14a_update_far.yaml')
+    scenario = dataclasses.replace(scenario, planning=dataclasses.replace(
+        scenario.planning, method=method))
+    first, second = assess(scenario).updates
+    assert first.mode == 'mixed' and len(first.mode_changes) == 1
+    change, below, above = first.mode_changes[0]
+    assert (below, above) == ('closest_approach', 'envelope')
+    closest = [k for k, m in enumerate(first.courses.modes) if m == 'closest_approach']
+    assert first.courses.miss_distances[closest[0]] == pytest.approx(change, rel=1e-9)
+    for tolerance, mode in zip(first.courses.tolerances, first.courses.modes):
+        assert mode == (below if tolerance < change else above)
+    assert first.to_dict()['mode_changes'] == [
+        {'tolerance': change, 'below': below, 'above': above}]
+    assert second.mode == 'closest_approach' and second.mode_changes == ()
+    assert 'mode_changes' not in second.to_dict()

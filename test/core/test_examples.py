@@ -21,7 +21,7 @@ import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[2] / 'examples'
 FILES = sorted(EXAMPLES.glob('*.yaml'))
-MODES = {'collision_course', 'envelope', 'closest_approach', 'given'}
+MODES = {'collision_course', 'envelope', 'closest_approach', 'given', 'mixed'}
 
 EXPECTED = (
     ['fig07_drone_sigma_0', 'fig07_drone_sigma_1', 'fig07_drone_sigma_1.5',

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
-MODES = {'collision_course', 'envelope', 'closest_approach', 'given'}
+MODES = {'collision_course', 'envelope', 'closest_approach', 'given', 'mixed'}
 COURSE_FIELDS = {'tolerance', 'weight', 'velocity', 'collision_time', 'collision_angle_deg'}
 UPDATE_FIELDS = {'t', 'mode', 'trajectories', 'collision_angle_deg', 'courses'}
 

@@ -173,3 +173,13 @@ def test_no_collision_angle_is_written_as_nothing():
     hit = track(angles=(12.5, 30.0))
     assert track_status(hit, 5.0)[2]['collision_angle_deg'] == [12.5, 30.0]
     assert node_status(report(latest=hit), None)[2]['collision_angle_deg'] == [12.5, 30.0]
+
+
+def test_a_mixed_mode_says_where_it_changes():
+    mixed = track(mode='mixed', mode_changes=((11.287753946710671, 'closest_approach',
+                                               'envelope'),))
+    text = 'closest_approach for L < 11.2878 m, envelope from there'
+    values = track_status(mixed, 5.0)[2]
+    assert values['planning_mode'] == 'mixed' and values['mode_changes'] == text
+    assert node_status(report(latest=mixed), None)[2]['mode_changes'] == text
+    assert track_status(track(), 5.0)[2]['mode_changes'] == ''

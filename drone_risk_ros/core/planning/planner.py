@@ -46,6 +46,8 @@ COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'
 CLOSEST_APPROACH = 'closest_approach'
 GIVEN = 'given'
+#: The mode of an update whose courses have more than one mode (see Update.mode_changes).
+MIXED = 'mixed'
 
 _GRID_POINTS = 4097     # the finest passage grid: this many points over [t0, horizon]
 _COARSE = 4             # first sampled every _COARSE points, refined where it matters

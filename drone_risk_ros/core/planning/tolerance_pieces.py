@@ -94,6 +94,17 @@ def tolerance_pieces(planner: CoursePlanner, r_min: float,
     return Split(pieces, planned.rows(total - 2, total))
 
 
+#: Where the mode changes along the tolerance: (L in m, mode below it, mode from it on).
+ModeChange = tuple[float, str, str]
+
+
+def mode_changes(pieces: list[Piece]) -> tuple[ModeChange, ...]:
+    """Return the levels between pieces whose modes differ (exact: they are the split's)."""
+    modes = [p.middle.modes[0] for p in pieces]
+    return tuple((pieces[k + 1].lo, modes[k], modes[k + 1]) for k in range(len(pieces) - 1)
+                 if modes[k] != modes[k + 1])
+
+
 def _levels(planner: CoursePlanner, r_min: float, use_cc: bool) -> np.ndarray:
     """
     Return the levels that split [0, r_min], from 0 to r_min.

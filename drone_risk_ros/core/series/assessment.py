@@ -19,7 +19,7 @@ import numpy as np
 from .encounter import AircraftGrid, Encounter
 from .families import paper_family
 from .tolerance_quadrature import quadrature_steps, run_together
-from ..planning.planner import Courses, given_courses
+from ..planning.planner import Courses, given_courses, MIXED
 from ..scenario.limits import PAPER
 from ..scenario.model import Scenario, Sighting
 from ..scenario.time_grid import output_times, SNAP
@@ -39,11 +39,17 @@ class Update:
     first_sample: int           # t[0] = first_sample * time_step
     converged: bool = True      # False: max_trajectories reached before the tolerance held
     ends: Courses | None = None  # the courses at L = 0 and r_min (None for a given path)
+    #: Where the mode changes along the tolerance L: (L in m, mode below, mode from L on).
+    mode_changes: tuple[tuple[float, str, str], ...] = ()
 
     @property
     def mode(self) -> str:
-        """Planning mode of the update (collision_course, envelope, closest_approach, given)."""
-        return self.courses.mode
+        """
+        Planning mode of the update: collision_course, envelope, closest_approach, given.
+
+        ``mixed`` when its courses have more than one: ``mode_changes`` says where.
+        """
+        return MIXED if self.mode_changes else self.courses.mode
 
     @property
     def trajectories(self) -> int:
@@ -82,6 +88,9 @@ class Update:
             'trajectories': self.trajectories,
             'converged': self.converged,
             'collision_angle_deg': list(angle) if angle else None,
+            **({'mode_changes': [{'tolerance': tol, 'below': below, 'above': above}
+                                 for tol, below, above in self.mode_changes]}
+               if self.mode_changes else {}),
             'courses': [{
                 'tolerance': _opt(c.tolerances[i]),
                 'weight': float(self.weights[i]),
@@ -165,7 +174,8 @@ class Assessor:
             families = run_together([quadrature_steps(scenario, e.sighting) for e in encounters],
                                     encounters)
         return [Update(e.sighting, f.courses, f.weights, e.times, f.probability, e.first_sample,
-                       f.converged, f.ends) for e, f in zip(encounters, families)]
+                       f.converged, f.ends, f.mode_changes)
+                for e, f in zip(encounters, families)]
 
     def _given(self, encounter: Encounter) -> Update:
         """Return the update of a drone flying a given path from the sighting."""

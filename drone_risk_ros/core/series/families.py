@@ -17,6 +17,7 @@ import numpy as np
 
 from .encounter import Encounter
 from ..planning.planner import CoursePlanner, Courses, DronePerformance
+from ..planning.tolerance_pieces import mode_changes, ModeChange, tolerance_pieces
 from ..scenario.model import Scenario, Sighting
 
 
@@ -29,6 +30,7 @@ class Family:
     probability: np.ndarray
     converged: bool
     ends: Courses          # the courses at L = 0 and L = r_min (paper: gamma_0, gamma_rmin)
+    mode_changes: tuple[ModeChange, ...] = ()   # where the mode changes along L (see Update)
 
 
 def course_planner(scenario: Scenario, sighting: Sighting) -> CoursePlanner:
@@ -88,5 +90,9 @@ def paper_family(scenario: Scenario, sighting: Sighting, encounter: Encounter) -
             if np.max(np.abs(mean - previous), initial=0.0) <= scenario.planning.epsilon * peak:
                 converged = True
                 break
-    return Family(every.subset(members), np.full(len(members), 1.0 / len(members)), mean,
-                  converged, every.subset(np.array([0, len(finest) - 1])))
+    used = every.subset(members)
+    # The grid tells that the mode changes; the split of [0, r_min] tells where, exactly.
+    changes = (mode_changes(tolerance_pieces(planner, scenario.min_collision_radius).pieces)
+               if len(set(used.modes)) > 1 else ())
+    return Family(used, np.full(len(members), 1.0 / len(members)), mean,
+                  converged, every.subset(np.array([0, len(finest) - 1])), changes)

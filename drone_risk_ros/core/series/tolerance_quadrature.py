@@ -27,7 +27,7 @@ from .encounter import Encounter, straight_probabilities
 from .families import course_planner, Family
 from .gauss_kronrod import LEVELS
 from ..planning.planner import COLLISION_COURSE, CoursePlanner, Courses
-from ..planning.tolerance_pieces import tolerance_pieces
+from ..planning.tolerance_pieces import mode_changes, tolerance_pieces
 from ..scenario.model import Scenario, Sighting
 
 
@@ -161,7 +161,7 @@ def quadrature_steps(scenario: Scenario, sighting: Sighting) -> Steps:
             converged = False
             break
         pieces = [p for p in pieces if all(p is not c for c in chosen)] + todo
-    return _family(pieces, r_min, total, converged, split.ends)
+    return _family(pieces, r_min, total, converged, split.ends, mode_changes(split.pieces))
 
 
 def _plan_missing(pieces: list[_Piece], planner: CoursePlanner) -> list[np.ndarray]:
@@ -222,9 +222,9 @@ def _worst(pieces: list[_Piece], errors: tuple[np.ndarray, ...], allowed: float
 
 
 def _family(pieces: list[_Piece], r_min: float, total: np.ndarray, converged: bool,
-            ends: Courses) -> Family:
+            ends: Courses, changes: tuple) -> Family:
     """Gather the pieces' courses and weights, in order of tolerance."""
     pieces = sorted(pieces, key=lambda p: p.lo)
     weights = np.concatenate([p.weights(r_min) for p in pieces])
     courses = Courses.concatenate([p.courses for p in pieces])
-    return Family(courses, weights, total, converged, ends)
+    return Family(courses, weights, total, converged, ends, changes)

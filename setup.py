@@ -27,6 +27,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', _files('config/*.yaml')),
+        ('share/' + package_name + '/config/sros2', _files('config/sros2/*.xml')),
         ('share/' + package_name + '/launch', _files('launch/*.py')),
         ('share/' + package_name + '/examples', _files('examples/*.yaml')),
     ],

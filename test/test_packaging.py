@@ -34,6 +34,7 @@ DATA_FILES = [
     ('resource/' + PKG, 'share/ament_index/resource_index/packages'),
     ('package.xml', 'share/' + PKG),
     ('config/*.yaml', 'share/' + PKG + '/config'),
+    ('config/sros2/*.xml', 'share/' + PKG + '/config/sros2'),
     ('launch/*.py', 'share/' + PKG + '/launch'),
     ('examples/*.yaml', 'share/' + PKG + '/examples'),
 ]

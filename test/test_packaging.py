@@ -146,7 +146,7 @@ def test_wheel_metadata(wheel, wheel_names):
     assert meta['Version'] == VERSION
     requires = meta.get_all('Requires-Dist') or []
     base = {r.split(';')[0].strip().lower() for r in requires if 'extra ==' not in r}
-    assert base == {'numpy', 'scipy', 'pyyaml'}
+    assert base == {'numpy', 'scipy', 'pyyaml', 'pyproj'}
     assert not [r for r in requires if 'rclpy' in r], 'rclpy comes from ROS, not from pip'
     assert set(meta.get_all('Provides-Extra') or []) >= {'plot', 'bag', 'test'}
     # colcon test runs pytest only for a package whose 'test' extra names it (else unittest).

@@ -75,7 +75,7 @@ def _check_profile(profile: ET.Element) -> None:
     for rules in _children(profile, set(LISTS)):
         item, qualifiers = LISTS[rules.tag]
         _attributes(rules, set(), qualifiers | {XML_BASE})
-        assert set(rules.attrib.get(q) for q in qualifiers if q in rules.attrib) <= QUALIFIERS
+        assert {rules.attrib[q] for q in qualifiers if q in rules.attrib} <= QUALIFIERS
         assert any(q in rules.attrib for q in qualifiers), f'<{rules.tag}> grants nothing'
         assert len(_children(rules, {item})) >= 1
         for name in rules:
@@ -101,7 +101,7 @@ def _granted(kind: str, rule: str) -> set:
 
 @pytest.fixture(scope='module')
 def graph(tmp_path_factory):
-    """The running node's topics and services, as rclpy's graph queries see them."""
+    """Start the node; yield its topics and services as rclpy's graph queries see them."""
     domain = domain_id(23)
     # use_sim_time: the /clock subscription a replay needs exists too.
     node = NodeProcess(domain, {'use_sim_time': True, 'origin': [51.47, -0.4543, 25.0]},

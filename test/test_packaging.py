@@ -34,6 +34,7 @@ DATA_FILES = [
     ('resource/' + PKG, 'share/ament_index/resource_index/packages'),
     ('package.xml', 'share/' + PKG),
     ('config/*.yaml', 'share/' + PKG + '/config'),
+    ('config/sros2/*.xml', 'share/' + PKG + '/config/sros2'),
     ('launch/*.py', 'share/' + PKG + '/launch'),
     ('examples/*.yaml', 'share/' + PKG + '/examples'),
 ]
@@ -145,7 +146,7 @@ def test_wheel_metadata(wheel, wheel_names):
     assert meta['Version'] == VERSION
     requires = meta.get_all('Requires-Dist') or []
     base = {r.split(';')[0].strip().lower() for r in requires if 'extra ==' not in r}
-    assert base == {'numpy', 'scipy', 'pyyaml', 'numba'}
+    assert base == {'numpy', 'scipy', 'pyyaml', 'numba', 'pyproj'}
     assert not [r for r in requires if 'rclpy' in r], 'rclpy comes from ROS, not from pip'
     assert set(meta.get_all('Provides-Extra') or []) >= {'plot', 'bag', 'test'}
     # colcon test runs pytest only for a package whose 'test' extra names it (else unittest).

@@ -33,6 +33,7 @@ SYSTEM_KEYS = {
     'numba': 'python3-numba',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
+    'pyproj': 'python3-pyproj',
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
     'catkin_pkg': 'python3-catkin-pkg-modules',

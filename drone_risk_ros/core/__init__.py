@@ -9,7 +9,7 @@ and its checks), :mod:`.vehicles`, :mod:`.planning` (collision courses), :mod:`.
 the kernels' JIT policy, :mod:`.warm_up` compiles them before a process takes input.
 """
 
-from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN
+from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN, MIXED
 from .scenario.building import (build_scenario, check_uncertainty_values, load_scenario,
                                 read_scenario_dict, Source)
 from .scenario.checks import covariance, vector
@@ -38,7 +38,7 @@ __all__ = [
     'FlightPlan', 'GIVEN', 'KnownTrajectory', 'load_scenario', 'MAGNITUDE_LIMIT',
     'MAX_COURSE_SAMPLES', 'MAX_LIST_ITEMS', 'MAX_MC_SAMPLES', 'MAX_SAMPLES', 'MAX_SPEED',
     'MAX_TIME', 'MAX_TOTAL_COURSE_SAMPLES', 'MAX_TOTAL_COURSES', 'MAX_TOTAL_SAMPLES',
-    'MAX_TRAJECTORIES', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
+    'MAX_TRAJECTORIES', 'MIXED', 'MODEL_KEYS', 'monte_carlo', 'MonteCarloResult', 'number_text',
     'NUMBER_BOUNDS', 'output_times', 'PAPER', 'Peak', 'Phase', 'PiecewiseTrajectory', 'Planning',
     'PLANNING_METHODS', 'QUADRATURE', 'read_scenario_dict', 'sample_count', 'Scenario',
     'ScenarioError', 'Sighting', 'Source', 'Update', 'vector', 'warm_up',

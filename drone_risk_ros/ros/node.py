@@ -41,6 +41,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool
 
 from . import convert as ros_convert
@@ -180,7 +181,8 @@ class DroneRiskNode(Node):
         for msg_type, topic, convert in ((Odometry, 'tracks', _track_fix),
                                          (PointStamped, 'sightings', _point_fix),
                                          (PoseWithCovarianceStamped,
-                                          'sightings_with_covariance', _pose_fix)):
+                                          'sightings_with_covariance', _pose_fix),
+                                         (NavSatFix, 'tracks_wgs84', self._wgs84_fix)):
             self.create_subscription(msg_type, topic, self._fix_callback(convert),
                                      SIGHTING_QOS)
         # Raw: a plan's size is read from its bytes before it is deserialized (see plans).
@@ -247,16 +249,22 @@ class DroneRiskNode(Node):
                 self._refused('fix', refusal)
         return callback
 
-    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool) -> Optional[Refusal]:
+    def _wgs84_fix(self, msg: NavSatFix) -> Tuple[Any, bool, Optional[Refusal]]:
+        refusal, fields = self._settings.geodetic.fix(ros_convert.navsatfix_fields(msg))
+        return fields, False, refusal
+
+    def _on_fix(self, fields: Tuple[Any, ...], reserved_ok: bool,
+                refusal: Optional[Refusal] = None) -> Optional[Refusal]:
         """Check one fix and keep it as its track's newest; return the refusal or None."""
         frame_id, stamp_ns, track_id, position, covariance = fields
         received = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
             model = self._model
-            refusal = (check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
-                                      covariance, self._table.last_stamp(track_id),
-                                      model.liftoff_ns, model.scenario.horizon)
+            refusal = (refusal
+                       or check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
+                                         covariance, self._table.last_stamp(track_id),
+                                         model.liftoff_ns, model.scenario.horizon)
                        or TrackTable.check_id(track_id, reserved_ok)
                        or self._table.admit(track_id))
             if refusal is None:
@@ -570,7 +578,8 @@ class DroneRiskNode(Node):
         return Publication(
             alert, peak, self._report(now_ns), tuple(t.track_id for t in assessed), combined,
             max((t.result_fix.stamp_ns for t in assessed), default=None), drawn, gone,
-            self._settings.frame_id, self._settings.limits.stale_after)
+            self._settings.frame_id, self._settings.limits.stale_after,
+            self._settings.geodetic)
 
     def _on_timer(self) -> None:
         """Drop timed-out tracks, publish /diagnostics."""
@@ -593,7 +602,8 @@ class DroneRiskNode(Node):
         model = self._model
         departure = diagnostics.Departure(model.departure, model.liftoff_ns,
                                           model.scenario.horizon,
-                                          model.scenario.planning.max_trajectories)
+                                          model.scenario.planning.max_trajectories,
+                                          self._settings.geodetic)
         return diagnostics.node_report(departure, self._table, self._guard, self._tally,
                                        self._alert.active, self._alert_ids, self._peak,
                                        self._latest_id, self._settings.limits.stale_after,

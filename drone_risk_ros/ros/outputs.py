@@ -46,6 +46,7 @@ class Publication:
     gone: Tuple[int, ...]
     frame_id: str
     stale_after: float
+    geodetic: Any                  # tracking.geodetic's frame of the node's origin
 
 
 class Outputs:
@@ -98,7 +99,8 @@ class Outputs:
             now_ns, out.frame_id, drones, list(out.gone),
             plan.position(np.linspace(0.0, scenario.horizon, CA_PATH_SAMPLES)),
             plan.position(float(peak_t)) if peak_t is not None else None,
-            zone.radius, zone.height, out.alert.active))
+            zone.radius, zone.height, out.alert.active,
+            [out.geodetic.to_wgs84(d[1]) for d in drones] if out.geodetic.frame else None))
 
     def health(self, report: diagnostics.NodeReport,
                previous: Optional[diagnostics.Counts], now_ns: int) -> None:

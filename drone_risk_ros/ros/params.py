@@ -35,6 +35,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
 
 from ..core import check_uncertainty_values
 from ..core import check_work
@@ -44,6 +45,10 @@ from ..core import Scenario
 from ..core import vector
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
+from ..tracking.geodetic import check_origin
+from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
+from ..tracking.geodetic import geodetic_input
+from ..tracking.geodetic import GeodeticInput
 from ..tracking.input_guard import GuardLimits
 from ..tracking.stamps import seconds_to_ns
 
@@ -173,6 +178,11 @@ NODE_SPECS: Tuple[Spec, ...] = (
          'warn about tracks whose latest fix is older (s)', 1e-3, 1e9, default=5.0),
     Spec('input.max_abs_coordinate', DOUBLE, 'refuse positions with a coordinate larger in '
          'magnitude (m)', 1.0, 1e9, default=1.0e5),
+    Spec('origin', VECTOR3, 'latitude, longitude (deg) and altitude above the WGS84 ellipsoid '
+         "(m) of the frame's origin, its x east, y north, z up; unset: no WGS84 input",
+         default=None, read_only=True, constraints='unset, or 3 numbers'),
+    Spec('input.max_origin_distance', DOUBLE, 'refuse WGS84 fixes farther than this from the '
+         'origin, horizontally (m)', 1.0, 1e7, default=DEFAULT_MAX_DISTANCE),
     Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
          '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
 )
@@ -350,6 +360,7 @@ class NodeSettings:
     off_threshold: float
     limits: GuardLimits
     diagnostics_period: float
+    geodetic: GeodeticInput
 
 
 def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
@@ -359,6 +370,9 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
         return None, 'frame_id: must not be empty'
     on, off = float(values['alert.on_threshold']), float(values['alert.off_threshold'])
     reason = check_thresholds(on, off)
+    if reason is not None:
+        return None, reason
+    reason = check_origin(values['origin'])
     if reason is not None:
         return None, reason
     for spec in NODE_SPECS:
@@ -374,7 +388,9 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         track_timeout_ns=seconds_to_ns(float(values['track_timeout'])),
                         max_tracks=int(values['max_tracks']),
                         on_threshold=on, off_threshold=off, limits=limits,
-                        diagnostics_period=float(values['diagnostics_period'])), None
+                        diagnostics_period=float(values['diagnostics_period']),
+                        geodetic=geodetic_input(frame_id, values['origin'],
+                                                values['input.max_origin_distance'])), None
 
 
 def _range_reason(spec: Spec, value: Any) -> Optional[str]:
@@ -438,6 +454,9 @@ def declare(node: Any, scenario: Mapping[str, Any]) -> Dict[str, Any]:
     for spec in ALL_SPECS:
         if spec.name == 'scenario':
             continue
-        param = node.declare_parameter(spec.name, defaults[spec.name], descriptor(spec))
+        default = defaults[spec.name]
+        if default is None:     # unset unless given: declared by its type alone
+            default = Parameter.Type(_ROS_TYPES[spec.kind])
+        param = node.declare_parameter(spec.name, default, descriptor(spec))
         values[spec.name] = param.value
     return values

@@ -57,6 +57,9 @@ class TrackReport:
     waited: int = 0                    # computations finished between its fix and its own
     compute_ms: float = NAN            # arrival of the fix to its series being ready
     superseded: bool = False           # its series predates the latest plan or setting
+    position: Optional[Tuple[float, ...]] = None   # its latest accepted fix (node frame, m)
+    wgs84: Optional[Tuple[float, ...]] = None      # the same in WGS84 (None: no origin)
+    mode_changes: Tuple[Tuple[float, str, str], ...] = ()  # a mixed mode's (core Update)
 
 
 @dataclass(frozen=True)
@@ -131,13 +134,17 @@ class Departure:
     liftoff_ns: Optional[int]
     horizon: float
     max_trajectories: int
+    geodetic: Any                      # tracking.geodetic's frame of the node's origin
 
 
-def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]) -> TrackReport:
-    """Return one track as the diagnostics functions read it."""
+def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int],
+                 geodetic: Any) -> TrackReport:
+    """Return one track as the diagnostics functions read it (``geodetic``: to WGS84)."""
     base = TrackReport(track.track_id, track.state, track.detail, track.fix.stamp_ns,
                        seconds_since(now_ns, track.fix.stamp_ns), None,
-                       alert=track.alert.active, superseded=track.superseded)
+                       alert=track.alert.active, superseded=track.superseded,
+                       position=tuple(map(float, track.fix.position)),
+                       wgs84=geodetic.to_wgs84(track.fix.position))
     result, fix = track.result, track.result_fix
     if result is None or fix is None or liftoff_ns is None:
         return base
@@ -146,7 +153,8 @@ def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int]) -> TrackR
         base, answers_stamp_ns=fix.stamp_ns, fix_time=seconds_since(fix.stamp_ns, liftoff_ns),
         series_start=float(result.t[0]) if len(result.t) else NAN,
         peak=peak.probability if peak.probability is not None else NAN,
-        peak_time=peak.time_or_nan, mode=result.mode, trajectories=result.trajectories,
+        peak_time=peak.time_or_nan, mode=result.mode, mode_changes=result.mode_changes,
+        trajectories=result.trajectories,
         converged=result.converged, angles=result.collision_angle_deg, waited=track.waited,
         compute_ms=track.compute_ms)
 
@@ -155,7 +163,8 @@ def node_report(departure: Departure, table: TrackTable, guard: InputGuard, tall
                 alert: bool, alert_tracks: Tuple[str, ...], peak: Peak,
                 latest_id: Optional[str], stale_after: float, now_ns: int) -> NodeReport:
     """Return the node's state as the diagnostics functions read it."""
-    tracks = tuple(track_report(t, now_ns, departure.liftoff_ns) for t in table)
+    tracks = tuple(track_report(t, now_ns, departure.liftoff_ns, departure.geodetic)
+                   for t in table)
     counts = Counts(guard.received, guard.accepted, guard.plans_received, guard.plans_accepted,
                     tally.computed, tally.assess_failed, tally.callback_failed,
                     dict(guard.counts), table.coalesced)
@@ -166,6 +175,12 @@ def node_report(departure: Departure, table: TrackTable, guard: InputGuard, tall
         max_tracks=table.max_tracks, tracks_dropped=table.dropped, counts=counts,
         stale_after=stale_after, max_trajectories=departure.max_trajectories,
         latest=next((r for r in tracks if r.track_id == latest_id), None))
+
+
+def mode_change_text(changes: Sequence[Tuple[float, str, str]]) -> str:
+    """Say where a mixed update's mode changes along the tolerance L ('' for none)."""
+    return '; '.join(f'{below} for L < {tol:.6g} m, {above} from there'
+                     for tol, below, above in changes)
 
 
 def _stale(track: TrackReport, stale_after: float) -> bool:
@@ -267,9 +282,10 @@ def _node_values(report: NodeReport) -> Dict[str, Any]:
         'track': latest.track_id if latest else '',
         'sighting_time': latest.fix_time if latest else NAN,
         'planning_mode': latest.mode if latest else 'none',
+        'mode_changes': mode_change_text(latest.mode_changes) if latest else '',
         'trajectories': latest.trajectories if latest else 0,
         'max_trajectories': report.max_trajectories,
-        'collision_angle_deg': list(latest.angles) if latest and latest.angles else [NAN, NAN],
+        'collision_angle_deg': list(latest.angles) if latest and latest.angles else '',
         'compute_ms': latest.compute_ms if latest else NAN,
         'received': c.received,
         'accepted': c.accepted,
@@ -313,6 +329,8 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'state': track.state,
         'detail': track.detail,
         'fix_stamp': stamp_text(track.fix_stamp_ns),
+        'position': list(track.position) if track.position is not None else '',
+        'position_wgs84': list(track.wgs84) if track.wgs84 is not None else '',
         'age': track.age,
         'answers_stamp': (stamp_text(track.answers_stamp_ns)
                           if track.answers_stamp_ns is not None else ''),
@@ -321,9 +339,10 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'peak_probability': track.peak,
         'peak_time': track.peak_time,
         'planning_mode': track.mode,
+        'mode_changes': mode_change_text(track.mode_changes),
         'trajectories': track.trajectories,
         'converged': track.converged,
-        'collision_angle_deg': list(track.angles) if track.angles else [NAN, NAN],
+        'collision_angle_deg': list(track.angles) if track.angles else '',
         'alert': track.alert,
         'superseded': track.superseded,
         'waited': track.waited,

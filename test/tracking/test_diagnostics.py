@@ -162,3 +162,24 @@ def test_superseded_results_are_named():
     level, message, values = track_status(r.tracks[0], 5.0)
     assert level == OK and 'superseded' in message and values['superseded'] is True
     assert track_status(r.tracks[1], 5.0)[2]['superseded'] is False
+
+
+def test_no_collision_angle_is_written_as_nothing():
+    # A closest approach (or a given path) has no collision angle: '' rather than [nan, nan].
+    ca = track(mode='closest_approach', angles=None)
+    assert track_status(ca, 5.0)[2]['collision_angle_deg'] == ''
+    assert node_status(report(tracks=(ca,), latest=ca), None)[2]['collision_angle_deg'] == ''
+    assert node_status(report(), None)[2]['collision_angle_deg'] == ''    # no track computed
+    hit = track(angles=(12.5, 30.0))
+    assert track_status(hit, 5.0)[2]['collision_angle_deg'] == [12.5, 30.0]
+    assert node_status(report(latest=hit), None)[2]['collision_angle_deg'] == [12.5, 30.0]
+
+
+def test_a_mixed_mode_says_where_it_changes():
+    mixed = track(mode='mixed', mode_changes=((11.287753946710671, 'closest_approach',
+                                               'envelope'),))
+    text = 'closest_approach for L < 11.2878 m, envelope from there'
+    values = track_status(mixed, 5.0)[2]
+    assert values['planning_mode'] == 'mixed' and values['mode_changes'] == text
+    assert node_status(report(latest=mixed), None)[2]['mode_changes'] == text
+    assert track_status(track(), 5.0)[2]['mode_changes'] == ''

@@ -6,7 +6,7 @@ names (test/test_layout.py checks it). The limits are exported so that other mod
 rather than copies. The subpackages follow the method's stages: :mod:`.scenario` (the model
 and its checks), :mod:`.vehicles`, :mod:`.planning` (collision courses), :mod:`.probability`
 (one case) and :mod:`.series` (the time series, assessments, Monte-Carlo); :mod:`.jit` is
-the kernels' JIT policy, :mod:`.warm_up` compiles them before a process takes input.
+the kernels' JIT policy, :mod:`.startup` compiles them before a process takes input.
 """
 
 from .planning.planner import CLOSEST_APPROACH, Courses, ENVELOPE, GIVEN
@@ -29,7 +29,7 @@ from .series.monte_carlo import monte_carlo, MonteCarloResult
 from .series.peak import Peak
 from .vehicles.flight_plan import FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
-from .warm_up import warm_up
+from .startup import warm_up
 
 __all__ = [
     'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario',

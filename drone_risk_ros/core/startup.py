@@ -1,5 +1,5 @@
 """
-Warm-up: compile the kernels an assessment can need, or load them from numba's cache.
+Start-up: compile the kernels an assessment can need, or load them from numba's cache.
 
 Kernels compile on their first call (:mod:`.jit`). A process that must answer its first
 input as fast as its hundredth (the node) calls :func:`warm_up` before it takes input: one

@@ -27,9 +27,9 @@ from .series.assessment import assess, assess_sighting, Assessment, Assessor, ou
 from .series.combined_risk import combine, CombinedRisk
 from .series.monte_carlo import monte_carlo, MonteCarloResult
 from .series.peak import Peak
+from .startup import warm_up
 from .vehicles.flight_plan import FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
-from .startup import warm_up
 
 __all__ = [
     'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds', 'build_scenario',

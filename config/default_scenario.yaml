@@ -47,3 +47,21 @@ planning:
   method: quadrature           # integrate over the tolerance L; paper: the plain mean (Eq. 19)
   epsilon: 0.001               # convergence of the course family (paper Eq. 20)
   max_trajectories: 256        # the cap on the number of courses, for either method
+# The restricted-area map (`drone-risk map`): every grid point at every level is a cell, the
+# peak collision probability of a drone sighted there, the worst over the sighting times.
+map:
+  x: [-3000.0, 8000.0]         # m, first and last grid point in the scenario frame
+  y: [-4000.0, 4000.0]
+  step: 100.0                  # m between grid points
+  levels: [15.0, 30.0, 60.0, 90.0, 120.0]   # m, drone altitudes (about 50 .. 400 ft)
+  sighting_times: [0.0]        # s since liftoff (negative: before it); the worst is kept
+  threshold: null              # the boundary's probability; null: the alert threshold, 0.01
+# Where the scenario frame lies. x east, y north, z up: the local east-north-up frame at the
+# origin; a phase's heading is counted from east towards north (compass bearing = 90 deg -
+# heading). With latitude and longitude, every map output is also in WGS84.
+airport:
+  latitude: null               # deg (WGS84) of the frame's origin; null: local frame only
+  longitude: null
+  elevation: 0.0               # m above the WGS84 ellipsoid of the origin
+  runway: [[-1414.21, -1414.21], [707.11, 707.11]]   # its two ends (m): 3 km, lift-off 1 km
+                                                     # before the far end, heading 45 deg

@@ -8,7 +8,9 @@ the values of the scenario file named by the ``scenario`` parameter (itself laid
 config/default_scenario.yaml), so ``ros2 param get`` shows what the node really uses;
 values given with ``-p`` or ``--params-file`` override them. Only scalar and fixed-size keys
 are parameters (3x3 matrices as 9 numbers, row-major); lists of phases, waypoints and
-sightings are not. Their ranges and names come from the core's own validation
+sightings are not. Nor are the ``map:`` and ``airport:`` sections: the node draws no map (they
+are ``drone-risk map``'s), so they reach the node's scenario unchanged from its file and are
+checked with it. Their ranges and names come from the core's own validation
 (``core.NUMBER_BOUNDS``, ``core.CHOICES``), which also checks every change.
 
 Uncertainty parameters belong to one diffusion model (``core.MODEL_KEYS``): ``diffusion``
@@ -32,7 +34,7 @@ from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 
-from ..core import CHOICES, MODEL_KEYS, NUMBER_BOUNDS
+from ..core import ALERT_THRESHOLD, CHOICES, MODEL_KEYS, NUMBER_BOUNDS
 from ..core import Scenario
 from ..core import ScenarioError
 from ..share import load_scenario, read_scenario_dict
@@ -151,7 +153,8 @@ NODE_SPECS: Tuple[Spec, ...] = (
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
          'this many are live', 1, 1000, default=32),
     Spec('alert.on_threshold', DOUBLE, 'an alert (of the combined risk, and of each track) '
-         'switches on when its peak probability reaches this', 0.0, 1.0, default=0.01),
+         'switches on when its peak probability reaches this', 0.0, 1.0,
+         default=ALERT_THRESHOLD),
     Spec('alert.off_threshold', DOUBLE, 'an active alert switches off when its peak falls '
          'below this', 0.0, 1.0, default=0.005, constraints='<= alert.on_threshold'),
     Spec('input.max_future', DOUBLE, 'refuse fixes stamped more than this ahead of the node '

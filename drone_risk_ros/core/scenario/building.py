@@ -20,6 +20,7 @@ import numpy as np
 
 from .checks import covariance, ScenarioError, Section, shown
 from .limits import DIFFUSION_MODELS, MAX_SPEED, MAX_TIME, MODEL_KEYS
+from .map_spec import build_airport, build_map
 from .model import Aircraft, CollisionZone, Drone, KnownTrajectory, Planning, Scenario
 from .model import Sighting
 from .work import check_total_work, check_work
@@ -84,7 +85,7 @@ def merge_scenario(base: Mapping[str, Any], top: Mapping[str, Any],
 def build_scenario(data: Mapping[str, Any]) -> Scenario:
     """Check a merged scenario dict and build the dataclasses."""
     top = Section(data, '', '', {'time_step', 'horizon', 'collision_zone', 'aircraft',
-                                 'drone', 'planning'})
+                                 'drone', 'planning', 'map', 'airport'})
     zone = top.child('collision_zone', {'radius', 'height'})
     collision_zone = CollisionZone(zone.number('radius'), zone.number('height'))
     aircraft = _aircraft(top.child('aircraft', {'start', 'phases', 'waypoints',
@@ -96,7 +97,9 @@ def build_scenario(data: Mapping[str, Any]) -> Scenario:
                                        'sightings', 'trajectory'}), horizon)
     p = top.child('planning', {'method', 'epsilon', 'max_trajectories'})
     planning = Planning(p.number('epsilon'), p.integer('max_trajectories'), p.choice('method'))
-    scenario = Scenario(time_step, horizon, collision_zone, aircraft, drone, planning)
+    scenario = Scenario(time_step, horizon, collision_zone, aircraft, drone, planning,
+                        build_map(top) if top.has('map') else None,
+                        build_airport(top) if top.has('airport') else None)
     check_work(scenario, drone.sightings[0].t if drone.sightings else 0.0)
     check_total_work(scenario)
     return scenario

@@ -30,6 +30,16 @@ MAX_TOTAL_SAMPLES = 10 * MAX_SAMPLES
 MAX_TOTAL_COURSE_SAMPLES = 10 * MAX_COURSE_SAMPLES
 MAX_TOTAL_COURSES = 100_000   # each one is a record of the result (~20 MB of JSON in all)
 
+# A restricted-area map (the ``map:`` section): every grid point at every level is a cell,
+# assessed once per sighting time.  At about 1 ms an assessment the largest map is a day's
+# work on one core; its results (a few tens of bytes a cell) stay within memory.
+MAX_MAP_CELLS = 4_000_000     # grid points x altitude levels
+MAX_MAP_ASSESSMENTS = 8_000_000   # cells x sighting times
+MAX_MAP_LEVELS = 100
+MAX_MAP_TIMES = 100
+#: The alert threshold of the node (``alert.on_threshold``) and the map's default threshold.
+ALERT_THRESHOLD = 0.01
+
 # Reading a scenario file (core/scenario_file.py), each limit several times what the
 # longest lists above need (10000 phases in block style: 1 MB, 110000 values):
 MAX_FILE_BYTES = 4 * 2 ** 20  # read from any file, device or pipe: at most this + 1 byte
@@ -119,4 +129,14 @@ NUMBER_BOUNDS: dict[str, Bounds] = {
     'drone.trajectory[].velocity': ANY,       # and a speed of at most MAX_SPEED
     'planning.epsilon': POSITIVE,
     'planning.max_trajectories': Bounds(1, MAX_TRAJECTORIES, integer=True),
+    'map.x[]': ANY,
+    'map.y[]': ANY,
+    'map.step': POSITIVE,
+    'map.levels[]': ANY,
+    'map.sighting_times[]': TIME,
+    'map.threshold': Bounds(0.0, 1.0, low_open=True),
+    'airport.latitude': Bounds(-90.0, 90.0),
+    'airport.longitude': Bounds(-180.0, 180.0),
+    'airport.elevation': Bounds(-1e4, 1e5),
+    'airport.runway[][]': ANY,
 }

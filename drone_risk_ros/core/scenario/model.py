@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .map_spec import Airport, MapGrid
 from ..vehicles.diffusion import Diffusion
 from ..vehicles.flight_plan import FlightPlan
 from ..vehicles.trajectory import piecewise_velocity, PiecewiseTrajectory
@@ -91,6 +92,8 @@ class Scenario:
     aircraft: Aircraft
     drone: Drone
     planning: Planning
+    map_grid: MapGrid | None = None     # the ``map:`` section (a restricted-area map)
+    airport: Airport | None = None      # the ``airport:`` section (where the frame lies)
 
     @property
     def min_collision_radius(self) -> float:

@@ -4,7 +4,9 @@ The ``drone-risk`` command line: evaluate a scenario file offline.
 ``drone-risk assess SCENARIO.yaml [--json] [--plot FILE.png]`` prints the collision
 probability (a short summary, or the whole result as JSON) and ``drone-risk validate
 SCENARIO.yaml [--samples 5000,50000] [--seed N] [--json]`` compares the analytic series with
-Monte-Carlo estimates in the form of the paper's Table 3.  A bad scenario file gives one line
+Monte-Carlo estimates in the form of the paper's Table 3; ``drone-risk map SCENARIO.yaml
+[--out DIR]`` computes the restricted-area map (:mod:`.risk_map`).  A bad scenario file gives
+one line
 ``drone-risk: error: <message>`` on stderr and exit status 2.  The command is a thin shell
 over :func:`drone_risk_ros.core.load_scenario` and :func:`drone_risk_ros.core.assess`.
 """
@@ -34,6 +36,7 @@ SCENARIO_HELP = 'scenario file: YAML, laid over config/default_scenario.yaml'
 EXIT_OK = 0
 EXIT_FAILED = 1      # an internal error, or validate --max-z exceeded
 EXIT_USAGE = 2       # bad command line or bad scenario file
+EXIT_INTERRUPTED = 130   # Ctrl-C
 
 
 class CliError(Exception):
@@ -101,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='exit with status 1 if some |e|/sigma exceeds Z')
     v.add_argument('--json', action='store_true', help='print the table as JSON on stdout')
     v.set_defaults(handler=_cmd_validate)
+    _add_map_parser(sub)
     return parser
 
 
@@ -295,6 +299,87 @@ def validation_table(report: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+# --- map ----------------------------------------------------------------------------------
+
+def _numbers(text: str) -> list[float]:
+    """Parse ``a,b,...`` into numbers (argparse type); the core checks their values."""
+    try:
+        return [float(item) for item in text.split(',')]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be comma-separated numbers (got {text!r})'
+                                         ) from None
+
+
+def _at_least_one(text: str) -> int:
+    value = non_negative_integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be at least 1 (got {text!r})')
+    return value
+
+
+#: Options that override a key of the scenario's ``map:`` section, and the key.
+MAP_OVERRIDES = (('--x', 'x', _numbers, 'MIN,MAX', 'first and last grid x (m)'),
+                 ('--y', 'y', _numbers, 'MIN,MAX', 'first and last grid y (m)'),
+                 ('--step', 'step', float, 'M', 'grid step (m)'),
+                 ('--levels', 'levels', _numbers, 'Z,Z,...', 'drone altitudes (m)'),
+                 ('--sighting-times', 'sighting_times', _numbers, 'T,T,...',
+                  'sighting times, s since liftoff (the worst is kept)'),
+                 ('--threshold', 'threshold', float, 'P', 'the boundary probability'))
+
+
+def _add_map_parser(sub: Any) -> None:
+    m = sub.add_parser('map', help='the restricted-area map of a scenario',
+                       description='Assess a drone sighted at every grid point and altitude '
+                                   "of the scenario's map: section; write NetCDF, GeoJSON "
+                                   '(boundaries, cells with a CEILING, an ED-318 zone), a '
+                                   'picture and a summary into the output folder.')
+    m.add_argument('scenario', metavar='SCENARIO.yaml', help=SCENARIO_HELP)
+    m.add_argument('--out', metavar='DIR', type=Path,
+                   help='output folder (default: <scenario name>_map)')
+    for flag, key, kind, metavar, text in MAP_OVERRIDES:
+        m.add_argument(flag, dest=f'map_{key}', type=kind, metavar=metavar,
+                       help=f'{text}; overrides map.{key}')
+    m.add_argument('--workers', type=_at_least_one, metavar='N',
+                   help='local worker processes (default: every core; 1: no pool)')
+    m.add_argument('--scheduler', metavar='ADDRESS',
+                   help='run on this Dask scheduler (default: $DASK_SCHEDULER_ADDRESS; '
+                        "needs pip install 'drone_risk_ros[cluster]')")
+    m.add_argument('--resume', action='store_true',
+                   help='continue an interrupted map in DIR, its completed chunks kept')
+    m.add_argument('--svg', action='store_true', help='draw the picture as SVG, not PNG')
+    m.add_argument('--uk-zone', action='store_true',
+                   help="draw the UK Flight Restriction Zone of the scenario's runway")
+    m.add_argument('--json', action='store_true', help='print the summary as JSON')
+    m.add_argument('--chunk-cells', type=_at_least_one, metavar='N', default=None,
+                   help='cells per chunk of work (default: 256); part of what --resume '
+                        'checks')
+    m.set_defaults(handler=_cmd_map)
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from .risk_map import MapInterrupted, risk_map
+    from .risk_map.chunk_store import StoreError
+    from .risk_map.execution import ExecutionError
+    from .risk_map.summary import summary, summary_text
+    overrides = {key: getattr(args, f'map_{key}') for _, key, *_ in MAP_OVERRIDES
+                 if getattr(args, f'map_{key}') is not None}
+    out = args.out or Path(f'{Path(args.scenario).stem}_map')
+    chunking = {'chunk_cells': args.chunk_cells} if args.chunk_cells else {}
+    try:
+        result = risk_map(args.scenario, out, grid=overrides, workers=args.workers,
+                          scheduler=args.scheduler, resume=args.resume,
+                          picture='svg' if args.svg else 'png', uk_zone=args.uk_zone,
+                          **chunking)
+    except (StoreError, ExecutionError) as exc:
+        raise CliError(str(exc)) from None
+    except MapInterrupted as exc:
+        _error(str(exc))
+        return EXIT_INTERRUPTED
+    data = summary(result)
+    _write(to_json(data) if args.json else summary_text(data) + f'\noutputs in {out}')
+    return EXIT_OK
+
+
 # --- main ---------------------------------------------------------------------------------
 
 def _write(text: str) -> None:
@@ -331,7 +416,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return EXIT_FAILED
     except KeyboardInterrupt:
-        return 130
+        return EXIT_INTERRUPTED
     except MemoryError:                # not a bug in the input: the limits refuse those
         if args.traceback:
             raise

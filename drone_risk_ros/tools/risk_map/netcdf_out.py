@@ -44,10 +44,7 @@ def dataset(result: RiskMap) -> Any:
     """Return the map as an xarray Dataset (CF-1.8)."""
     import xarray as xr
     cube = ('level', 'y', 'x')
-    aux = 'lat lon' if result.frame.geodetic else None
-
-    def attrs(**kw: Any) -> dict[str, Any]:
-        return {**kw, 'coordinates': aux} if aux else kw
+    attrs = dict      # xarray writes each variable's CF 'coordinates' (lat lon) itself
 
     data = {
         'peak_probability': (cube, result.peak, attrs(

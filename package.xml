@@ -32,6 +32,12 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- drone-risk map: WGS84 (pyproj), NetCDF (xarray, netCDF4), its progress bar (tqdm). Dask,
+       for a cluster scheduler, has no rosdep key: an optional extra, pip install '.[cluster]'. -->
+  <exec_depend>python3-pyproj</exec_depend>
+  <exec_depend>python3-xarray</exec_depend>
+  <exec_depend>python3-netcdf4</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -41,6 +41,10 @@ setup(
     extras_require={
         'plot': ['matplotlib'],
         'bag': ['rosbags'],
+        # drone-risk map: WGS84, NetCDF, its progress bar and picture
+        'map': ['pyproj', 'xarray', 'netCDF4', 'tqdm', 'matplotlib'],
+        # drone-risk map --scheduler: a Dask distributed cluster (no rosdep key)
+        'cluster': ['dask[distributed]'],
         # colcon test runs pytest only for a package that names pytest here (the ament_python
         # convention); without it colcon falls back to unittest, which finds no test.
         'test': ['pytest', 'hypothesis', 'catkin_pkg'],

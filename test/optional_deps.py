@@ -25,6 +25,8 @@ OPTIONAL_MODULES = {
               'no high-precision reference',
     'colcon_core': 'colcon is not installed (pip install colcon-common-extensions)',
     'rosdep2': 'rosdep is not installed (pip install rosdep)',
+    'distributed': "dask.distributed is not installed (pip install 'drone_risk_ros[cluster]'; "
+                   'no rosdep key): no Dask cluster for drone-risk map',
 }
 
 

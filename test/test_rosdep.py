@@ -32,6 +32,10 @@ SYSTEM_KEYS = {
     'scipy': 'python3-scipy',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
+    'pyproj': 'python3-pyproj',
+    'xarray': 'python3-xarray',
+    'netCDF4': 'python3-netcdf4',
+    'tqdm': 'python3-tqdm',
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
     'catkin_pkg': 'python3-catkin-pkg-modules',
@@ -41,6 +45,8 @@ NOT_KEYS = {
     'ament_python': 'the build type (<export><build_type>), not a package',
     'python3-mpmath': 'there is no such rosdep key: mpmath is an optional test dependency',
     'python3-rosbags': 'there is no such rosdep key: rosbags is an optional dependency',
+    'python3-dask': 'no key installs dask.distributed on noble: it is the optional [cluster] '
+                    'extra',
 }
 # Jazzy packages that the ros-jazzy-* wheels on PyPI do not provide, so that a venv's ament
 # index lacks them: the launch system, used only by launch/*.py.

@@ -360,6 +360,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
     from .risk_map import MapInterrupted, risk_map
     from .risk_map.chunk_store import StoreError
     from .risk_map.execution import ExecutionError
+    from .risk_map.run import MissingLibrary
     from .risk_map.summary import summary, summary_text
     overrides = {key: getattr(args, f'map_{key}') for _, key, *_ in MAP_OVERRIDES
                  if getattr(args, f'map_{key}') is not None}
@@ -370,7 +371,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
                           scheduler=args.scheduler, resume=args.resume,
                           picture='svg' if args.svg else 'png', uk_zone=args.uk_zone,
                           **chunking)
-    except (StoreError, ExecutionError) as exc:
+    except (StoreError, ExecutionError, MissingLibrary) as exc:
         raise CliError(str(exc)) from None
     except MapInterrupted as exc:
         _error(str(exc))

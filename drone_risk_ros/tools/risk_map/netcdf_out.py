@@ -75,4 +75,5 @@ def dataset(result: RiskMap) -> Any:
 
 def write_netcdf(result: RiskMap, path: Path) -> None:
     """Write the map's Dataset to ``path`` (netCDF4)."""
+    import netCDF4  # noqa: F401  xarray's engine here: missing, it fails before any work
     result.to_xarray().to_netcdf(path, engine='netcdf4')

@@ -11,6 +11,7 @@ completed chunks kept.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import os
 from pathlib import Path
@@ -29,6 +30,22 @@ from .geodesy import LocalFrame
 from .result import RiskMap
 from ... import core
 from ...share import read_scenario_dict
+
+
+class MissingLibrary(Exception):
+    """A library the asked-for outputs need is not installed."""
+
+
+def check_libraries(geodetic: bool, out: bool, picture: str | None, progress: bool) -> None:
+    """Raise MissingLibrary, before any work, if an output's library is missing."""
+    needed = (['pyproj'] if geodetic else []) + (['xarray', 'netCDF4'] if out else [])
+    needed += (['matplotlib'] if out and picture else []) + (['tqdm'] if progress else [])
+    for name in needed:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            raise MissingLibrary(f"drone-risk map needs {name} (pip install "
+                                 f"'drone_risk_ros[map]')") from None
 
 
 class MapInterrupted(Exception):
@@ -69,6 +86,10 @@ def risk_map(scenario: core.Source, out: str | os.PathLike | None = None, *,
     """
     checked, digest = prepare(scenario, grid)
     digest = hashlib.sha256(f'{digest}/{chunk_cells}'.encode()).hexdigest()
+    if progress is None:
+        progress = sys.stderr.isatty()
+    check_libraries(checked.airport is not None and checked.airport.geodetic, out is not None,
+                    picture, progress)
     frame = LocalFrame(checked.airport)
     all_chunks = chunks(checked.map_grid, chunk_cells)
     folder = Path(out) if out is not None else None
@@ -89,7 +110,7 @@ def risk_map(scenario: core.Source, out: str | os.PathLike | None = None, *,
 
 def _compute(scenario: core.Scenario, key: str, all_chunks: list[Chunk],
              store: ChunkStore | None, frame: LocalFrame, client: Any, workers: int,
-             progress: bool | None, picture: str | None, uk_zone: bool) -> RiskMap:
+             progress: bool, picture: str | None, uk_zone: bool) -> RiskMap:
     results: dict[int, dict[str, np.ndarray]] = {}
     if store is not None:
         store.create()
@@ -146,10 +167,8 @@ class _NoBar:
         pass
 
 
-def _progress_bar(total: int, initial: int, show: bool | None) -> Any:
-    """Return a tqdm bar of cells on a terminal (stderr), else one that shows nothing."""
-    if show is None:
-        show = sys.stderr.isatty()
+def _progress_bar(total: int, initial: int, show: bool) -> Any:
+    """Return a tqdm bar of cells (on stderr) if asked, else one that shows nothing."""
     if not show:
         return _NoBar()
     from tqdm import tqdm

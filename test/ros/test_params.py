@@ -236,3 +236,20 @@ def test_packaged_params_file_declares_known_parameters():
         assert name in node_params.SPECS_BY_NAME, name
         assert type(value) is type(defaults[name]), name   # strictly typed: 500.0, not 500
         assert value == defaults[name], name                # the file documents the defaults
+
+
+def test_map_and_airport_sections_are_no_parameters_and_reach_the_node_unchanged(merged):
+    """The node draws no map: its sections pass from the scenario file, checked with it."""
+    assert not [s.name for s in node_params.ALL_SPECS
+                if s.name.split('.')[0] in ('map', 'airport')]
+    base = node_params.without_sightings(merged)
+    base['map'] = dict(base['map'], step=250.0)
+    scenario = load_scenario(node_params.scenario_dict(base, node_params.parameter_defaults(
+        merged)))
+    assert scenario.map_grid.step == 250.0
+    assert scenario.airport.runway == tuple(tuple(end) for end in merged['airport']['runway'])
+    base['map'] = dict(base['map'], step=-1.0)
+    with pytest.raises(ScenarioError, match=r'map\.step'):
+        load_scenario(node_params.scenario_dict(base, node_params.parameter_defaults(merged)))
+    assert node_params.SPECS_BY_NAME['alert.on_threshold'].default == \
+        load_scenario(merged).map_grid.threshold        # null: the alert threshold

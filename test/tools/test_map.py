@@ -43,7 +43,7 @@ def _scenario_file(tmp_path: Path, **sections) -> Path:
 
 @pytest.fixture(scope='module')
 def small(tmp_path_factory):
-    """The small map with an airport place, computed in this process, with its outputs."""
+    """Compute the small map with an airport place in this process, with its outputs."""
     folder = tmp_path_factory.mktemp('small')
     source = {'map': SMALL, 'airport': AIRPORT}
     result = risk_map(source, folder / 'out', workers=1, progress=False, uk_zone=True)
@@ -88,7 +88,8 @@ def test_far_cells_are_proved_zero_and_are_zero_in_assess():
     scenario = load_scenario({})
     grid = scenario.map_grid
     x, y = np.meshgrid(grid.xs, grid.ys)
-    sightings = [Sighting(0.0, np.array([a, b, grid.levels[0]]), scenario.drone.sighting_covariance)
+    cov = scenario.drone.sighting_covariance
+    sightings = [Sighting(0.0, np.array([a, b, grid.levels[0]]), cov)
                  for a, b in zip(x.ravel(), y.ravel())]
     far = out_of_reach(scenario, Assessor(scenario).aircraft, sightings)
     assert 0.2 < far.mean() < 0.95          # the proof does prune, and not everything
@@ -378,3 +379,17 @@ def test_a_folder_with_a_map_is_not_overwritten_without_resume(small, tmp_path):
     other = dict(source, map=dict(SMALL, step=1000.0))
     with pytest.raises(Exception, match='another map'):
         risk_map(other, folder, workers=1, resume=True, progress=False)
+
+
+def test_the_command_line_writes_svg_and_json_and_shows_progress_when_asked(tmp_path, capsys):
+    path = _scenario_file(tmp_path, **BITS)
+    out = tmp_path / 'out'
+    assert cli.main(['map', str(path), '--out', str(out), '--workers', '1', '--svg',
+                     '--json']) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary['cells'] == 3 * 5 * 2 and summary['files']['picture'].endswith('.svg')
+    assert (out / 'risk_map.svg').read_text(encoding='utf-8').lstrip().startswith('<?xml')
+    assert captured.err == ''                  # not a terminal: no progress bar
+    risk_map(BITS, workers=1, progress=True, chunk_cells=4)
+    assert 'cell' in capsys.readouterr().err

@@ -47,16 +47,16 @@ def draw(result: RiskMap, path: Path, show_uk_zone: bool = False) -> None:
         ax = axes[k // columns][k % columns]
         values = np.log10(np.maximum(result.peak[k], FLOOR))
         image = ax.imshow(values, origin='lower', extent=extent, vmin=math.log10(FLOOR),
-                          vmax=0.0, cmap='magma_r', interpolation='nearest')
+                          vmax=0.0, cmap='magma', interpolation='nearest')
         for polygon in cell_polygons(result.above[k], grid.xs, grid.ys, grid.step):
             for ring in polygon:
                 ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color='tab:cyan', lw=1.0)
         if show_uk_zone:
             for part in uk_zone.outlines(scenario.airport.runway):
-                ax.plot(part[:, 0] / 1e3, part[:, 1] / 1e3, color='tab:green', lw=1.0,
+                ax.plot(part[:, 0] / 1e3, part[:, 1] / 1e3, color='lime', lw=1.0,
                         ls='--')
-        ax.plot(track[:, 0], track[:, 1], color='tab:blue', lw=1.2)
-        ax.plot(runway[:, 0], runway[:, 1], color='black', lw=3.0, solid_capstyle='butt')
+        ax.plot(track[:, 0], track[:, 1], color='white', lw=1.2)
+        ax.plot(runway[:, 0], runway[:, 1], color='red', lw=3.0, solid_capstyle='butt')
         ax.set_title(f'z = {stats["level_m"]:g} m: {stats["area_km2"]:.1f} km$^2$, reach '
                      f'{stats["reach_km"]:.1f} km', fontsize=10)
         ax.set_xlabel('x, east (km)')
@@ -70,7 +70,7 @@ def draw(result: RiskMap, path: Path, show_uk_zone: bool = False) -> None:
     bar.set_label('log10 peak collision probability')
     zone = ', UK FRZ dashed' if show_uk_zone else ''
     fig.suptitle(f'Peak collision probability of a drone sighted at each point; boundary '
-                 f'at P = {result.threshold:g} (cyan), departure (blue), runway (black)'
+                 f'at P = {result.threshold:g} (cyan), departure (white), runway (red)'
                  f'{zone}', fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)

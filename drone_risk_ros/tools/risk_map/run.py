@@ -44,8 +44,8 @@ def check_libraries(geodetic: bool, out: bool, picture: str | None, progress: bo
         try:
             importlib.import_module(name)
         except ImportError:
-            raise MissingLibrary(f"drone-risk map needs {name} (pip install "
-                                 f"'drone_risk_ros[map]')") from None
+            raise MissingLibrary(f'drone-risk map needs {name} (pip install '
+                                 "'drone_risk_ros[map]')") from None
 
 
 class MapInterrupted(Exception):

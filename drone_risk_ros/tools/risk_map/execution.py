@@ -24,6 +24,10 @@ from ...core import Scenario
 Done = Callable[[Chunk, dict], None]
 SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
 RETRIES = 2       # a chunk is recomputed this often when its Dask worker dies
+# fork where there is one: spawn would import the caller's main module again in every
+# worker, which a script without an ``if __name__ == '__main__'`` guard cannot take.  The
+# workers fork when the pool starts, before any thread of ours (the progress bar has none).
+START_METHOD = 'fork' if 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
 class ExecutionError(Exception):
@@ -63,7 +67,7 @@ def _local_chunk(start: int, stop: int) -> dict:
 def run_local(scenario: Scenario, key: str, todo: Sequence[Chunk], workers: int,
               done: Done) -> None:
     """Compute the chunks on ``workers`` local processes."""
-    context = multiprocessing.get_context('spawn')   # no fork of a threaded parent
+    context = multiprocessing.get_context(START_METHOD)
     pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
                                initargs=(key, scenario))
     try:

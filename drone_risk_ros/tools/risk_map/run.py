@@ -172,5 +172,8 @@ def _progress_bar(total: int, initial: int, show: bool) -> Any:
     if not show:
         return _NoBar()
     from tqdm import tqdm
-    return tqdm(total=total, initial=initial, unit='cell', unit_scale=True,
-                desc='drone-risk map', file=sys.stderr, smoothing=0.1)
+
+    class Bar(tqdm):
+        monitor_interval = 0       # no monitor thread: worker processes fork after it
+    return Bar(total=total, initial=initial, unit='cell', unit_scale=True,
+               desc='drone-risk map', file=sys.stderr, smoothing=0.1)

@@ -393,3 +393,13 @@ def test_the_command_line_writes_svg_and_json_and_shows_progress_when_asked(tmp_
     assert captured.err == ''                  # not a terminal: no progress bar
     risk_map(BITS, workers=1, progress=True, chunk_cells=4)
     assert 'cell' in capsys.readouterr().err
+
+
+def test_an_area_cut_by_the_grid_edge_is_flagged(small):
+    _, result, folder = small
+    text = (folder / 'summary.txt').read_text(encoding='utf-8')
+    for k, stats in enumerate(result.level_stats()):
+        above = result.above[k]
+        edge = above[0].any() or above[-1].any() or above[:, 0].any() or above[:, -1].any()
+        assert stats['reaches_grid_edge'] == edge
+    assert ('lower bounds' in text) == any(s['reaches_grid_edge'] for s in result.level_stats())

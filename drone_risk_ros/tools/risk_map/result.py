@@ -65,16 +65,24 @@ class RiskMap:
         return np.hypot(x - a[0] - s * d[0], y - a[1] - s * d[1])
 
     def level_stats(self) -> list[dict[str, Any]]:
-        """Return per level: cells at or above the threshold, their area, reach, the peak."""
+        """
+        Return per level: cells at or above the threshold, their area, reach, the peak.
+
+        Where those cells reach the grid's edge (``reaches_grid_edge``) the area and the
+        reach are only lower bounds: the map is too small.
+        """
         area = self.grid.step ** 2 / 1e6
         distance = self.runway_distance()
         out = []
         for k, level in enumerate(self.grid.levels):
             above = self.above[k]
+            edge = bool(above[0].any() or above[-1].any() or above[:, 0].any()
+                        or above[:, -1].any())
             out.append({'level_m': level, 'cells_above': int(above.sum()),
                         'area_km2': float(above.sum() * area),
                         'reach_km': float(distance[above].max() / 1e3) if above.any() else 0.0,
-                        'max_peak': float(self.peak[k].max())})
+                        'max_peak': float(self.peak[k].max()),
+                        'reaches_grid_edge': edge})
         return out
 
     def to_xarray(self) -> Any:

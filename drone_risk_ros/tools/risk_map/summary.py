@@ -53,6 +53,10 @@ def summary_text(data: dict[str, Any]) -> str:
     for s in data['per_level']:
         lines.append(f'{s["level_m"]:9g}  {s["area_km2"]:10.2f}  {s["reach_km"]:10.2f}  '
                      f'{s["max_peak"]:9.3g}  {s["area_outside_uk_frz_km2"]:20.2f}')
+    cut = [f'{s["level_m"]:g}' for s in data['per_level'] if s['reaches_grid_edge']]
+    if cut:
+        lines.append(f'at {", ".join(cut)} m the area reaches the grid\'s edge: area and reach '
+                     'there are lower bounds (widen map.x / map.y)')
     lines.append(f'computed {data["computed_cells"]} cells in {data["seconds"]:.1f} s'
                  + (f' ({rate:.0f} cells/s, {data["executor"]})' if rate else ''))
     return '\n'.join(lines)

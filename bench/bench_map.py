@@ -126,7 +126,8 @@ def main() -> None:
     ])
     publish(SECTION, text, args.record, 'bench_map', {
         'cells': cells, 'serial_s': t1, 'local2_s': t2, 'dask2_s': td, 'quarter_s': tq,
-        'quarter_cells': quarter.grid.cells, 'assess_cells_per_s': per_cell, 'far': far})
+        'quarter_cells': quarter.grid.cells, 'assess_cells_per_s': per_cell, 'far': far,
+        'target_s': TARGET_SECONDS, 'target_speedup': TARGET_SPEEDUP})
 
 
 if __name__ == '__main__':

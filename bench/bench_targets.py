@@ -2,7 +2,7 @@
 The speed targets beside what the other benchmarks of this run measured.
 
 ``make bench`` runs this last: it reads the figures that bench_assess.py,
-bench_disc_probability.py and bench_node_latency.py left in bench/results/ and prints one
+bench_disc_probability.py, bench_node_latency.py and bench_map.py left in bench/results/ and prints one
 table, every target with its measurement and verdict, the machine and the date.
 
     python bench/bench_targets.py [--record docs/benchmarks.md]
@@ -87,8 +87,22 @@ def node_rows(data: Optional[dict]) -> list[Row]:
     return rows
 
 
+def map_rows(data: Optional[dict]) -> list[Row]:
+    """Return the rows of the restricted-area map's targets (bench_map.py)."""
+    if data is None:
+        return [('restricted-area map', 'not measured: bench/bench_map.py not run', None)]
+    cells, seconds, per_cell = data['cells'], data['local2_s'], data['assess_cells_per_s']
+    rate = cells / seconds
+    return [(f'default map ({cells} cells) <= {data["target_s"]:g} s on 2 workers',
+             f'{seconds:.1f} s ({rate:.0f} cells/s)', seconds <= data['target_s']),
+            (f'map >= {data["target_speedup"]:g}x the cells/s of one assess call per cell',
+             f'{rate / per_cell:.1f}x ({per_cell:.0f} cells/s by assess)',
+             rate >= data['target_speedup'] * per_cell)]
+
+
 SOURCES: dict[str, Callable[[Optional[dict]], list[Row]]] = {
-    'assess': assess_rows, 'disc_probability': disc_rows, 'node_latency': node_rows}
+    'assess': assess_rows, 'disc_probability': disc_rows, 'node_latency': node_rows,
+    'bench_map': map_rows}
 
 
 def table(info: dict[str, Any]) -> str:

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 import signal
 import subprocess
+import sys
 import time
 
 from cli_harness import check_one_line_error, drone_risk_command, run_drone_risk
@@ -102,6 +103,14 @@ def test_far_cells_are_proved_zero_and_are_zero_in_assess():
     for index in [*nearest, *rng.choice(np.flatnonzero(far), 3, replace=False)]:
         _, _, assessment = _assess_peak(sightings[index].position, 0.0)
         assert np.all(assessment.probability == 0.0), sightings[index].position
+    # Seen a minute before liftoff the drone has more time: fewer are out of reach, and
+    # those still are 0 in assess.
+    early = [Sighting(-60.0, s.position, s.covariance) for s in sightings]
+    far_early = out_of_reach(scenario, Assessor(scenario).aircraft, early)
+    assert not np.any(far_early & ~far) and far_early.sum() < far.sum()
+    for index in np.flatnonzero(far_early)[np.argsort(distance[far_early])[:3]]:
+        _, _, assessment = _assess_peak(early[index].position, -60.0)
+        assert np.all(assessment.probability == 0.0), early[index].position
 
 
 def _inside(point, polygon):
@@ -403,3 +412,20 @@ def test_an_area_cut_by_the_grid_edge_is_flagged(small):
         edge = above[0].any() or above[-1].any() or above[:, 0].any() or above[:, -1].any()
         assert stats['reaches_grid_edge'] == edge
     assert ('lower bounds' in text) == any(s['reaches_grid_edge'] for s in result.level_stats())
+
+
+UNGUARDED = """\
+from drone_risk_ros.tools.risk_map import risk_map
+result = risk_map({'map': %r}, workers=2, progress=False, chunk_cells=8)
+print(result.executor, result.grid.cells)
+"""
+
+
+def test_a_script_without_a_main_guard_runs_on_local_workers(tmp_path):
+    """The README's lines have no ``if __name__ == '__main__'``: workers must not rerun them."""
+    script = tmp_path / 'unguarded.py'
+    script.write_text(UNGUARDED % BITS['map'], encoding='utf-8')
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=300, env=dict(os.environ, MPLBACKEND='Agg'))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == ['2', 'local', 'workers', '30']

@@ -13,7 +13,7 @@ The probability evaluates to exactly 0 at an output time when either
 - the disc's pruning applies (:mod:`..probability.disc`): the mean more than 9 sigmas
   outside the zone's radius, i.e. ``|X_CA - X_D|_h - V tau - r > 9 sqrt(trace_h)``; or
 - the vertical factor is below ``NEGLIGIBLE`` (:mod:`..probability.cylinder`): the mean
-  more than 8.5 sigmas outside the zone's half height (``Phi(-8.5) = 1e-17``).
+  more than 8.49 sigmas outside the zone's half height (``Phi(-8.49) = NEGLIGIBLE / 10``).
 The test here is that, with a margin for rounding, at every airborne output time of the
 update; then the series, any weighted mean of its courses' series, is 0 to the last bit.
 A known drone trajectory is never proved so (it is not a straight course).
@@ -24,13 +24,17 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from scipy.special import ndtri
 
 from .encounter import AircraftGrid
+from ..probability.cylinder import NEGLIGIBLE
+from ..probability.disc import _PRUNE
 from ..scenario.model import Scenario, Sighting
 from ..scenario.time_grid import sample_range
 
-HORIZONTAL_SIGMAS = 9.0      # the disc's pruning (disc._PRUNE)
-VERTICAL_SIGMAS = 8.5        # Phi(-8.5) = 9.5e-18 < cylinder.NEGLIGIBLE = 1e-16
+HORIZONTAL_SIGMAS = _PRUNE   # the disc's pruning: 9 sigmas
+# Phi(-8.49) = 1e-17, a tenth of the vertical factor below which the core sets P to 0.
+VERTICAL_SIGMAS = float(-ndtri(0.1 * NEGLIGIBLE))
 _RELATIVE_MARGIN = 1e-9      # rounding of the core's sums and square roots, with room
 _ABSOLUTE_MARGIN = 1e-6      # m
 

@@ -49,7 +49,7 @@ def dataset(result: RiskMap) -> Any:
     data = {
         'peak_probability': (cube, result.peak, attrs(
             units='1', long_name='peak collision probability of a drone sighted in the cell '
-            '(worst over the sighting times)', valid_min=0.0, valid_max=1.0)),
+            '(worst over the sighting times)')),   # no valid_max: rounding may pass 1
         'peak_time': (cube, result.peak_time, attrs(
             units='s', long_name='time of the peak, since liftoff')),
         'planning_mode': (cube, result.mode, attrs(

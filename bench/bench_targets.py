@@ -2,8 +2,8 @@
 The speed targets beside what the other benchmarks of this run measured.
 
 ``make bench`` runs this last: it reads the figures that bench_assess.py,
-bench_disc_probability.py, bench_node_latency.py and bench_map.py left in bench/results/ and prints one
-table, every target with its measurement and verdict, the machine and the date.
+bench_disc_probability.py, bench_node_latency.py and bench_map.py left in bench/results/ and
+prints one table, every target with its measurement and verdict, the machine and the date.
 
     python bench/bench_targets.py [--record docs/benchmarks.md]
 

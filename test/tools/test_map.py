@@ -65,10 +65,10 @@ def test_random_cells_equal_single_sighting_assess(small):
         k, j, i = np.unravel_index(flat, grid.shape)
         position = (grid.xs[i], grid.ys[j], grid.levels[k])
         peaks = [_assess_peak(position, t) for t in grid.sighting_times]
-        worst = int(np.argmax([p['probability'] for p, _, _ in peaks]))
+        worst = int(np.argmax([p.value for p, _, _ in peaks]))
         peak, mode, _ = peaks[worst]
-        assert abs(result.peak[k, j, i] - peak['probability']) <= 1e-12
-        assert result.peak_time[k, j, i] == peak['t']
+        assert abs(result.peak[k, j, i] - peak.probability) <= 1e-12
+        assert result.peak_time[k, j, i] == peak.t
         assert result.sighting_time[k, j, i] == grid.sighting_times[worst]
         assert MODES[result.mode[k, j, i]] == mode
 

@@ -53,5 +53,5 @@ def sighting_peaks(assessor: Assessor, sightings: Sequence, batch: int = BATCH) 
         chosen = near[start:start + batch]
         for i, update in zip(chosen, assessor.updates([sightings[i] for i in chosen])):
             peak = update.peak
-            probability[i], t[i], modes[i] = peak['probability'], peak['t'], update.mode
+            probability[i], t[i], modes[i] = peak.value, peak.time_or_nan, update.mode
     return Peaks(probability, t, tuple(modes))

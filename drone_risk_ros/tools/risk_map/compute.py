@@ -16,10 +16,10 @@ import numpy as np
 
 from .cells import positions
 from ...core import Assessor, COLLISION_COURSE, Scenario, Sighting, sighting_peaks
-from ...core import CLOSEST_APPROACH, ENVELOPE, GIVEN, OUT_OF_REACH
+from ...core import CLOSEST_APPROACH, ENVELOPE, GIVEN, MIXED, OUT_OF_REACH
 
 #: The planning modes by code, as the outputs store them.
-MODES = (COLLISION_COURSE, ENVELOPE, CLOSEST_APPROACH, GIVEN, OUT_OF_REACH)
+MODES = (COLLISION_COURSE, ENVELOPE, CLOSEST_APPROACH, GIVEN, MIXED, OUT_OF_REACH)
 _CODES = {m: k for k, m in enumerate(MODES)}
 
 #: A chunk's result: arrays over its cells.

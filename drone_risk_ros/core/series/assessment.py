@@ -167,8 +167,10 @@ class Assessor:
         else:
             families = run_together([quadrature_steps(scenario, e.sighting) for e in encounters],
                                     encounters)
-        return [Update(e.sighting, f.courses, f.weights, e.times, f.probability, e.first_sample,
-                       f.converged, f.ends, f.mode_changes)
+        # The mean over the tolerance of probabilities in [0, 1], with weights that sum to 1
+        # within rounding, can exceed 1 by an ulp or two: the true mean cannot.
+        return [Update(e.sighting, f.courses, f.weights, e.times, np.minimum(f.probability, 1.0),
+                       e.first_sample, f.converged, f.ends, f.mode_changes)
                 for e, f in zip(encounters, families)]
 
     def _given(self, encounter: Encounter) -> Update:

@@ -75,7 +75,7 @@ def _all_keys(package):
 
 def _local_modules():
     names = {PKG}
-    for folder in (ROOT / 'test', ROOT / 'test' / 'data'):
+    for folder in (ROOT / 'test', ROOT / 'test' / 'data', ROOT / 'references'):
         names.update(p.stem for p in folder.glob('*.py'))
     return names
 

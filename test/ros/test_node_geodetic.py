@@ -114,7 +114,7 @@ def test_a_navsatfix_gives_the_series_of_its_enu_fix(geo, covariance):
     cycle = probe.wait_answer('geo', stamp, start)
     t = (stamp - LIFTOFF_NS) / NS
     want = predicted(scenario_for([(t, position, covariance)]))
-    assert want.peak['probability'] > 0.5           # a test that can tell series apart
+    assert want.peak.probability > 0.5           # a test that can tell series apart
     assert_series_equal((enu.t, enu.track('enu')), want)
     # The converted fix is the ENU one to the conversion's accuracy; its series is exactly
     # the core's of the converted fix, and so the ENU fix's to what that accuracy moves P.

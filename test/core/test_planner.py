@@ -234,3 +234,56 @@ def test_collision_roots_do_not_depend_on_the_batch_size(monkeypatch):
     several = CoursePlanner(PLAN, -20.0, np.array([2600.0, 1900.0, 350.0]), FREE, 69.9)
     np.testing.assert_allclose(several.collision_times(L), one, rtol=0, atol=1e-9)
     assert np.all(np.isfinite(one))
+
+
+_PLAIN_CHILD = """
+import sys
+import numpy as np
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core.planning.planner import CoursePlanner, DronePerformance
+from drone_risk_ros.core.planning.tolerance_pieces import tolerance_pieces
+PLAN = load_scenario({}).aircraft.flight_plan
+out = {}
+for i, (x, t_s, climb) in enumerate(eval(sys.argv[1])):
+    drone = DronePerformance(20.0, climb, 3.0)
+    planner = CoursePlanner(PLAN, t_s, np.array(x), drone, 69.9, 18.946)
+    split = tolerance_pieces(planner, 18.946)
+    out[f'levels{i}'] = np.array([p.lo for p in split.pieces] + [split.pieces[-1].hi])
+    c = planner.plan_courses(np.linspace(0.0, 18.946, 9))
+    for name in ('velocities', 'collision_times', 'target_times', 'miss_distances',
+                 'angles_deg'):
+        out[f'{name}{i}'] = getattr(c, name)
+np.savez(sys.argv[2], **out)
+"""
+
+#: Sightings whose planning takes every path: envelope and closest approach, collision
+#: courses with and without vertical limits, before liftoff.
+_PLAIN_SIGHTINGS = [((1800.0, 1500.0, 500.0), 0.0, 5.0), ((2120.0, 2188.0, 105.7), 22.5, 1e3),
+                    ((1200.0, 900.0, 300.0), -20.0, 5.0), ((300.0, 200.0, 50.0), -40.0, 5.0)]
+
+
+def test_jit_and_plain_python_plan_alike(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs the planner's kernels as plain Python, to the same courses."""
+    import os
+    from pathlib import Path
+    import subprocess
+    import sys
+    from drone_risk_ros.core.planning.tolerance_pieces import tolerance_pieces
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
+    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, repr(_PLAIN_SIGHTINGS),
+                           str(tmp_path / 'out.npz')], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    plain = np.load(tmp_path / 'out.npz')
+    for i, (x, t_s, climb) in enumerate(_PLAIN_SIGHTINGS):
+        planner = CoursePlanner(PLAN, t_s, np.array(x), DronePerformance(20.0, climb, 3.0),
+                                69.9, 18.946)
+        split = tolerance_pieces(planner, 18.946)
+        levels = [p.lo for p in split.pieces] + [split.pieces[-1].hi]
+        np.testing.assert_allclose(levels, plain[f'levels{i}'], rtol=1e-15, atol=1e-15)
+        c = planner.plan_courses(L)
+        for name in ('velocities', 'collision_times', 'target_times', 'miss_distances',
+                     'angles_deg'):
+            np.testing.assert_allclose(getattr(c, name), plain[f'{name}{i}'], rtol=1e-15,
+                                       atol=1e-15, err_msg=f'{name} {i}')

@@ -33,13 +33,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .collision_roots import CollisionQuartics
-from .root_finding import (
-    first_crossings, first_passage, least_on_grid, local_minima, zoom_minima,
-)
+from .passage_grid import passage_rows, refine_minima, sample_passages
+from .root_finding import first_crossings, first_passage, least_on_grid
 from ..vehicles.flight_plan import FlightPlan
-from ..vehicles.reach import (
-    DronePerformance, reach_offset, signed_reach_distance,
-)
+from ..vehicles.reach import DronePerformance, reach_offset
 from ..vehicles.trajectory import norm, PiecewiseTrajectory
 
 COLLISION_COURSE = 'collision_course'
@@ -109,11 +106,6 @@ class PassageGrid(NamedTuple):
     running: np.ndarray     # the values' running minimum, for first passages and records
 
 
-def passage_grid(t: np.ndarray, values: np.ndarray, rel: np.ndarray) -> PassageGrid:
-    """Return the passage grid of these samples, with their running minimum."""
-    return PassageGrid(t, values, rel, np.minimum.accumulate(values))
-
-
 class CoursePlanner:
     """Plans courses from one sighting; what does not depend on L is computed once."""
 
@@ -127,6 +119,11 @@ class CoursePlanner:
         self.drone = drone
         self.horizon = max(float(horizon), self.t0)
         self._rate_bound = _rate_bound(plan, drone)
+        traj = plan.trajectory
+        # What the kernels take: the CA seen from X_D, the drone (see passage_grid).
+        self.ca = (traj.start_times, traj.coefficient_rows, self.x_d, self.t_s)
+        self.performance = (float(drone.speed), float(drone.max_climb_rate),
+                            float(drone.max_descent_rate))
         self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
@@ -144,24 +141,12 @@ class CoursePlanner:
         ``|X_CA - X_D| - V tau``, the collision-course equation's left side.  One row
         for each of ``passages`` (by default both).
         """
-        tau = np.asarray(tau, dtype=float)
-        out = np.empty((len(passages),) + rel.shape[:-1])   # row by row: np.stack costs more
-        for i, k in enumerate(passages):
-            if k == 0:
-                out[i] = signed_reach_distance(rel, tau, self.drone)
-            else:
-                np.subtract(norm(rel), self.drone.speed * tau, out=out[i])
-        return out
-
-    def reach_distance(self, t: np.ndarray) -> np.ndarray:
-        """Signed distance from the CA to the set the drone can reach by ``t`` (< 0: inside)."""
-        rel = self.plan.position(t, self.x_d)
-        return signed_reach_distance(rel, np.asarray(t) - self.t_s, self.drone)
-
-    def sphere_distance(self, t: np.ndarray) -> np.ndarray:
-        """``|X_CA(t) - X_D| - V (t - t_s)``: the collision-course equation's left side."""
-        rel = self.plan.position(t, self.x_d)
-        return norm(rel) - self.drone.speed * (np.asarray(t) - self.t_s)
+        rel = np.asarray(rel, dtype=float)
+        tau = np.broadcast_to(np.asarray(tau, dtype=float), rel.shape[:-1])
+        out = passage_rows(np.asarray(passages, dtype=np.int64),
+                           np.ascontiguousarray(rel).reshape(-1, 3),
+                           np.ascontiguousarray(tau).reshape(-1), self.performance)
+        return out.reshape((len(passages),) + tau.shape)
 
     def passage_samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """
@@ -174,21 +159,9 @@ class CoursePlanner:
         """
         if self._samples is None:
             fine = np.linspace(self.t0, self.horizon, _GRID_POINTS)
-            t = fine[::_COARSE]
-            rel = self.plan.position(t, self.x_d)
-            values = self.passage_values(rel, t - self.t_s)
-            low = np.minimum(values[:, :-1], values[:, 1:]) - self._rate_bound * (
-                0.5 * _COARSE * self.fine_step())
-            wanted = np.array([[max(self.max_tolerance, float(values[0].min()))],
-                               [self.max_tolerance]])
-            cells = (low <= wanted).any(axis=0).nonzero()[0]
-            extra = fine[(_COARSE * cells[:, None] + np.arange(1, _COARSE)).ravel()]
-            if len(extra):
-                rel_x = self.plan.position(extra, self.x_d)
-                t, values, rel = _inserted(t, extra, values,
-                                           self.passage_values(rel_x, extra - self.t_s),
-                                           rel, rel_x)
-            self._samples = t, rel, values
+            margin = self._rate_bound * (0.5 * _COARSE * self.fine_step())
+            self._samples = sample_passages(fine, _COARSE, margin, self.max_tolerance,
+                                            self.ca, self.performance)
         return self._samples
 
     def fine_step(self) -> float:
@@ -209,32 +182,13 @@ class CoursePlanner:
         """
         Cache each passage's samples with the refined points of its local minima inserted.
 
-        So a dip between two samples is seen at its true depth.  The minima of all the
-        passages not cached yet are refined in one zoom.
+        So a dip between two samples is seen at its true depth.
         """
-        todo = [k for k in passages if self._grids[k] is None]
-        if not todo:
-            return
         t, rel, values = self.passage_samples()
-        minima = [local_minima(values[k]) for k in todo]
-        passage = np.repeat(todo, [len(m) for m in minima])
-        index = np.concatenate(minima)
-        if len(todo) == 1:
-            f = (self.reach_distance, self.sphere_distance)[todo[0]]
-        else:
-            def f(times: np.ndarray) -> np.ndarray:
-                both = self.passage_values(self.plan.position(times, self.x_d),
-                                           times - self.t_s)
-                return np.where(passage[:, None] == 1, both[1], both[0])
-        zt, zv = zoom_minima(f, t, index, values[passage, index])
-        rel_z = self.plan.position(zt, self.x_d)
-        for k in todo:
-            mine = passage == k
-            if not np.count_nonzero(mine):
-                self._grids[k] = passage_grid(t, values[k], rel)
-                continue
-            self._grids[k] = passage_grid(*_inserted(t, zt[mine], values[k], zv[mine],
-                                                     rel, rel_z.compress(mine, axis=0)))
+        for k in passages:
+            if self._grids[k] is None:
+                self._grids[k] = PassageGrid(*refine_minima(k, t, rel, values[k], self.ca,
+                                                            self.performance))
 
     def collision_margin(self) -> float:
         """
@@ -365,21 +319,6 @@ def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
     """Bound |d/dt| of both passages: the CA's largest speed + the drone's reach rates."""
     return (plan.trajectory.max_speed + drone.speed
             + max(drone.max_climb_rate, drone.max_descent_rate))
-
-
-def _inserted(t: np.ndarray, t_new: np.ndarray, values: np.ndarray, values_new: np.ndarray,
-              rel: np.ndarray, rel_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """
-    Insert samples into time-ordered ones: the merged times, values and CA offsets.
-
-    The values have the samples along their last axis (a row per passage), the offsets
-    one row per sample.  Equal times keep the old point first.
-    """
-    times = np.concatenate((t, t_new))
-    order = np.argsort(times, kind='stable')
-    # take, not fancy indexing: it copies whole rows at once, several times quicker.
-    return (times.take(order), np.concatenate((values, values_new), axis=-1).take(order, axis=-1),
-            np.concatenate((rel, rel_new)).take(order, axis=0))
 
 
 def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:

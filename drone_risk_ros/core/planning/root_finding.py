@@ -1,9 +1,9 @@
 """
-One-dimensional numerics of the planner, vectorised over many problems at once.
+One-dimensional numerics of the planner: first passages, first crossings, least values.
 
-First passages below levels on a sampled function, its local minima refined by zooming in,
-and roots in brackets by Illinois regula falsi or, for the envelope's first crossings, by
-safeguarded Newton steps in a numba kernel.
+First passages below levels on a sampled function (by its running minimum), the envelope's
+first crossings in their brackets by safeguarded Newton steps (a numba kernel), and the
+least value of a function near a grid point by zooming in (for a given drone path).
 """
 
 from __future__ import annotations
@@ -13,12 +13,11 @@ from typing import Callable
 
 import numpy as np
 
+from .passage_grid import ZOOM_ROUNDS
 from ..jit import kernel
 from ..vehicles.reach import reach_distance_rate
 from ..vehicles.trajectory import state_at
 
-ZOOM_ROUNDS = 4
-ZOOM_POINTS = 129
 MAX_ITERATIONS = 48   # root-finding steps; they stop far earlier, at 1e-12 s or 1e-9 m
 
 
@@ -29,61 +28,6 @@ def first_passage(running: np.ndarray, levels: np.ndarray) -> np.ndarray:
     ``running`` is the grid values' running minimum (``np.minimum.accumulate``).
     """
     return np.searchsorted(-running, -np.asarray(levels, dtype=float), side='left')
-
-
-def records(values: np.ndarray, running: np.ndarray | None = None) -> np.ndarray:
-    """Mask of the samples on the first passage: at or below every earlier one."""
-    if running is None:
-        running = np.minimum.accumulate(values)
-    return values <= np.concatenate(([np.inf], running[:-1]))
-
-
-def local_minima(values: np.ndarray) -> np.ndarray:
-    """Interior indices where the grid values have a (discrete) local minimum."""
-    v = values
-    inner = (v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & ((v[1:-1] < v[:-2]) | (v[1:-1] < v[2:]))
-    return inner.nonzero()[0] + 1
-
-
-def regula_falsi(f: Callable[[np.ndarray], np.ndarray], lo: np.ndarray, hi: np.ndarray,
-                 f_lo: np.ndarray | None = None, f_hi: np.ndarray | None = None
-                 ) -> np.ndarray:
-    """
-    Root of ``f`` in each bracket [lo, hi] with f(lo) > 0 >= f(hi); returns the inside end.
-
-    Illinois-type regula falsi, vectorised over the brackets: superlinear where ``f`` is
-    smooth, never leaving the bracket where it has a kink; it stops once every bracket is
-    narrower than 1e-12 s or ``f`` is within 1e-9 of 0 at its inside end.  ``f_lo`` and
-    ``f_hi``, when the caller has them, are ``f`` at the ends (not evaluated again).
-    """
-    a, b = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    fa = f(a) if f_lo is None else np.asarray(f_lo, dtype=float)
-    fb = f(b) if f_hi is None else np.asarray(f_hi, dtype=float)
-    # The ends and their values as rows (0: a, outside; 1: b, inside), each moved by one
-    # where; ``moved`` holds the rows that moved in the last step that moved any.
-    ends, values = np.stack((a, b)), np.stack((fa, fb))
-    true_fb = fb
-    moved = np.zeros(ends.shape, dtype=bool)
-    move = np.empty(ends.shape, dtype=bool)
-    for _ in range(MAX_ITERATIONS):
-        a, b = ends
-        fa, fb = values
-        width = b - a
-        done = (width <= 1e-12) | (np.abs(true_fb) <= 1e-9)
-        if np.count_nonzero(done) == done.size:
-            break
-        # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
-        c = np.minimum(np.maximum(b - fb * width / np.where(done, -1.0, fb - fa), a), b)
-        fc = f(c)
-        np.greater(fc, 0, out=move[0])
-        np.less_equal(fc, 0, out=move[1])
-        move &= ~done
-        # Illinois: when the same end is kept twice, halve its value.
-        values = np.where((move & moved)[::-1], 0.5 * values, values)
-        ends, values = np.where(move, c, ends), np.where(move, fc, values)
-        true_fb = np.where(move[1], fc, true_fb)
-        moved = np.where(move[0] | move[1], move, moved)
-    return ends[1]
 
 
 @kernel
@@ -157,36 +101,3 @@ def least_on_grid(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
             best_t, best_v = float(t[k]), float(v[k])
         a, b = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
     return best_t, best_v
-
-
-def zoom_minima(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, index: np.ndarray,
-                start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Refine local minima at grid points ``index`` (values ``start`` there), all at once.
-
-    Each round evaluates 129 points across every bracket and keeps the two sub-steps beside
-    its best point: the brackets shrink 64-fold per round, from two grid steps to 1e-7 of
-    one in four rounds.
-    """
-    last = len(grid) - 1
-    a, b = grid[np.maximum(index - 1, 0)], grid[np.minimum(index + 1, last)]
-    best_t, best_v = grid[index].astype(float), start.astype(float)
-    # Each round's points in one (brackets, ZOOM_POINTS) array: the flat index of row i's
-    # first point, and of the points beside the best (take: quicker than fancy indexing).
-    first = np.arange(len(index)) * ZOOM_POINTS
-    final = first + (ZOOM_POINTS - 1)
-    for _ in range(ZOOM_ROUNDS if len(index) else 0):
-        t = a[:, None] + (b - a)[:, None] * _ZOOM_STEPS
-        v = f(t)
-        k = v.argmin(axis=1) + first
-        t_k, v_k = t.take(k), v.take(k)
-        better = v_k <= best_v
-        best_t = np.where(better, t_k, best_t)
-        best_v = np.where(better, v_k, best_v)
-        # The points beside the best, both in one take: rows a and b of the next bracket.
-        a, b = t.take(np.minimum(np.maximum(k + _BESIDE, first), final))
-    return best_t, best_v
-
-
-_ZOOM_STEPS = np.linspace(0.0, 1.0, ZOOM_POINTS)     # each bracket's points, as fractions
-_BESIDE = np.array([[-1], [1]])                       # the offsets of the points beside one

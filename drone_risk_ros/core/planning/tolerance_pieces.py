@@ -32,9 +32,8 @@ import numpy as np
 
 from .planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
-    PassageGrid,
 )
-from .root_finding import records, regula_falsi
+from .switches import grid_levels, may_meet_limits, SWITCH_ROWS, switch_rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,11 +135,7 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
         return False
     if g[0] <= r_min + margin:      # within reach at t0: slower than V, checked per course
         return True
-    record = records(g)
-    window = record & (g <= r_min + margin)
-    beyond = switch_values(planner.drone, rel.compress(window, axis=0),
-                           t[window] - planner.t_s, SWITCH_ROWS[1]) > 0
-    return bool((~beyond.any(axis=0)).any())
+    return may_meet_limits(g, t, rel, r_min + margin, planner.ca, planner.performance)
 
 
 def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
@@ -164,37 +159,22 @@ def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
 
 # --- regime labels as functions of the intercept time ---------------------------------
 
-#: Rows of :func:`switch_values` that belong to each passage (0: envelope, 1: collision).
-SWITCH_ROWS = ((0, 1, 2), (3, 4))
-
-
 def switch_values(drone: DronePerformance, rel: np.ndarray, tau: np.ndarray,
                   rows: tuple[int, ...] = (0, 1, 2, 3, 4)) -> np.ndarray:
     """
     Return the switching functions ``rows`` at CA offsets ``rel``, ``tau`` after the sighting.
 
     > 0 means (rows 0-4): beyond the horizontal reach, above the reachable top, below its
-    bottom (envelope); the collision course climbs, descends faster than the drone can.
-    Shape ``(len(rows),) + tau.shape``; only the rows asked for are computed.
+    bottom (envelope); the collision course climbs, descends faster than the drone can
+    (:func:`.switches.switch_value`).  Shape ``(len(rows),) + tau.shape``.
     """
-    tau = np.asarray(tau, dtype=float)
-    z = rel[..., 2]
-    out = np.empty((len(rows),) + z.shape)     # row by row: np.stack costs more on small arrays
-    if 3 in rows or 4 in rows:
-        norm = np.sqrt(np.einsum('...i,...i->...', rel, rel))
-        rate = drone.speed * z / np.where(norm > 0, norm, 1.0)
-    for i, row in enumerate(rows):
-        if row == 0:
-            np.subtract(np.hypot(rel[..., 0], rel[..., 1]), drone.speed * tau, out=out[i])
-        elif row == 1:
-            np.subtract(z, drone.max_climb_rate * tau, out=out[i])
-        elif row == 2:
-            np.subtract(-z, drone.max_descent_rate * tau, out=out[i])
-        elif row == 3:
-            np.subtract(rate, drone.max_climb_rate, out=out[i])
-        else:
-            np.subtract(-rate, drone.max_descent_rate, out=out[i])
-    return out
+    rel = np.asarray(rel, dtype=float)
+    tau = np.broadcast_to(np.asarray(tau, dtype=float), rel.shape[:-1])
+    out = switch_rows(np.asarray(rows, dtype=np.int64), np.ascontiguousarray(rel).reshape(-1, 3),
+                      np.ascontiguousarray(tau).reshape(-1),
+                      (float(drone.speed), float(drone.max_climb_rate),
+                       float(drone.max_descent_rate)))
+    return out.reshape((len(rows),) + tau.shape)
 
 
 def regime(planner: CoursePlanner, courses: Courses) -> list[tuple]:
@@ -216,80 +196,12 @@ def passage_levels(planner: CoursePlanner, collision_course: bool = True
     Return the levels where either passage changes regime, and whose passage each is.
 
     Passage 0 is the envelope's, 1 the collision course's (left out when
-    ``collision_course`` is False).
+    ``collision_course`` is False); see :func:`.switches.grid_levels`.
     """
-    levels, passages, brackets = [], [], []
+    levels, passages = [], []
     for k, grid in enumerate(planner.passage_grids(collision_course)):
-        found, pending = _grid_levels(planner, grid, k)
+        found = grid_levels(k, grid.t, grid.values, grid.rel, grid.running, planner.ca,
+                            planner.performance)
         levels.append(found)
         passages.append(np.full(len(found), k))
-        brackets += pending
-    if brackets:
-        stacked = [np.concatenate(b) for b in zip(*brackets)]
-        levels.append(_switch_levels(planner, *stacked))
-        passages.append(stacked[0])
     return np.concatenate(levels), np.concatenate(passages)
-
-
-def _grid_levels(planner: CoursePlanner, grid: PassageGrid, k: int
-                 ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
-    """Read the levels off passage ``k``'s grid; return them and the switch brackets left."""
-    t, values = grid.t, grid.values
-    record = records(values, grid.running)
-    # At t0, the least value, and records followed by a rise then a lower record (jumps).
-    idx = record.nonzero()[0]
-    levels = [values[:1], values[idx[-1:]], values[idx[:-1][np.diff(idx) > 1]]]
-    # Consecutive grid points on the passage whose regime differs: the switch between.
-    pair = record[:-1] & record[1:]
-    bounds = planner.plan.trajectory.start_times
-    seg = np.searchsorted(bounds, t, side='right')
-    changed = pair & (seg[1:] != seg[:-1])
-    if np.count_nonzero(changed):
-        b = bounds[seg[1:][changed] - 1]
-        levels.append(planner.passage_values(planner.plan.position(b, planner.x_d),
-                                             b - planner.t_s, (k,))[0])
-    # The limit states at both ends of each such pair (only there: the passage is short).
-    i = pair.nonzero()[0]
-    ends = np.concatenate((i, i + 1))
-    switch = switch_values(planner.drone, grid.rel.take(ends, axis=0), t[ends] - planner.t_s,
-                           SWITCH_ROWS[k])
-    state = switch > 0
-    before, after = state[:, :len(i)], state[:, len(i):]
-    pending = []
-    for j in (before != after).any(axis=1).nonzero()[0]:
-        flips = before[j] != after[j]
-        f = i[flips]
-        sign = np.where(before[j][flips], 1.0, -1.0)
-        # The signed switch values at both ends start the bracket's regula falsi.
-        pending.append((np.full(len(f), k), np.full(len(f), SWITCH_ROWS[k][j]), t[f],
-                        t[f + 1], sign, sign * switch[j, :len(i)][flips],
-                        sign * switch[j, len(i):][flips]))
-    return np.concatenate(levels), pending
-
-
-def _switch_levels(planner: CoursePlanner, passage: np.ndarray, row: np.ndarray,
-                   lo: np.ndarray, hi: np.ndarray, sign: np.ndarray, f_lo: np.ndarray,
-                   f_hi: np.ndarray) -> np.ndarray:
-    """Refine every switch bracket at once; return its passage's level at each switch."""
-    rows, own_row = _asked(row)
-    passages, own_passage = _asked(passage)
-
-    def signed(times: np.ndarray) -> np.ndarray:
-        rel = planner.plan.position(times, planner.x_d)
-        return sign * switch_values(planner.drone, rel, times - planner.t_s, rows).take(own_row)
-
-    t = regula_falsi(signed, lo, hi, f_lo, f_hi)
-    values = planner.passage_values(planner.plan.position(t, planner.x_d), t - planner.t_s,
-                                    passages)
-    return values.take(own_passage)
-
-
-def _asked(labels: np.ndarray) -> tuple[tuple[int, ...], np.ndarray]:
-    """
-    Return the distinct labels (rows to evaluate), and each bracket's own flat index.
-
-    Only the functions some bracket needs are evaluated, as the rows of a (rows, brackets)
-    array; bracket i reads its own at row ``labels[i]``, column i.
-    """
-    rows = tuple(sorted(set(labels.tolist())))
-    return rows, np.searchsorted(rows, labels) * len(labels) + np.arange(len(labels))

@@ -27,33 +27,18 @@ class DronePerformance:
     max_descent_rate: float
 
 
-def signed_reach_distance(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance
-                          ) -> np.ndarray:
-    """
-    Signed distance from ``rel`` to the cylinder reachable after ``tau`` (< 0: inside).
-
-    With the radial excess ``e_r = |rel_xy| - V tau`` and the vertical excess ``e_z``
-    (above the climb or below the descent limit): outside it is the Euclidean distance
-    ``hypot(max(e_r, 0), max(e_z, 0))`` to the nearest reachable point; inside, minus the
-    depth ``max(e_r, e_z)`` (the distance to the nearest face).  It is continuous, so the
-    first passage below a level L >= 0 (L = 0 included) has a sign change to refine.
-    """
-    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
-    radial = np.hypot(rel[..., 0], rel[..., 1])
-    radial -= drone.speed * tau
-    z = rel[..., 2]
-    vertical = np.maximum(z - drone.max_climb_rate * tau, -z - drone.max_descent_rate * tau)
-    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
-    return np.where(outside > 0, outside, np.maximum(radial, vertical))
-
-
 @kernel
 def reach_distance_rate(rx, ry, rz, vx, vy, vz, tau, speed, climb, descent):
     """
     Return the signed reach distance at ``rel`` (rx, ry, rz) and its rate of change.
 
-    The CA moving at (vx, vy, vz); ``climb`` and ``descent`` are the drone's rates (see
-    ``signed_reach_distance``, whose value this is).
+    The CA moving at (vx, vy, vz), ``tau`` after the sighting; ``climb`` and ``descent``
+    are the drone's rates.  With the radial excess ``e_r = |rel_xy| - V tau`` and the
+    vertical excess ``e_z`` (above the climb or below the descent limit): outside the
+    reachable cylinder it is the Euclidean distance ``hypot(max(e_r, 0), max(e_z, 0))`` to
+    the nearest reachable point; inside, minus the depth ``max(e_r, e_z)`` (the distance
+    to the nearest face).  It is continuous, so the first passage below a level L >= 0
+    (L = 0 included) has a sign change to refine.
     """
     tau = max(tau, 0.0)
     hn = math.hypot(rx, ry)

@@ -287,3 +287,43 @@ def test_jit_and_plain_python_plan_alike(tmp_path):
                      'angles_deg'):
             np.testing.assert_allclose(getattr(c, name), plain[f'{name}{i}'], rtol=1e-15,
                                        atol=1e-15, err_msg=f'{name} {i}')
+
+
+def _reference_real_roots(coeffs: np.ndarray) -> np.ndarray:
+    """Real roots (30 digits, mpmath) of a polynomial, leading coefficients below 1e-14 cut."""
+    import warnings
+    import mpmath
+    c = coeffs / np.abs(coeffs).max()
+    c = c[np.flatnonzero(np.abs(c) > 1e-14)[0]:]
+    with mpmath.workdps(30), warnings.catch_warnings():
+        warnings.simplefilter('ignore', DeprecationWarning)     # (the order of mpmath < 1.4)
+        roots = mpmath.polyroots([mpmath.mpf(float(x)) for x in c], maxsteps=200, extraprec=200)
+        return np.sort([float(mpmath.re(r)) for r in roots
+                        if abs(mpmath.im(r)) <= 1e-6 * (1 + abs(mpmath.re(r)))])
+
+
+@pytest.mark.parametrize('kind', ['four real', 'two real', 'none real', 'double', 'quadratic',
+                                  'linear'])
+def test_quartic_real_roots_against_a_30_digit_reference(kind):
+    """The collision quartics' real roots, every kind of root set, as mpmath finds them."""
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        r = rng.uniform(-80.0, 80.0, 4)
+        pair = complex(rng.uniform(-80.0, 80.0), rng.uniform(0.5, 30.0))
+        roots = {'four real': r, 'two real': [r[0], r[1], pair, pair.conjugate()],
+                 'none real': [pair, pair.conjugate(), 2 * pair, 2 * pair.conjugate()],
+                 'double': [r[0], r[0], r[1], r[2]], 'quadratic': r[:2],
+                 'linear': r[:1]}[kind]
+        coeffs = np.real(np.poly(roots)) * rng.uniform(0.1, 1e4)
+        coeffs = np.concatenate((np.zeros(5 - len(coeffs)), coeffs))   # leading zeros
+        found = np.empty(4)
+        n = collision_roots.real_roots(coeffs, np.empty(5), found)
+        expected = _reference_real_roots(coeffs)
+        # A double root is only defined to sqrt(eps) by its rounded coefficients: it may
+        # come as one root or two, on either side.
+        atol = 1e-5 if kind == 'double' else 1e-11
+        gaps = np.abs(found[:n, None] - expected[None, :])
+        assert np.all(gaps.min(axis=1, initial=np.inf) <= atol), (kind, coeffs)
+        assert np.all(gaps.min(axis=0, initial=np.inf) <= atol), (kind, coeffs)
+        assert n == len(expected) or kind == 'double'
+        assert np.all(np.diff(found[:n]) >= 0)

@@ -3,32 +3,35 @@ The collision-course equation solved exactly: one quartic per CA segment and tol
 
 ``|X_CA(t) - X_D| = V (t - t_s) + L``: on a segment of constant acceleration ``X_CA`` is
 quadratic in time, so squaring gives a quartic in the segment's local time.  Its real roots
-come from batched companion-matrix eigenvalues, polished by Newton steps, for all segments
-and tolerances in batches of bounded size.  The quartics' terms that do not depend on L
-are computed once per sighting and batch size (:class:`CollisionQuartics`).
+are bracketed between the real roots of its derivative (recursively) and bisected to the
+last bit, then polished by Newton steps, in a numba kernel over all segments and
+tolerances.  The quartics' terms that do not depend on L are computed once per sighting,
+for batches of at most QUARTIC_BLOCK segments (:class:`CollisionQuartics`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from ..jit import kernel
 from ..vehicles.flight_plan import FlightPlan
 
-QUARTIC_BLOCK = 65536  # (segment, tolerance) quartics solved per batch: bounds memory
+QUARTIC_BLOCK = 65536  # segments whose L-free terms are held per batch: bounds memory
 
 
 class SegmentQuartics(NamedTuple):
     """The L-independent part of a batch of segments' quartics, one row per segment."""
 
-    lo: np.ndarray          # (K, 1, 1) the window searched on the segment: (lo, hi]
-    hi: np.ndarray          # (K, 1, 1)
-    start: np.ndarray       # (K, 1, 1) the segment's start time
-    reach: np.ndarray       # (K, 1) speed * (start - t_s): the reach at the segment's start
-    fixed: np.ndarray       # (K, 1, 3) the coefficients of t^4, t^3, t^2
-    linear: np.ndarray      # (K, 1) the L-free part of the coefficient of t
-    constant: np.ndarray    # (K, 1) the L-free part of the constant coefficient
+    lo: np.ndarray          # (K,) the window searched on the segment: (lo, hi]
+    hi: np.ndarray          # (K,)
+    start: np.ndarray       # (K,) the segment's start time
+    reach: np.ndarray       # (K,) speed * (start - t_s): the reach at the segment's start
+    fixed: np.ndarray       # (K, 3) the coefficients of t^4, t^3, t^2
+    linear: np.ndarray      # (K,) the L-free part of the coefficient of t
+    constant: np.ndarray    # (K,) the L-free part of the constant coefficient
 
 
 class CollisionQuartics:
@@ -41,31 +44,29 @@ class CollisionQuartics:
         self._lo = np.maximum(t0, traj.start_times)
         self._hi = np.minimum(ends, horizon)
         self._live = np.flatnonzero(self._hi > self._lo)
-        self._traj, self._t_s, self._x_d, self._speed = traj, t_s, x_d, speed
-        self._batches: dict[int, list[SegmentQuartics]] = {}
+        self._traj, self._t_s, self._x_d, self._speed = traj, t_s, x_d, float(speed)
+        self._batches: list[SegmentQuartics] | None = None
 
     def first_roots(self, tol: np.ndarray) -> np.ndarray:
         """
         Earliest root of |X_CA(t) - x_d| = speed (t - t_s) + L in (t0, horizon], or nan.
 
-        One quartic per (CA segment, tolerance), solved in batches of bounded size: a
-        waypoint plan has one segment per waypoint, and no Python loop runs over single
-        segments.
+        One quartic per (CA segment, tolerance), solved in one kernel call per batch of
+        segments: a waypoint plan has one segment per waypoint.
         """
+        tol = np.ascontiguousarray(tol, dtype=float)
         first = np.full(tol.shape, np.inf)
-        for part in self._batched(max(QUARTIC_BLOCK // max(len(tol), 1), 1)):
-            roots = _segment_roots(part, self._speed, tol)              # (K, M, 4)
-            inside = (roots > part.lo) & (roots <= part.hi)
-            first = np.minimum(first, np.where(inside, roots, np.inf).min(axis=(0, 2)))
+        for part in self._batched():
+            _first_roots(tol, part, self._speed, first)
         return np.where(np.isfinite(first), first, np.nan)
 
-    def _batched(self, per_batch: int) -> list[SegmentQuartics]:
-        """Return the batches of ``per_batch`` segments, their L-free terms (cached)."""
-        if per_batch not in self._batches:
-            live = self._live
-            self._batches[per_batch] = [
-                self._quartics(live[b:b + per_batch]) for b in range(0, len(live), per_batch)]
-        return self._batches[per_batch]
+    def _batched(self) -> list[SegmentQuartics]:
+        """Return the batches of QUARTIC_BLOCK segments, their L-free terms (cached)."""
+        if self._batches is None:
+            live, size = self._live, QUARTIC_BLOCK
+            self._batches = [self._quartics(live[b:b + size])
+                             for b in range(0, len(live), size)]
+        return self._batches
 
     def _quartics(self, k: np.ndarray) -> SegmentQuartics:
         """Return the L-independent terms of segments ``k``'s quartics."""
@@ -73,73 +74,167 @@ class CollisionQuartics:
         start = traj.start_times[k]
         d0 = traj.positions[k] - self._x_d                          # (K, 3)
         v0, a = traj.velocities[k], traj.accelerations[k]
-        fixed = np.empty((len(k), 1, 3))
-        fixed[:, 0, 0] = np.einsum('ki,ki->k', a, a) / 4.0
-        fixed[:, 0, 1] = np.einsum('ki,ki->k', v0, a)
-        fixed[:, 0, 2] = (np.einsum('ki,ki->k', v0, v0) + np.einsum('ki,ki->k', d0, a)
-                          - speed ** 2)
+        fixed = np.empty((len(k), 3))
+        fixed[:, 0] = np.einsum('ki,ki->k', a, a) / 4.0
+        fixed[:, 1] = np.einsum('ki,ki->k', v0, a)
+        fixed[:, 2] = (np.einsum('ki,ki->k', v0, v0) + np.einsum('ki,ki->k', d0, a)
+                       - speed ** 2)
         return SegmentQuartics(
-            self._lo[k][:, None, None], self._hi[k][:, None, None], start[:, None, None],
-            speed * (start - self._t_s)[:, None], fixed,
-            2.0 * np.einsum('ki,ki->k', d0, v0)[:, None], np.einsum('ki,ki->k', d0, d0)[:, None])
+            self._lo[k], self._hi[k], start, speed * (start - self._t_s), fixed,
+            2.0 * np.einsum('ki,ki->k', d0, v0), np.einsum('ki,ki->k', d0, d0))
 
 
-def _segment_roots(quartics: SegmentQuartics, speed: float, tol: np.ndarray) -> np.ndarray:
-    """Real roots (absolute times, nan-padded) of a batch's quartics: (K, M, 4)."""
-    c = quartics.reach + tol[None, :]                           # (K, M)
-    coeffs = np.empty(c.shape + (5,))
-    coeffs[..., :3] = quartics.fixed
-    coeffs[..., 3] = quartics.linear - 2.0 * speed * c
-    coeffs[..., 4] = quartics.constant - c ** 2
-    return _real_roots(coeffs.reshape(-1, 5)).reshape(c.shape + (4,)) + quartics.start
-
-
-def _real_roots(coeffs: np.ndarray) -> np.ndarray:
+@kernel
+def _first_roots(tol, quartics, speed, first):
     """
-    Real roots of the polynomials ``coeffs[m]`` (degree <= 4, highest first), nan-padded.
+    Lower ``first[m]`` to the earliest root in its window of any segment's quartic for L_m.
 
-    Leading zero coefficients are allowed (constant-velocity segments give quadratics).
-    Roots come from batched companion-matrix eigenvalues and are then polished with
-    Newton steps on the original polynomial, to full double precision.
+    ``quartics`` as :class:`SegmentQuartics` holds them (one row per segment).
     """
-    m = coeffs.shape[0]
-    out = np.full((m, 4), np.nan)
-    scale = np.abs(coeffs).max(axis=1, keepdims=True)
-    scale[scale == 0] = 1.0
-    c = coeffs / scale
-    # The degree of each row: its first coefficient above eps leads (none: no root).
-    significant = np.abs(c) > 1e-14
-    lead = np.where(significant.any(axis=1), significant.argmax(axis=1), 4)
-    present = np.bincount(lead, minlength=5).tolist()
-    for degree in (4, 3, 2, 1):
-        if not present[4 - degree]:
-            continue
-        rows = lead == 4 - degree
-        p = c[rows, 4 - degree:]
-        p = p / p[:, :1]
-        comp = np.zeros((p.shape[0], degree, degree))
-        comp[:, 0, :] = -p[:, 1:]
-        if degree > 1:
-            comp[(slice(None),) + _SUBDIAGONAL[degree]] = 1.0
-        z = np.linalg.eigvals(comp)
-        real = np.abs(z.imag) <= 1e-6 * (1.0 + np.abs(z.real))
-        out[rows, :degree] = np.where(real, _polished(p, z.real), np.nan)
-    return out
+    lo, hi, start, reach, fixed, linear, constant = quartics
+    coeffs, monic, roots = np.empty(5), np.empty(5), np.empty(4)
+    for k in range(start.size):
+        for m in range(tol.size):
+            c = reach[k] + tol[m]
+            coeffs[:3] = fixed[k]
+            coeffs[3] = linear[k] - 2.0 * speed * c
+            coeffs[4] = constant[k] - c * c
+            for j in range(real_roots(coeffs, monic, roots)):
+                t = roots[j] + start[k]
+                if lo[k] < t <= hi[k] and t < first[m]:
+                    first[m] = t
 
 
-#: Row and column indices of the ones below the diagonal of a companion matrix, by degree.
-_SUBDIAGONAL = {d: (np.arange(1, d), np.arange(d - 1)) for d in (2, 3, 4)}
+@kernel
+def real_roots(coeffs, monic, roots):
+    """
+    Put the real roots of ``coeffs`` (degree <= 4, highest first) in ``roots``; their count.
+
+    Leading coefficients below 1e-14 of the largest are dropped (constant-velocity
+    segments give quadratics); the rest is made monic in ``monic``.  Each monotone piece
+    between the derivative's real roots holds at most one root, bracketed and bisected to
+    the last bit; a derivative root where the polynomial only touches 0 within the
+    rounding of a double root (what eigenvalue solvers return as a complex pair with an
+    imaginary part below 1e-6 of 1 + its real part) counts as a root.  Every bisected root
+    then gets three Newton steps on the monic polynomial, kept where they stay on its piece
+    (near a double root they may not).
+    """
+    scale = 0.0
+    for j in range(5):
+        scale = max(scale, abs(coeffs[j]))
+    scale = scale if scale > 0.0 else 1.0
+    lead = 4
+    for j in range(5):
+        if abs(coeffs[j] / scale) > 1e-14:
+            lead = j
+            break
+    degree = 4 - lead
+    if degree == 0:
+        return 0
+    top = coeffs[lead] / scale
+    for j in range(degree + 1):
+        monic[j] = (coeffs[lead + j] / scale) / top
+    return _monic_roots(monic, degree, roots, True)
 
 
-def _polished(p: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Three Newton steps on each root ``r[m]`` of the monic polynomial ``p[m]``."""
-    columns = [p[:, j:j + 1] for j in range(p.shape[1])]
+@kernel
+def _value(p, degree, x):
+    """Return the monic polynomial ``p`` of ``degree`` and its derivative at ``x`` (Horner)."""
+    value, slope = p[0], 0.0
+    for j in range(1, degree + 1):
+        slope = slope * x + value
+        value = value * x + p[j]
+    return value, slope
+
+
+@kernel
+def _polished(p, degree, r):
+    """Return ``r`` after three Newton steps on ``p`` (none where the slope is 0)."""
     for _ in range(3):
-        # Horner's scheme for the value and the derivative, from the leading 1.
-        val, der = columns[0], 0.0
-        for column in columns[1:]:
-            der = der * r + val
-            val = val * r + column
-        step = np.divide(val, der, out=np.zeros(val.shape), where=der != 0)
-        r = r - step
+        value, slope = _value(p, degree, r)
+        r = r - (value / slope if slope != 0.0 else 0.0)
     return r
+
+
+@kernel
+def _monic_roots(p, degree, roots, polish):
+    """
+    Put the real roots of the monic ``p`` in ``roots``, increasing; return their count.
+
+    From the highest derivative down: the real roots of each (monic) derivative are the
+    ends of the next one's monotone pieces.  ``polish``: the bisected roots of ``p`` get
+    Newton steps (see :func:`real_roots`).  (A loop: numba's cache fails on recursion.)
+    """
+    chain = np.zeros((degree + 1, degree + 1))     # row j: the derivative of degree j
+    chain[degree, :degree + 1] = p[:degree + 1]
+    for j in range(degree, 1, -1):
+        for i in range(j):
+            chain[j - 1, i] = chain[j, i] * (j - i) / j
+    ends = np.empty(degree + 1)
+    ends[1] = -chain[1, 1]
+    n = 1
+    for j in range(2, degree + 1):
+        n = _pieces_roots(chain[j], j, ends, n, roots, polish and j == degree)
+        ends[1:n + 1] = roots[:n]
+    if degree == 1:
+        roots[0] = ends[1]
+    return n
+
+
+@kernel
+def _pieces_roots(p, degree, ends, n, roots, polish):
+    """
+    Put the roots of ``p`` on its monotone pieces in ``roots``; return their count.
+
+    The pieces run between ``ends[1:n + 1]``, the real roots of its derivative, from and
+    to the Cauchy bound of its roots.
+    """
+    bound = 1.0
+    for j in range(1, degree + 1):
+        bound = max(bound, 1.0 + abs(p[j]))          # Cauchy: every root within it
+    ends[0], ends[n + 1] = -bound, bound
+    count = 0
+    for i in range(n + 1):
+        a, b = ends[i], ends[i + 1]
+        fa, fb = _value(p, degree, a)[0], _value(p, degree, b)[0]
+        if fa == 0.0 or (fa > 0.0) != (fb > 0.0) and fb != 0.0:
+            root = _bisected(p, degree, a, b, fa)
+            polished = _polished(p, degree, root) if polish else root
+            roots[count] = polished if a <= polished <= b else root
+            count += 1
+        elif i < n and fb != 0.0 and _touches(p, degree, b):
+            roots[count] = b
+            count += 1
+    return count
+
+
+@kernel
+def _touches(p, degree, x):
+    """Whether ``p`` touches 0 at its derivative's root ``x`` within a double root's rounding."""
+    value = _value(p, degree, x)[0]
+    curvature = 0.0                                    # p''(x) / 2
+    for j in range(degree - 1):
+        curvature = curvature * x + p[j] * (degree - j) * (degree - j - 1) / 2.0
+    # Near x, p = value + curvature z^2: a pair of roots x +- i sqrt(value / curvature).
+    if curvature == 0.0 or (value > 0.0) != (curvature > 0.0):
+        return False
+    return math.sqrt(value / curvature) <= 1e-6 * (1.0 + abs(x))
+
+
+@kernel
+def _bisected(p, degree, a, b, fa):
+    """Return the root of ``p`` in [a, b] (a sign change from ``fa`` at ``a``), to the bit."""
+    if fa == 0.0:
+        return a
+    for _ in range(2100):
+        m = 0.5 * (a + b)
+        if not a < m < b:
+            break
+        fm = _value(p, degree, m)[0]
+        if fm == 0.0:
+            return m
+        if (fm > 0.0) == (fa > 0.0):
+            a, fa = m, fm
+        else:
+            b = m
+    return a if abs(fa) <= abs(_value(p, degree, b)[0]) else b

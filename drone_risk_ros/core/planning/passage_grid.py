@@ -74,7 +74,13 @@ def merge_order(old, new):
     ``old`` is sorted; ``new`` need not be (sorted stably first).  What a stable argsort
     of the concatenation gives, by one merge.
     """
-    own = np.argsort(new, kind='mergesort')
+    own = np.arange(new.size)              # insertion sort, stable: new is short, near sorted
+    for i in range(1, new.size):
+        j, moving = i, own[i]
+        while j > 0 and new[own[j - 1]] > new[moving]:
+            own[j] = own[j - 1]
+            j -= 1
+        own[j] = moving
     order = np.empty(old.size + new.size, np.int64)
     i = j = 0
     for p in range(order.size):

@@ -135,7 +135,12 @@ def grid_levels(k, t, values, rel, running, ca, drone):
         out[found] = values[last]
         found += 1
     pair, count = np.empty(n, np.int64), 0
-    segment = np.searchsorted(starts, t, side='right')
+    segment = np.empty(n, np.int64)            # np.searchsorted(starts, t, side='right')
+    s = 0
+    for i in range(n):                          # (t increases)
+        while s < starts.size and starts[s] <= t[i]:
+            s += 1
+        segment[i] = s
     for i in range(n - 1):
         if record[i] and record[i + 1]:
             pair[count] = i

@@ -89,7 +89,7 @@ def test_build_installs_where_ros2_run_and_the_ament_index_look(workspace):
     for name in ('package.xml', 'config/default_scenario.yaml', 'config/drone_risk_node.yaml',
                  'launch/drone_risk.launch.py'):
         assert (prefix / 'share' / PKG / name).is_file(), name
-    modules = list(prefix.glob(f'lib/python3*/site-packages/{PKG}/core/assessment.py'))
+    modules = list(prefix.glob(f'lib/python3*/site-packages/{PKG}/core/series/assessment.py'))
     assert len(modules) == 1, modules
 
 

@@ -67,15 +67,19 @@ class _PackageCache(FunctionCache):
 @functools.lru_cache(maxsize=None)
 def _package_hash(module: str) -> str:
     """
-    Return the hash of the sources of the core (the kernels' package; ``module`` unused).
+    Return the hash of the sources of the kernels' package that ``module`` belongs to.
 
-    Only the core: kernels call nothing outside it, and an edit of the node or the tools need
-    not compile them anew.
+    That is its ``core`` package where it lies in one (kernels call nothing outside it, so
+    that an edit of the node or the tools compiles no kernel anew), else its top-level one.
     """
-    core = Path(__file__).resolve().parent
+    parts = module.split('.')
+    root = parts[:parts.index('core') + 1] if 'core' in parts[:-1] else parts[:1]
+    top = __import__('.'.join(root), fromlist=['__name__'])
+    source = Path(inspect.getfile(top))
+    files = sorted(source.parent.rglob('*.py')) if source.name == '__init__.py' else [source]
     digest = hashlib.sha256()
-    for path in sorted(core.rglob('*.py')):
-        digest.update(str(path.relative_to(core)).encode())
+    for path in files:
+        digest.update(str(path.relative_to(source.parent)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 

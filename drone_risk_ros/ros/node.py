@@ -565,6 +565,7 @@ class DroneRiskNode(Node):
     def _output(self, now_ns: int) -> Publication:
         """Combine the assessed tracks and take what the publication needs. Lock held."""
         assessed = self._table.assessed()
+        self._table.mark_published()
         combined = combine([t.result for t in assessed]) if assessed else None
         peak = combined.peak if combined is not None else Peak(None, None)
         alert = self._alert.update(peak.value)

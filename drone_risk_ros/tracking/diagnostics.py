@@ -74,7 +74,7 @@ class Counts:
     assess_failed: int = 0
     callback_failed: int = 0
     by_reason: Optional[Mapping[str, int]] = None
-    coalesced: int = 0          # accepted fixes dropped from a full or stale queue, unassessed
+    coalesced: int = 0          # accepted fixes overtaken by a newer one of their track
 
     def reason(self, name: str) -> int:
         """Return the refusals counted under ``name``."""

@@ -89,6 +89,7 @@ class Track:
     result_grid: Hashable = None    # the time grid of the generation that computed it
     superseded: bool = False    # result is of an older generation (a re-plan is queued)
     requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
+    published: Optional[Fix] = None  # the fix whose result went out last
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
@@ -122,7 +123,7 @@ class TrackTable:
     grid: Hashable = None       # the current generation's time grid (see invalidate)
     done: int = 0               # computations finished (stored or discarded), not fixes
     dropped: int = 0            # tracks timed out
-    coalesced: int = 0          # queued fixes dropped unassessed (a full or stale backlog)
+    coalesced: int = 0          # fixes overtaken by a newer one of their track, unanswered
     _tracks: Dict[str, Track] = field(default_factory=dict)
     _jobs: int = 0
     _serials: int = 0
@@ -219,6 +220,11 @@ class TrackTable:
                 track.requeued = track.fix
             track.state, track.detail = PENDING, ''
 
+    def mark_published(self) -> None:
+        """Note that every track's result in force has gone out."""
+        for track in self._tracks.values():
+            track.published = track.result_fix
+
     def held(self) -> bool:
         """Return whether a superseded result lies on another grid than the current one."""
         return any(t.result is not None and t.result_grid != self.grid
@@ -296,12 +302,19 @@ class TrackTable:
         """
         self.done += job.last
         track = self._tracks.get(job.track_id)
-        if track is None or job.generation != self.generation:
+        if track is None:
+            return None
+        if job.generation != self.generation:
+            # The result is of the plan before: its fix is answered anew if it is the newest
+            # (the new generation queued it again); an older one is overtaken.
+            self.coalesced += job.fix is not track.fix
             return None
         track.superseded = False
         if job.fix is track.requeued:
             track.requeued = None
         if result is not None:
+            if track.result_fix not in (None, job.fix, track.published):
+                self.coalesced += 1     # its result never went out (outputs were held)
             track.result, track.result_fix, track.waited = result, job.fix, job.waited
             track.result_grid, track.compute_ms = self.grid, compute_ms
             track.alert.update(result.peak.value)

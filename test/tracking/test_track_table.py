@@ -117,6 +117,7 @@ def test_each_queued_fix_gets_its_own_result():
     track = tracks.finish(first, update(0.5))
     # Answered, but a newer fix waits for its own result: still pending.
     assert track.result_fix is first.fix and track.state == PENDING
+    tracks.mark_published()                      # the node publishes before the next result
     track = tracks.finish(second, update(0.001))
     assert track.result_fix is second.fix and track.state == ASSESSED
     assert not track.alert.active              # the newest result's peak is below threshold
@@ -313,3 +314,34 @@ def test_counts_by_state():
     assert len(tracks) == 2
     assert [(t.track_id, t.state) for t in tracks] == [('a', PENDING), ('b', WAITING)]
     assert [t.track_id for t in tracks.clear()] == ['a', 'b'] and len(tracks) == 0
+
+
+def test_a_fix_overtaken_during_a_replan_is_counted_coalesced():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    old = tracks.take()
+    tracks.accept('a', fix(2.0), 2 * NS)        # a newer fix, queued behind the computation
+    tracks.invalidate('another grid')           # a new plan while fix 1 is computed
+    assert tracks.finish(old[0], update(0.5)) is None and tracks.coalesced == 1
+    assert [j.fix.stamp_ns for j in tracks.take()] == [2 * NS]   # the newest is answered
+
+
+def test_the_newest_fix_computed_on_the_plan_before_is_answered_anew():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    old = tracks.take()
+    tracks.invalidate('another grid')
+    assert tracks.finish(old[0], update(0.5)) is None and tracks.coalesced == 0
+    assert [j.fix.stamp_ns for j in tracks.take()] == [NS]
+
+
+def test_a_result_replaced_before_it_went_out_is_counted_coalesced():
+    tracks = table()
+    for k in (1, 2):
+        tracks.accept('a', fix(k), k * NS)
+        tracks.finish(tracks.take()[0], update(0.5))    # not published (outputs held)
+    assert tracks.coalesced == 1
+    tracks.mark_published()
+    tracks.accept('a', fix(3.0), 3 * NS)
+    tracks.finish(tracks.take()[0], update(0.5))
+    assert tracks.coalesced == 1                        # fix 2's result went out

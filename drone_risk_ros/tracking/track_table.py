@@ -89,7 +89,7 @@ class Track:
     result_grid: Hashable = None    # the time grid of the generation that computed it
     superseded: bool = False    # result is of an older generation (a re-plan is queued)
     requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
-    published: Optional[Fix] = None  # the fix whose result went out last
+    published_ns: int = -1      # stamp of the newest fix whose result went out
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
@@ -223,7 +223,18 @@ class TrackTable:
     def mark_published(self) -> None:
         """Note that every track's result in force has gone out."""
         for track in self._tracks.values():
-            track.published = track.result_fix
+            if track.result_fix is not None:
+                track.published_ns = max(track.published_ns, track.result_fix.stamp_ns)
+
+    @staticmethod
+    def _overtaken(track: Track, fix: Fix) -> bool:
+        """
+        Return whether ``fix`` loses its answer to a newer fix of the track, unanswered.
+
+        A track's answers go out in the order of its fixes (a re-plan answers its newest
+        again), so one no newer than the newest answered has been answered.
+        """
+        return fix is not track.fix and fix.stamp_ns > track.published_ns
 
     def held(self) -> bool:
         """Return whether a superseded result lies on another grid than the current one."""
@@ -306,15 +317,17 @@ class TrackTable:
             return None
         if job.generation != self.generation:
             # The result is of the plan before: its fix is answered anew if it is the newest
-            # (the new generation queued it again); an older one is overtaken.
-            self.coalesced += job.fix is not track.fix
+            # (the new generation queued it again); an older one is overtaken, unless it was
+            # answered already (a re-plan's fix).
+            self.coalesced += self._overtaken(track, job.fix)
             return None
         track.superseded = False
         if job.fix is track.requeued:
             track.requeued = None
         if result is not None:
-            if track.result_fix not in (None, job.fix, track.published):
-                self.coalesced += 1     # its result never went out (outputs were held)
+            if track.result_fix is not None and track.result_fix is not job.fix:
+                # The result it replaces may never have gone out (the outputs were held).
+                self.coalesced += self._overtaken(track, track.result_fix)
             track.result, track.result_fix, track.waited = result, job.fix, job.waited
             track.result_grid, track.compute_ms = self.grid, compute_ms
             track.alert.update(result.peak.value)

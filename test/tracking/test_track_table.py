@@ -345,3 +345,18 @@ def test_a_result_replaced_before_it_went_out_is_counted_coalesced():
     tracks.accept('a', fix(3.0), 3 * NS)
     tracks.finish(tracks.take()[0], update(0.5))
     assert tracks.coalesced == 1                        # fix 2's result went out
+
+
+def test_a_fix_answered_then_replanned_and_overtaken_counts_once_as_answered():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.finish(tracks.take()[0], update(0.5))
+    tracks.mark_published()                      # fix 1 answered
+    tracks.invalidate('grid 1')
+    replan = tracks.take()                       # fix 1 again, on the new plan
+    tracks.accept('a', fix(2.0), 2 * NS)
+    tracks.invalidate('grid 2')
+    assert tracks.finish(replan[0], update(0.5)) is None
+    tracks.finish(tracks.take()[0], update(0.5))
+    tracks.mark_published()
+    assert tracks.coalesced == 0

@@ -30,7 +30,7 @@ from collections import Counter
 from dataclasses import dataclass
 from dataclasses import field
 import heapq
-from typing import Any, Dict, Hashable, Iterator, List, Optional, Tuple
+from typing import Any, Dict, Hashable, Iterator, List, Optional, Set, Tuple
 
 import numpy as np
 
@@ -90,6 +90,7 @@ class Track:
     superseded: bool = False    # result is of an older generation (a re-plan is queued)
     requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
     published_ns: int = -1      # stamp of the newest fix whose result went out
+    overtaken: Set[int] = field(default_factory=set)   # stamps counted as coalesced since
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
@@ -225,6 +226,7 @@ class TrackTable:
         for track in self._tracks.values():
             if track.result_fix is not None:
                 track.published_ns = max(track.published_ns, track.result_fix.stamp_ns)
+                track.overtaken = {s for s in track.overtaken if s > track.published_ns}
 
     @staticmethod
     def _overtaken(track: Track, fix: Fix) -> bool:
@@ -232,9 +234,15 @@ class TrackTable:
         Return whether ``fix`` loses its answer to a newer fix of the track, unanswered.
 
         A track's answers go out in the order of its fixes (a re-plan answers its newest
-        again), so one no newer than the newest answered has been answered.
+        again), so one no newer than the newest answered has been answered; one counted
+        already (its re-plan discarded, then its kept result replaced) is not counted again.
         """
-        return fix is not track.fix and fix.stamp_ns > track.published_ns
+        if fix is track.fix or fix.stamp_ns <= track.published_ns:
+            return False
+        if fix.stamp_ns in track.overtaken:
+            return False
+        track.overtaken.add(fix.stamp_ns)
+        return True
 
     def held(self) -> bool:
         """Return whether a superseded result lies on another grid than the current one."""

@@ -360,3 +360,17 @@ def test_a_fix_answered_then_replanned_and_overtaken_counts_once_as_answered():
     tracks.finish(tracks.take()[0], update(0.5))
     tracks.mark_published()
     assert tracks.coalesced == 0
+
+
+def test_a_fix_whose_replan_and_kept_result_are_both_overtaken_counts_once():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.finish(tracks.take()[0], update(0.5))     # fix 1's result, held: never out
+    tracks.invalidate('grid 1')
+    replan = tracks.take()                           # fix 1 again
+    tracks.accept('a', fix(2.0), 2 * NS)
+    tracks.invalidate('grid 2')
+    assert tracks.finish(replan[0], update(0.5)) is None     # overtaken by fix 2
+    tracks.finish(tracks.take()[0], update(0.5))     # fix 2's result replaces fix 1's
+    tracks.mark_published()
+    assert tracks.coalesced == 1

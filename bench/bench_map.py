@@ -24,6 +24,7 @@ import time
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, out_of_reach, Sighting
 from drone_risk_ros.core import Assessor
+from drone_risk_ros.core import warm_up
 from drone_risk_ros.tools.risk_map import risk_map
 from drone_risk_ros.tools.risk_map.cells import positions
 import numpy as np
@@ -64,6 +65,7 @@ def assess_baseline(sample: int, seed: int = 18):
     cells = np.random.default_rng(seed).choice(grid.cells, sample, replace=False)
     cov = scenario.drone.sighting_covariance
     points = [positions(grid, int(c), int(c) + 1)[0] for c in cells]
+    warm_up(scenario)           # the kernels compiled or loaded before the clock starts
     start = time.perf_counter()
     for p in points:
         one = dataclasses.replace(scenario, drone=dataclasses.replace(

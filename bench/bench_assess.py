@@ -126,9 +126,9 @@ PARTS = {
     'planning: all courses (planner.plan_courses)': ('planner.py', 'plan_courses'),
     'CA + drone covariances (diffusion)': (
         'diffusion.py', ('noise_covariance', 'straight_leg_planes')),
-    'P_H (disc_probability)': ('disc_probability.py', 'disc_probability_of_planes'),
-    'P = P_V * P_H (probability.collision_probability_of_planes)': (
-        'probability.py', 'collision_probability_of_planes'),
+    # P_H runs inside P's kernel, where cProfile does not see: P is one part.
+    'P = P_V * P_H (cylinder.collision_probability_of_planes)': (
+        'cylinder.py', 'collision_probability_of_planes'),
 }
 
 

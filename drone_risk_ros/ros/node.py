@@ -5,13 +5,15 @@ A thin adapter around the numerical core (docs/node.md): every track's accepted 
 assessed with the core's ``Assessor`` of the flight plan and parameters in force, so each
 track's series is exactly what ``drone-risk assess`` computes for that fix alone; the
 combination over the tracks is the core's too (``core.combined_risk``). The node converts
-messages, checks input, keeps per-track state (:mod:`.track_table`) and publishes.
+messages, checks input, keeps per-track state (:mod:`..tracking.track_table`) and publishes
+(:mod:`.outputs`); plans and models are :mod:`.plans` and :mod:`.model`.
 
 Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
-fix, queue it on its track, read a plan); one worker thread computes up to
-``track_table.BATCH`` queued fixes in one call (:mod:`.fix_assessment`), taken in rounds over
-the dirty tracks, the one served least recently first, and publishes once per fix of a track
-(fixes of different tracks share a publication). A flood never queues more than
+fix, queue it on its track, size a plan from its bytes); a plan thread reads, checks and
+takes the plans (:mod:`..tracking.plan_intake`); one worker thread computes up to
+``track_table.BATCH`` queued fixes in one call (:mod:`..tracking.fix_assessment`), taken in
+rounds over the dirty tracks, the one served least recently first, and publishes once per fix
+of a track (fixes of different tracks share a publication). A flood never queues more than
 ``track_table.BACKLOG`` fixes per track: older ones are dropped, and so are queued fixes that
 waited longer than ``track_table.MAX_WAIT`` (but the newest). (rclpy's MultiThreadedExecutor
 was measured here to take only about half of 1 kHz sightings even with an empty callback,

@@ -16,7 +16,7 @@ Pure Python, no rclpy: the message fields come from :mod:`..ros.convert` as a
 from dataclasses import dataclass
 import functools
 import math
-from typing import NamedTuple, Optional, Sequence, Tuple
+from typing import Any, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 import pyproj
@@ -114,9 +114,12 @@ class LocalFrame:
 
     def to_wgs84(self, position: Sequence[float]) -> Wgs84:
         """Return (latitude, longitude, altitude) of an ENU position."""
-        lon, lat, alt = self._transformer.transform(*(float(v) for v in position),
-                                                    direction='INVERSE')
+        lon, lat, alt = self.to_lon_lat_height(*(float(v) for v in position))
         return float(lat), float(lon), float(alt)
+
+    def to_lon_lat_height(self, east: Any, north: Any, up: Any) -> Tuple[Any, Any, Any]:
+        """Return longitude, latitude (deg) and height (m) of ENU points (arrays or floats)."""
+        return self._transformer.transform(east, north, up, direction='INVERSE')
 
 
 @functools.lru_cache(maxsize=8)

@@ -16,27 +16,21 @@ import numpy as np
 from ...core import Airport
 
 
-def _pipeline(airport: Airport) -> str:
-    return ('+proj=pipeline +step +proj=topocentric +ellps=WGS84 '
-            f'+lat_0={airport.latitude!r} +lon_0={airport.longitude!r} '
-            f'+h_0={airport.elevation!r} +inv +step +proj=cart +ellps=WGS84 +inv '
-            '+step +proj=unitconvert +xy_in=rad +xy_out=deg')
-
-
 class LocalFrame:
     """Converts scenario-frame points (m) to WGS84 (deg, m), if the airport has a place."""
 
     def __init__(self, airport: Airport | None):
         self.airport = airport
-        self._transformer: Any = None
+        self._frame: Any = None
         if airport is not None and airport.geodetic:
-            import pyproj     # only a geodetic map needs it
-            self._transformer = pyproj.Transformer.from_pipeline(_pipeline(airport))
+            # The node's ENU frame of WGS84 fixes, at the airport (pyproj: only then needed).
+            from ...tracking.geodetic import local_frame
+            self._frame = local_frame(airport.latitude, airport.longitude, airport.elevation)
 
     @property
     def geodetic(self) -> bool:
         """Return whether the outputs are also in WGS84."""
-        return self._transformer is not None
+        return self._frame is not None
 
     def describe(self) -> str:
         """Return one line on the frame, as the outputs state it."""
@@ -55,7 +49,7 @@ class LocalFrame:
             raise ValueError('the scenario gives no airport latitude and longitude')
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         z = np.broadcast_to(np.asarray(z, dtype=float), x.shape)
-        lon, lat, h = self._transformer.transform(x.ravel(), y.ravel(), z.ravel())
+        lon, lat, h = self._frame.to_lon_lat_height(x.ravel(), y.ravel(), z.ravel())
         return (np.reshape(lon, x.shape), np.reshape(lat, x.shape), np.reshape(h, x.shape))
 
     def lonlat(self, points: np.ndarray) -> np.ndarray:

@@ -64,7 +64,6 @@ class _PackageCache(FunctionCache):
         return super()._index_key(sig, codegen) + (_package_hash(self._py_func.__module__),)
 
 
-@functools.lru_cache(maxsize=None)
 def _package_hash(module: str) -> str:
     """
     Return the hash of the sources of the kernels' package that ``module`` belongs to.
@@ -74,7 +73,13 @@ def _package_hash(module: str) -> str:
     """
     parts = module.split('.')
     root = parts[:parts.index('core') + 1] if 'core' in parts[:-1] else parts[:1]
-    top = __import__('.'.join(root), fromlist=['__name__'])
+    return _sources_hash('.'.join(root))
+
+
+@functools.lru_cache(maxsize=None)
+def _sources_hash(package: str) -> str:
+    """Return the hash of a package's sources (once per package: every kernel asks)."""
+    top = __import__(package, fromlist=['__name__'])
     source = Path(inspect.getfile(top))
     files = sorted(source.parent.rglob('*.py')) if source.name == '__init__.py' else [source]
     digest = hashlib.sha256()

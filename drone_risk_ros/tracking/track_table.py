@@ -326,8 +326,9 @@ class TrackTable:
         if job.generation != self.generation:
             # The result is of the plan before: its fix is answered anew if it is the newest
             # (the new generation queued it again); an older one is overtaken, unless it was
-            # answered already (a re-plan's fix).
-            self.coalesced += self._overtaken(track, job.fix)
+            # answered already (a re-plan's fix), or its result of before may still go out.
+            self.coalesced += (track.result_fix is not job.fix
+                               and self._overtaken(track, job.fix))
             return None
         track.superseded = False
         if job.fix is track.requeued:

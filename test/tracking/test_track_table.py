@@ -374,3 +374,18 @@ def test_a_fix_whose_replan_and_kept_result_are_both_overtaken_counts_once():
     tracks.finish(tracks.take()[0], update(0.5))     # fix 2's result replaces fix 1's
     tracks.mark_published()
     assert tracks.coalesced == 1
+
+
+def test_a_fix_whose_kept_result_goes_out_after_its_replan_is_overtaken_is_answered():
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    tracks.finish(tracks.take()[0], update(0.5))     # fix 1's result, held for now
+    tracks.invalidate('grid 1')
+    replan = tracks.take()
+    tracks.accept('a', fix(2.0), 2 * NS)
+    tracks.invalidate('grid 2')
+    assert tracks.finish(replan[0], update(0.5)) is None
+    tracks.mark_published()                          # fix 1's kept result goes out
+    tracks.finish(tracks.take()[0], update(0.5))
+    tracks.mark_published()
+    assert tracks.coalesced == 0

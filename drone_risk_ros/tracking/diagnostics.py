@@ -75,6 +75,7 @@ class Counts:
     callback_failed: int = 0
     by_reason: Optional[Mapping[str, int]] = None
     coalesced: int = 0          # accepted fixes overtaken by a newer one of their track
+    unanswered: int = 0         # accepted fixes whose track left before an answer went out
 
     def reason(self, name: str) -> int:
         """Return the refusals counted under ``name``."""
@@ -167,7 +168,7 @@ def node_report(departure: Departure, table: TrackTable, guard: InputGuard, tall
                    for t in table)
     counts = Counts(guard.received, guard.accepted, guard.plans_received, guard.plans_accepted,
                     tally.computed, tally.assess_failed, tally.callback_failed,
-                    dict(guard.counts), table.coalesced)
+                    dict(guard.counts), table.coalesced, table.unanswered)
     return NodeReport(
         departure=departure.source, liftoff_ns=departure.liftoff_ns,
         horizon=departure.horizon, alert=alert, alert_tracks=alert_tracks,
@@ -295,6 +296,7 @@ def _node_values(report: NodeReport) -> Dict[str, Any]:
         'plans_refused': c.plans_refused,
         'computed': c.computed,
         'coalesced': c.coalesced,
+        'unanswered': c.unanswered,
         'assess_failed': c.assess_failed,
         'callback_failed': c.callback_failed,
     }

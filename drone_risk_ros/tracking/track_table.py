@@ -24,13 +24,25 @@ alert never lose a track to a re-plan). A superseded result is combined with the
 only when it lies on the new generation's time *grid* (liftoff, time step and horizon); if
 one does not, :meth:`TrackTable.held` says so and the node holds its outputs until that
 track is re-planned.
+
+Accounting: each accepted fix ends in exactly one of three counts. It is *answered* when a
+publication carries its answer: a series (``result_fix``) or, for its track's newest fix, the
+state that kept it from one (beyond the horizon, too much work, failed). It is *coalesced*
+when its track's answer to a newer fix goes out first (dropped from a full or stale queue,
+computed on a plan replaced meanwhile, or replaced before the held outputs went out). It is
+*unanswered* when its track leaves (timed out, or dropped by a frame change) before either.
+One mechanism does it all: the fixes of a track are numbered (``Fix.seq``), and
+:meth:`TrackTable.mark_published`, called for each publication, counts the numbers between
+the track's last published answer and this one as coalesced; nothing is counted earlier, so a
+fix whose answer is still to go out (queued, computed, re-planned, held) is not counted yet,
+and an answer published again (a superseded series, a re-plan of the same fix) is no new one.
 """
 
 from collections import Counter
 from dataclasses import dataclass
 from dataclasses import field
 import heapq
-from typing import Any, Dict, Hashable, Iterator, List, Optional, Set, Tuple
+from typing import Any, Dict, Hashable, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -58,6 +70,8 @@ BEYOND_HORIZON = 'beyond_horizon'   # the plan in force ends before the fix
 TOO_MUCH_WORK = 'too_much_work'     # the series from the fix exceeds the core's work limits
 FAILED = 'failed'                   # the core raised on it (see the log)
 STATES = (WAITING, PENDING, ASSESSED, BEYOND_HORIZON, TOO_MUCH_WORK, FAILED)
+#: The states that answer a track's newest fix without a series.
+NO_SERIES = (BEYOND_HORIZON, TOO_MUCH_WORK, FAILED)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +83,7 @@ class Fix:
     covariance: Optional[np.ndarray]
     received: float = 0.0      # time.perf_counter() on arrival, for compute_ms
     done_before: int = 0       # computations finished when it was accepted
+    seq: int = 0               # its number among its track's accepted fixes (1, 2, ...)
 
 
 @dataclass(eq=False)
@@ -89,8 +104,7 @@ class Track:
     result_grid: Hashable = None    # the time grid of the generation that computed it
     superseded: bool = False    # result is of an older generation (a re-plan is queued)
     requeued: Optional[Fix] = None  # the fix queued again by the latest new generation
-    published_ns: int = -1      # stamp of the newest fix whose result went out
-    overtaken: Set[int] = field(default_factory=set)   # stamps counted as coalesced since
+    published_seq: int = 0      # seq of the newest fix whose answer went out (0: none)
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
 
@@ -98,6 +112,13 @@ class Track:
     def dirty(self) -> bool:
         """Return whether fixes wait for a computation."""
         return bool(self.backlog)
+
+    @property
+    def answer_seq(self) -> int:
+        """Return the seq of the fix a publication now answers (0: none, see the module)."""
+        if self.result_fix is not None:
+            return self.result_fix.seq
+        return self.fix.seq if self.state in NO_SERIES else 0
 
 
 @dataclass(frozen=True)
@@ -110,6 +131,7 @@ class Job:
     waited: int
     last: bool = True           # the last fix of its computation
     replan: bool = False        # a fix queued again by a new generation (not a new fix)
+    serial: int = 0             # Track.serial of its track (a track of the same id may follow)
 
 
 @dataclass
@@ -125,6 +147,7 @@ class TrackTable:
     done: int = 0               # computations finished (stored or discarded), not fixes
     dropped: int = 0            # tracks timed out
     coalesced: int = 0          # fixes overtaken by a newer one of their track, unanswered
+    unanswered: int = 0         # fixes whose track left before they were answered
     _tracks: Dict[str, Track] = field(default_factory=dict)
     _jobs: int = 0
     _serials: int = 0
@@ -163,8 +186,9 @@ class TrackTable:
 
     def accept(self, track_id: str, fix: Fix, now_ns: int, waiting: bool = False) -> Track:
         """Store the track's newest fix (creating the track) and queue it (see BACKLOG)."""
-        fix = Fix(fix.stamp_ns, fix.position, fix.covariance, fix.received, self.done)
         track = self._tracks.get(track_id)
+        fix = Fix(fix.stamp_ns, fix.position, fix.covariance, fix.received, self.done,
+                  track.fix.seq + 1 if track is not None else 1)
         if track is None:
             self._serials += 1
             track = Track(track_id, self._serials, fix, now_ns,
@@ -173,8 +197,7 @@ class TrackTable:
         track.fix, track.updated_ns = fix, now_ns
         track.backlog.append(fix)
         if len(track.backlog) > BACKLOG:
-            del track.backlog[0]
-            self.coalesced += 1
+            del track.backlog[0]        # coalesced when a newer answer goes out
         track.state, track.detail = WAITING if waiting else PENDING, ''
         return track
 
@@ -192,13 +215,19 @@ class TrackTable:
         for track in old:
             del self._tracks[track.track_id]
         self.dropped += len(old)
+        self._leave(old)
         return old
 
     def clear(self) -> List[Track]:
         """Drop every track (e.g. when the frame changes); return them."""
         old = list(self._tracks.values())
         self._tracks.clear()
+        self._leave(old)
         return old
+
+    def _leave(self, gone: List[Track]) -> None:
+        """Count the fixes of tracks gone that no publication answered, nor a newer one."""
+        self.unanswered += sum(t.fix.seq - t.published_seq for t in gone)
 
     def invalidate(self, grid: Hashable = None, keep: bool = True) -> None:
         """
@@ -222,27 +251,18 @@ class TrackTable:
             track.state, track.detail = PENDING, ''
 
     def mark_published(self) -> None:
-        """Note that every track's result in force has gone out."""
+        """
+        Note that every track's answer in force has gone out (call once per publication).
+
+        The fixes of a track between its answer published last and this one got none of
+        their own: they are counted coalesced now. An answer no newer than the last (a
+        superseded series again, a re-plan of the same fix) answers nothing new.
+        """
         for track in self._tracks.values():
-            if track.result_fix is not None:
-                track.published_ns = max(track.published_ns, track.result_fix.stamp_ns)
-                track.overtaken = {s for s in track.overtaken if s > track.published_ns}
-
-    @staticmethod
-    def _overtaken(track: Track, fix: Fix) -> bool:
-        """
-        Return whether ``fix`` loses its answer to a newer fix of the track, unanswered.
-
-        A track's answers go out in the order of its fixes (a re-plan answers its newest
-        again), so one no newer than the newest answered has been answered; one counted
-        already (its re-plan discarded, then its kept result replaced) is not counted again.
-        """
-        if fix is track.fix or fix.stamp_ns <= track.published_ns:
-            return False
-        if fix.stamp_ns in track.overtaken:
-            return False
-        track.overtaken.add(fix.stamp_ns)
-        return True
+            seq = track.answer_seq
+            if seq > track.published_seq:
+                self.coalesced += seq - track.published_seq - 1
+                track.published_seq = seq
 
     def held(self) -> bool:
         """Return whether a superseded result lies on another grid than the current one."""
@@ -302,12 +322,13 @@ class TrackTable:
             track.backlog = track.backlog[count:]
             track.served, track.state = self._jobs, PENDING
         return [Job(t.track_id, f, self.generation, self.done - f.done_before,
-                    k == len(taken) - 1, f is t.requeued) for k, (t, f) in enumerate(taken)]
+                    k == len(taken) - 1, f is t.requeued, t.serial)
+                for k, (t, f) in enumerate(taken)]
 
-    def _drop_stale(self, track: Track, now: float) -> None:
+    @staticmethod
+    def _drop_stale(track: Track, now: float) -> None:
         """Drop the queued fixes that waited longer than MAX_WAIT, except the newest."""
         fresh = [f for f in track.backlog[:-1] if now - f.received <= MAX_WAIT]
-        self.coalesced += len(track.backlog) - 1 - len(fresh)
         track.backlog = fresh + track.backlog[-1:]
 
     def finish(self, job: Job, result: Any = None, state: str = ASSESSED, detail: str = '',
@@ -316,27 +337,22 @@ class TrackTable:
         Store what a job gave: a result, or the state that kept it from one.
 
         Returns the track, or None when the result no longer applies (the track was
-        dropped, or a new generation started meanwhile: the track keeps its previous
-        result). A track with a newer fix keeps the result and stays ``pending``.
+        dropped, even if a new track of its id followed, or a new generation started
+        meanwhile: the track keeps its previous result). A track with a newer fix keeps the
+        result and stays ``pending``.
         """
         self.done += job.last
         track = self._tracks.get(job.track_id)
-        if track is None:
+        if track is None or track.serial != job.serial:
             return None
         if job.generation != self.generation:
-            # The result is of the plan before: its fix is answered anew if it is the newest
-            # (the new generation queued it again); an older one is overtaken, unless it was
-            # answered already (a re-plan's fix), or its result of before may still go out.
-            self.coalesced += (track.result_fix is not job.fix
-                               and self._overtaken(track, job.fix))
+            # The result is of the plan before: its fix is answered anew if the new
+            # generation queued it again; if not, a newer fix's answer counts it coalesced.
             return None
         track.superseded = False
         if job.fix is track.requeued:
             track.requeued = None
         if result is not None:
-            if track.result_fix is not None and track.result_fix is not job.fix:
-                # The result it replaces may never have gone out (the outputs were held).
-                self.coalesced += self._overtaken(track, track.result_fix)
             track.result, track.result_fix, track.waited = result, job.fix, job.waited
             track.result_grid, track.compute_ms = self.grid, compute_ms
             track.alert.update(result.peak.value)

@@ -8,12 +8,16 @@ from drone_risk_ros.tracking.track_table import ASSESSED
 from drone_risk_ros.tracking.track_table import BACKLOG
 from drone_risk_ros.tracking.track_table import BATCH
 from drone_risk_ros.tracking.track_table import BEYOND_HORIZON
+from drone_risk_ros.tracking.track_table import FAILED
 from drone_risk_ros.tracking.track_table import Fix
 from drone_risk_ros.tracking.track_table import MAX_ID_LENGTH
 from drone_risk_ros.tracking.track_table import MAX_WAIT
 from drone_risk_ros.tracking.track_table import PENDING
+from drone_risk_ros.tracking.track_table import TOO_MUCH_WORK
 from drone_risk_ros.tracking.track_table import TrackTable
 from drone_risk_ros.tracking.track_table import WAITING
+from hypothesis import given, settings
+from hypothesis import strategies as st
 import numpy as np
 
 NS = 1_000_000_000
@@ -76,13 +80,17 @@ def test_the_backlog_keeps_the_newest_fixes_oldest_first():
     stamps = [1.0 + 0.01 * i for i in range(BACKLOG + 2)]
     for s in stamps:
         tracks.accept('a', fix(s), NS)
-    assert tracks.coalesced == 2
     batches = []
     while tracks.has_dirty():
-        batches.append([j.fix.stamp_ns for j in tracks.take()])
+        jobs = tracks.take()
+        batches.append([j.fix.stamp_ns for j in jobs])
+        for job in jobs:
+            tracks.finish(job, update(0.5))
+            tracks.mark_published()
     assert [len(b) for b in batches[:-1]] == [BATCH] * (len(batches) - 1)
     assert sum(batches, []) == [int(s * NS) for s in stamps[2:]]
     assert tracks.take() == []
+    assert tracks.coalesced == 2            # counted when the answer to the next went out
 
 
 def test_a_long_backlog_shares_its_computations_in_rounds():
@@ -104,7 +112,10 @@ def test_stale_queued_fixes_are_dropped_but_the_newest():
     for received in (0.0, 0.1, 0.5):
         tracks.accept('a', Fix(int((1.0 + received) * NS), np.zeros(3), None, received), NS)
     jobs = tracks.take(now=0.1 + MAX_WAIT + 0.01)
-    assert [j.fix.received for j in jobs] == [0.5] and tracks.coalesced == 2
+    assert [j.fix.received for j in jobs] == [0.5]
+    tracks.finish(jobs[0], update(0.5))
+    tracks.mark_published()
+    assert tracks.coalesced == 2
     tracks.accept('a', Fix(2 * NS, np.zeros(3), None, 1.0), NS)
     assert [j.fix.received for j in tracks.take(now=100.0)] == [1.0]   # the newest stays
 
@@ -322,8 +333,12 @@ def test_a_fix_overtaken_during_a_replan_is_counted_coalesced():
     old = tracks.take()
     tracks.accept('a', fix(2.0), 2 * NS)        # a newer fix, queued behind the computation
     tracks.invalidate('another grid')           # a new plan while fix 1 is computed
-    assert tracks.finish(old[0], update(0.5)) is None and tracks.coalesced == 1
-    assert [j.fix.stamp_ns for j in tracks.take()] == [2 * NS]   # the newest is answered
+    assert tracks.finish(old[0], update(0.5)) is None
+    [job] = tracks.take()
+    assert job.fix.stamp_ns == 2 * NS           # the newest is answered
+    tracks.finish(job, update(0.5))
+    tracks.mark_published()
+    assert tracks.coalesced == 1
 
 
 def test_the_newest_fix_computed_on_the_plan_before_is_answered_anew():
@@ -331,8 +346,12 @@ def test_the_newest_fix_computed_on_the_plan_before_is_answered_anew():
     tracks.accept('a', fix(1.0), NS)
     old = tracks.take()
     tracks.invalidate('another grid')
-    assert tracks.finish(old[0], update(0.5)) is None and tracks.coalesced == 0
-    assert [j.fix.stamp_ns for j in tracks.take()] == [NS]
+    assert tracks.finish(old[0], update(0.5)) is None
+    [job] = tracks.take()
+    assert job.fix.stamp_ns == NS
+    tracks.finish(job, update(0.5))
+    tracks.mark_published()
+    assert tracks.coalesced == 0
 
 
 def test_a_result_replaced_before_it_went_out_is_counted_coalesced():
@@ -340,8 +359,8 @@ def test_a_result_replaced_before_it_went_out_is_counted_coalesced():
     for k in (1, 2):
         tracks.accept('a', fix(k), k * NS)
         tracks.finish(tracks.take()[0], update(0.5))    # not published (outputs held)
-    assert tracks.coalesced == 1
     tracks.mark_published()
+    assert tracks.coalesced == 1
     tracks.accept('a', fix(3.0), 3 * NS)
     tracks.finish(tracks.take()[0], update(0.5))
     assert tracks.coalesced == 1                        # fix 2's result went out
@@ -389,3 +408,166 @@ def test_a_fix_whose_kept_result_goes_out_after_its_replan_is_overtaken_is_answe
     tracks.finish(tracks.take()[0], update(0.5))
     tracks.mark_published()
     assert tracks.coalesced == 0
+
+
+class Node:
+    """
+    Drives a table as the node does, and records what its publications answer.
+
+    Fixes and plans come on one side; the worker takes a computation, finishes its jobs
+    one by one (publishing before a track's second result of it) and publishes after the
+    last, unless a new plan came meanwhile or the outputs are held. What a publication
+    answers is read as a track_status shows it: the fix its series answers, or its newest
+    fix when its state says why there is no series.
+    """
+
+    def __init__(self, timeout_s: float = 1e9) -> None:
+        self.tracks = table(max_tracks=3, timeout_s=timeout_s)
+        self.tracks.invalidate('grid 0')
+        self.clock = 0
+        self.accepted = 0
+        self.answered: set = set()
+        self.jobs: list = []
+        self.generation = 0
+        self.unpublished: set = set()
+
+    def fix(self, name: str) -> None:
+        self.clock += 1
+        self.tracks.accept(name, Fix(self.clock * NS, np.zeros(3), None, self.clock * 0.1),
+                           self.clock * NS)
+        self.accepted += 1
+
+    def take(self) -> None:
+        if not self.jobs:
+            self.jobs = self.tracks.take(now=self.clock * 0.1)
+            self.generation, self.unpublished = self.tracks.generation, set()
+
+    def finish(self, outcome=(update(0.5),)) -> None:
+        if not self.jobs:
+            return
+        job = self.jobs.pop(0)
+        if job.track_id in self.unpublished:
+            self.publish(self.generation)
+            self.unpublished.clear()
+        self.tracks.finish(job, *outcome)
+        self.unpublished.add(job.track_id)
+        if not self.jobs:
+            self.publish(self.generation)
+
+    def publish(self, generation: int) -> None:
+        if generation != self.tracks.generation or self.tracks.held():
+            return
+        for track in self.tracks:
+            if track.result is not None:
+                self.answered.add((track.track_id, track.result_fix.stamp_ns))
+            elif track.state in (BEYOND_HORIZON, TOO_MUCH_WORK, FAILED):
+                self.answered.add((track.track_id, track.fix.stamp_ns))
+        self.tracks.mark_published()
+
+    def recombine(self) -> None:
+        if not self.jobs:
+            self.publish(self.tracks.generation)
+
+    def drain(self) -> None:
+        while self.jobs:
+            self.finish()
+        while self.tracks.has_dirty():
+            self.take()
+            while self.jobs:
+                self.finish()
+        self.recombine()
+
+    def counted(self) -> int:
+        return len(self.answered) + self.tracks.coalesced + self.tracks.unanswered
+
+
+def test_a_fix_replanned_then_overtaken_is_answered_not_also_coalesced():
+    """The order of a flood of new plans that counted a fix twice: answered and coalesced."""
+    node = Node()
+    node.fix('a')
+    node.take()                                  # fix 1 computed ...
+    node.tracks.invalidate('grid 1')             # ... when a new plan queues it again,
+    node.fix('a')                                # ... and fix 2 comes behind it
+    node.finish()                                # fix 1's result of the plan before: dropped
+    node.take()                                  # fix 1 again, and fix 2
+    assert [j.fix.stamp_ns for j in node.jobs] == [NS, 2 * NS]
+    node.finish()
+    node.finish()
+    assert node.answered == {('a', NS), ('a', 2 * NS)}
+    assert len(node.answered) + node.tracks.coalesced == node.accepted == 2
+
+
+def test_an_answer_without_a_series_counts_as_answered():
+    node = Node()
+    node.fix('a')
+    node.take()
+    node.finish((None, BEYOND_HORIZON, 'too late'))
+    node.fix('a')
+    node.take()
+    node.finish()
+    assert len(node.answered) == 2 and node.tracks.coalesced == 0
+
+
+def test_fixes_of_a_track_that_leaves_unanswered_are_counted_once():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('b', fix(1.0), NS)
+    tracks.finish(tracks.take()[0], update(0.5))
+    tracks.mark_published()                                 # b's fix answered
+    for k in (2, 3, 4):
+        tracks.accept('a', fix(k), k * NS, waiting=True)    # no departure: kept, not computed
+    tracks.accept('b', fix(2.0), 20 * NS)
+    assert [t.track_id for t in tracks.expire(20 * NS)] == ['a']
+    assert tracks.unanswered == 3 and tracks.coalesced == 0
+    tracks.mark_published()                                 # 'a' is not counted again
+    assert [t.track_id for t in tracks.clear()] == ['b']    # b's fix 2: never answered
+    assert tracks.unanswered == 4 and tracks.coalesced == 0
+
+
+def test_a_result_for_a_track_that_left_does_not_reach_a_new_track_of_its_id():
+    tracks = table(timeout_s=10.0)
+    tracks.accept('a', fix(50.0), 50 * NS)
+    [job] = tracks.take()
+    tracks.expire(2 * NS)                         # the clock went back while it was computed
+    tracks.accept('a', fix(3.0), 3 * NS)          # a new track of the same id
+    assert tracks.finish(job, update(0.5)) is None
+    assert tracks.get('a').result is None and tracks.has_dirty()
+    tracks.mark_published()
+    assert tracks.coalesced == 0 and tracks.unanswered == 1
+
+
+EVENTS = ('fix a', 'fix b', 'same plan', 'new grid', 'no departure', 'take', 'finish',
+          'no series', 'publish', 'expire', 'clear')
+
+
+@settings(max_examples=400, deadline=None, derandomize=True, database=None)
+@given(st.lists(st.sampled_from(EVENTS), max_size=60))
+def test_every_accepted_fix_is_answered_coalesced_or_unanswered_once(events):
+    """Any order of fixes, plans, computations and publications: each fix counted once."""
+    node = Node(timeout_s=5.0)
+    grid, departure = 0, True
+    for event in events:
+        if event.startswith('fix'):
+            node.fix(event[-1])
+        elif event in ('same plan', 'new grid'):
+            grid += event == 'new grid'
+            departure = True
+            node.tracks.invalidate(f'grid {grid}')
+        elif event == 'no departure':
+            departure = False
+            node.tracks.invalidate(None, keep=False)
+            node.tracks.mark_waiting()
+        elif event == 'take' and departure:
+            node.take()
+        elif event in ('finish', 'no series'):
+            node.finish((update(0.5),) if event == 'finish' else (None, FAILED, 'raised'))
+        elif event == 'publish':
+            node.recombine()
+        elif event == 'expire':
+            node.tracks.expire(node.clock * NS)
+        elif event == 'clear':
+            node.tracks.clear()
+        assert node.counted() <= node.accepted       # never counted ahead, nor twice
+    if not departure:
+        node.tracks.invalidate(f'grid {grid}')
+    node.drain()
+    assert node.counted() == node.accepted

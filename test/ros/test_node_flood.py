@@ -70,7 +70,8 @@ def test_flood_is_coalesced(node_and_probe):
 
     # Every sighting that arrived was checked and accepted, none refused; each accepted one
     # was either assessed or dropped from the backlog.
-    values = probe.wait_diagnostic('computed', lambda v: int(v) == len(cycles))
+    probe.wait_diagnostic('computed', lambda v: int(v) == len(cycles))
+    values = probe.fresh_diagnostics()      # made after the last answer went out
     assert values['refused'] == '0'
     assert count / 2 <= int(values['accepted']) == int(values['received']) <= count
     assert int(values['computed']) + int(values['coalesced']) == int(values['accepted'])

@@ -19,7 +19,6 @@ from node_harness import Probe
 from node_harness import wait_for
 from node_harness import wall_clock_node
 import numpy as np
-import pytest
 
 DOMAIN = domain_id(12)
 NS = 1_000_000_000
@@ -75,11 +74,8 @@ def test_a_flood_of_the_largest_plans_stops_nothing(tmp_path):
                     for r in list(probe.statuses)} & {stamp_text(s) for s in sent}
         wait_for(lambda: stamp_text(sent[-1]) in answered(), what='the last fix answered')
         values = probe.fresh_diagnostics()
-        if len(answered()) + int(values['coalesced']) != len(sent):
-            # Known defect, open: under a flood of plans that change the time grid the count
-            # of overtaken fixes is sometimes off by one or two (see the closing note).
-            pytest.xfail(f"{len(answered())} answered + {values['coalesced']} coalesced "
-                         f'!= {len(sent)} sent')
+        assert len(answered()) + int(values['coalesced']) == len(sent), values
+        assert values['unanswered'] == '0', values
         assert int(values['plans_accepted']) + int(values['plans_refused']) == 12
         assert values['callback_failed'] == '0', values
         # ... and /diagnostics kept coming while the plans were read (at 5 Hz for 3 s).

@@ -123,7 +123,7 @@ class Track:
 
 @dataclass(frozen=True)
 class Job:
-    """One fix of a track to assess, for one generation."""
+    """One fix of a track to assess, for one generation (made by :meth:`TrackTable.take`)."""
 
     track_id: str
     fix: Fix

@@ -414,11 +414,11 @@ class Node:
     """
     Drives a table as the node does, and records what its publications answer.
 
-    Fixes and plans come on one side; the worker takes a computation, finishes its jobs
-    one by one (publishing before a track's second result of it) and publishes after the
-    last, unless a new plan came meanwhile or the outputs are held. What a publication
-    answers is read as a track_status shows it: the fix its series answers, or its newest
-    fix when its state says why there is no series.
+    Fixes and plans come on one side; the worker takes a computation (when it has none),
+    finishes its jobs one by one (publishing before a track's second result of it) and
+    publishes after the last, unless a new plan came meanwhile or the outputs are held.
+    What a publication answers is read as a track_status shows it: the fix its series
+    answers, or its newest fix when its state says why there is no series.
     """
 
     def __init__(self, timeout_s: float = 1e9) -> None:
@@ -443,6 +443,7 @@ class Node:
             self.generation, self.unpublished = self.tracks.generation, set()
 
     def finish(self, outcome=(update(0.5),)) -> None:
+        self.take()
         if not self.jobs:
             return
         job = self.jobs.pop(0)
@@ -469,12 +470,8 @@ class Node:
             self.publish(self.tracks.generation)
 
     def drain(self) -> None:
-        while self.jobs:
+        while self.jobs or self.tracks.has_dirty():
             self.finish()
-        while self.tracks.has_dirty():
-            self.take()
-            while self.jobs:
-                self.finish()
         self.recombine()
 
     def counted(self) -> int:
@@ -558,7 +555,7 @@ def test_every_accepted_fix_is_answered_coalesced_or_unanswered_once(events):
             node.tracks.mark_waiting()
         elif event == 'take' and departure:
             node.take()
-        elif event in ('finish', 'no series'):
+        elif event in ('finish', 'no series') and departure:
             node.finish((update(0.5),) if event == 'finish' else (None, FAILED, 'raised'))
         elif event == 'publish':
             node.recombine()

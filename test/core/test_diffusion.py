@@ -6,8 +6,8 @@ from drone_risk_ros.core import ScenarioError
 from drone_risk_ros.core.probability.cylinder import collision_probability, vertical_probability
 from drone_risk_ros.core.scenario.checks import check_covariance, model_covariance
 from drone_risk_ros.core.vehicles.diffusion import (
-    BrownianDiffusion, noise_covariance, PaielliErzbergerDiffusion, rotations,
-    straight_leg_covariance,
+    BrownianDiffusion, noise_covariance, noise_covariance_planes, PaielliErzbergerDiffusion,
+    rotations, straight_leg_covariance, straight_leg_planes,
 )
 from drone_risk_ros.core.vehicles.trajectory import constant_velocity
 from drone_risk_ros.tracking.fix_assessment import assess_fixes
@@ -214,3 +214,49 @@ def test_a_default_sighting_covariance_within_rounding_is_assessed():
     want = assess(load_scenario({'drone': {'sighting_covariance': nearest,
                                            'sightings': [SIGHTING_AT_LIFTOFF]}})).probability
     np.testing.assert_array_equal(p, want)
+
+
+_PLAIN_CHILD = """
+import sys
+import numpy as np
+from drone_risk_ros.core import FlightPlan, Phase
+from drone_risk_ros.core.vehicles.diffusion import (
+    BrownianDiffusion, noise_covariance_planes, PaielliErzbergerDiffusion, straight_leg_planes)
+plan = FlightPlan.from_phases([0, 0, 0], [Phase(10.0, 60.0, 1.5, 20.0, 8.0),
+                                          Phase(15.0, 75.0, 0.0, 80.0, 5.0),
+                                          Phase(20.0, 75.0, 2.0, -30.0, 0.0)])
+t = np.linspace(-5.0, 80.0, 171)
+out = {'position': plan.position(t), 'velocity': plan.velocity(t),
+       'flown': plan.trajectory.distance_flown(t)}
+for i, model in enumerate([BrownianDiffusion((40.0, 9.0, 4.0)),
+                           PaielliErzbergerDiffusion(2.78, 0.05, 60.0, 2.99)]):
+    out[f'noise{i}'] = noise_covariance_planes(plan.trajectory, model, 3.0, t)
+    out[f'legs{i}'] = straight_leg_planes(np.array([0.3, -2.0]), np.array([20.0, 0.0]), model,
+                                          np.linspace(0.0, 60.0, 61))
+np.savez(sys.argv[1], **out)
+"""
+
+
+def test_jit_and_plain_python_covariances_alike(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs the trajectory and covariance kernels to the same values."""
+    import os
+    from pathlib import Path
+    import subprocess
+    import sys
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
+    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, str(tmp_path / 'out.npz')],
+                          env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    plain = np.load(tmp_path / 'out.npz')
+    t = np.linspace(-5.0, 80.0, 171)
+    jit = {'position': PLAN.position(t), 'velocity': PLAN.velocity(t),
+           'flown': PLAN.trajectory.distance_flown(t)}
+    for i, model in enumerate(MODELS):
+        jit[f'noise{i}'] = noise_covariance_planes(PLAN.trajectory, model, 3.0, t)
+        jit[f'legs{i}'] = straight_leg_planes(np.array([0.3, -2.0]), np.array([20.0, 0.0]),
+                                              model, np.linspace(0.0, 60.0, 61))
+    for name, value in jit.items():
+        scale = max(float(np.abs(value).max()), 1.0)
+        np.testing.assert_allclose(value, plain[name], rtol=1e-15, atol=1e-15 * scale,
+                                   err_msg=name)

@@ -14,6 +14,7 @@ from typing import Iterator, NamedTuple
 
 import numpy as np
 
+from ..jit import kernel
 from ..probability.cylinder import collision_probability_of_planes, covariance_planes
 from ..scenario.checks import model_covariance
 from ..scenario.model import CollisionZone, Scenario, Sighting
@@ -74,8 +75,7 @@ class Encounter:
         # Planes (see AircraftGrid), views: nothing copied per sighting.
         self.ca_mean = aircraft.mean_planes[:, rows]
         self.ca_cov = aircraft.cov_planes[:, rows]
-        sighting_cov = covariance_planes(model_covariance(sighting.covariance))
-        self.sighting_cov = sighting_cov[:, None, None]
+        self.sighting_cov = covariance_planes(model_covariance(sighting.covariance))
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
 
@@ -87,15 +87,9 @@ class Encounter:
         Written over the drone's planes (the callers' temporaries), which must have the
         full shape.
         """
-        # The covariance every course shares: the CA's and the sighting's.  The CA's planes
-        # repeated per course and the sighting's plane by plane: no operand is broadcast
-        # (numpy's buffered iteration is several times slower per element).
-        courses = drone_cov.shape[1]
-        drone_cov += np.repeat(self.ca_cov[:, None, rows], courses, axis=1)
-        for plane, extra in zip(drone_cov, self.sighting_cov.ravel().tolist()):
-            plane += extra
-        ca_mean = np.repeat(self.ca_mean[:, None, rows], courses, axis=1)
-        return np.subtract(ca_mean, drone_mean, out=drone_mean), drone_cov
+        relative_planes(self.ca_mean, self.ca_cov, self.sighting_cov, rows.start,
+                        drone_mean, drone_cov)
+        return drone_mean, drone_cov
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
                      rows: slice) -> np.ndarray:
@@ -121,18 +115,14 @@ class Encounter:
         Block by block (see :data:`BLOCK_CASES`), each with where it goes in the (M, N)
         series and its relative mean and covariance planes.
         """
-        v = np.asarray(v, dtype=float).reshape(-1, 3)
-        start = self.sighting.position[:, None, None]
+        v = np.ascontiguousarray(v, dtype=float).reshape(-1, 3)
+        start = np.asarray(self.sighting.position, dtype=float)
         heading = np.arctan2(v[:, 1], v[:, 0])
         speed = np.linalg.norm(v, axis=1)
         model = self.scenario.drone.uncertainty
         for courses, rows in self._blocks(len(v)):
-            tau = self.tau[rows]
-            tau_rows = np.repeat(tau[None, :], len(v[courses]), axis=0)   # (M, n)
-            mean = np.empty((3,) + tau_rows.shape)                       # planes (3, M, n)
-            for plane, velocity, origin in zip(mean, v[courses].T, start.ravel().tolist()):
-                np.multiply(tau_rows, velocity[:, None], out=plane)
-                plane += origin                                          # start + v tau
+            tau = np.ascontiguousarray(self.tau[rows])
+            mean = course_positions(start, v[courses], tau)               # planes (3, M, n)
             cov = straight_leg_planes(heading[courses], speed[courses], model, tau)
             yield _Cases(courses, slice(self.ground + rows.start, self.ground + rows.stop),
                          *self._relative(mean, cov, rows))
@@ -152,6 +142,34 @@ class Encounter:
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
                 path.position(t).T[:, None, :], cov[:, None, :], rows)[0]
         return out
+
+
+@kernel
+def course_positions(start, v, tau):
+    """Return the positions ``start + v tau`` of courses ``v`` (M, 3) at ``tau``: (3, M, n)."""
+    out = np.empty((3, v.shape[0], tau.size))
+    for e in range(3):
+        for m in range(v.shape[0]):
+            for n in range(tau.size):
+                out[e, m, n] = tau[n] * v[m, e] + start[e]
+    return out
+
+
+@kernel
+def relative_planes(ca_mean, ca_cov, sighting_cov, first, mean, cov):
+    """
+    Turn a drone's planes (mean (3, M, n), cov (5, M, n)) into the relative ones, in place.
+
+    The relative mean is the CA's less the drone's, the covariance the drone's plus the
+    CA's (its samples from ``first`` on) plus the sighting's.
+    """
+    for m in range(mean.shape[1]):
+        for n in range(mean.shape[2]):
+            for e in range(3):
+                mean[e, m, n] = ca_mean[e, first + n] - mean[e, m, n]
+            for e in range(5):
+                cov[e, m, n] = (cov[e, m, n] + ca_cov[e, first + n]) + sighting_cov[e]
+    return mean, cov
 
 
 def straight_probabilities(requests: list[tuple[Encounter, np.ndarray]]) -> list[np.ndarray]:

@@ -13,10 +13,14 @@ sum over segments, with no quadrature.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from .trajectory import PiecewiseTrajectory
+from .trajectory import flown_at, PiecewiseTrajectory, segment_at
+from ..jit import kernel
+
+_BROWNIAN, _PAIELLI_ERZBERGER = 0.0, 1.0    # the models' codes in their kernel parameters
 
 
 @dataclass(frozen=True)
@@ -27,14 +31,18 @@ class BrownianDiffusion:
 
     name = 'brownian'
 
+    @property
+    def parameters(self) -> tuple[float, float, float, float, float]:
+        """Return what the kernels take (:func:`body_variance_at`)."""
+        return (_BROWNIAN, *map(float, self.diffusion), 0.0)
+
     def body_variance(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Variance built up per body axis, shape ``tau.shape + (3,)``."""
         return np.moveaxis(self.body_variance_planes(tau, s), 0, -1)
 
     def body_variance_planes(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Return ``body_variance`` axis first, shape ``(3,) + tau.shape`` (contiguous)."""
-        tau = np.asarray(tau, dtype=float)
-        return np.reshape(self.diffusion, (3,) + (1,) * tau.ndim) * tau
+        return body_variance_planes(self.parameters, tau, s)
 
 
 @dataclass(frozen=True)
@@ -53,17 +61,19 @@ class PaielliErzbergerDiffusion:
 
     name = 'paielli_erzberger'
 
+    @property
+    def parameters(self) -> tuple[float, float, float, float, float]:
+        """Return what the kernels take (:func:`body_variance_at`)."""
+        return (_PAIELLI_ERZBERGER, float(self.along_rate), float(self.cross_rate),
+                float(self.cross_max), float(self.vertical_rate))
+
     def body_variance(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Variance built up per body axis, shape ``tau.shape + (3,)``."""
         return np.moveaxis(self.body_variance_planes(tau, s), 0, -1)
 
     def body_variance_planes(self, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Return ``body_variance`` axis first, shape ``(3,) + tau.shape`` (contiguous)."""
-        tau = np.asarray(tau, dtype=float)
-        s = np.asarray(s, dtype=float)
-        return np.stack(((self.along_rate * tau) ** 2,
-                         np.minimum(self.cross_rate * s, self.cross_max) ** 2,
-                         (self.vertical_rate * tau) ** 2))
+        return body_variance_planes(self.parameters, tau, s)
 
 
 Diffusion = BrownianDiffusion | PaielliErzbergerDiffusion
@@ -102,22 +112,48 @@ def noise_covariance_planes(trajectory: PiecewiseTrajectory, model: Diffusion, s
     The other entries are 0; the probability takes the planes, without the 3x3 blocks.
     """
     times = np.asarray(times, dtype=float)
-    bounds = np.clip(np.append(trajectory.start_times, np.inf), start, None)
-    dist = trajectory.distance_flown
-    s0 = dist(start)
-    ends = bounds[1:-1]                                   # ends of all but the last segment
-    variance = model.body_variance_planes(bounds[:-1] - start, dist(bounds[:-1]) - s0)  # (3, K)
-    end_variance = model.body_variance_planes(ends - start, dist(ends) - s0)          # (3, K-1)
-    headings = trajectory.headings()
-    whole = rotated_diagonal_planes(headings[:-1], end_variance - variance[:, :-1])   # (5, K-1)
-    before = np.zeros((5, len(headings)))                 # prefix sums over the segments
-    np.cumsum(whole, axis=1, out=before[:, 1:])
-    flat = np.maximum(times.reshape(-1), start)
-    k = np.clip(np.searchsorted(bounds, flat, side='right') - 1, 0, len(headings) - 1)
-    reached = model.body_variance_planes(flat - start, dist(flat) - s0)
-    partial = rotated_diagonal_planes(headings[k], reached - variance.take(k, axis=1))
-    partial += before.take(k, axis=1)                     # before + partial, entry by entry
-    return partial.reshape((5,) + times.shape)
+    planes = _noise_planes(np.ascontiguousarray(times).reshape(-1), float(start),
+                           trajectory.start_times, trajectory.flown_terms,
+                           trajectory.headings(), model.parameters)
+    return planes.reshape((5,) + times.shape)
+
+
+@kernel
+def _noise_planes(times, start, starts, flown, headings, model):
+    """
+    Return the planes of :func:`noise_covariance_planes` at ``times`` (n,): (5, n).
+
+    The segments' bounds are clipped to ``start``; each whole segment before a time adds
+    its rotated variance (a prefix sum), the segment that holds it the part up to it.
+    """
+    segments = starts.size
+    bounds = np.empty(segments + 1)
+    for j in range(segments):
+        bounds[j] = max(starts[j], start)
+    bounds[segments] = math.inf
+    s0 = flown_at(start, starts, *flown)
+    variance = np.empty((3, segments))
+    for j in range(segments):
+        variance[0, j], variance[1, j], variance[2, j] = body_variance_at(
+            model, bounds[j] - start, flown_at(bounds[j], starts, *flown) - s0)
+    before = np.zeros((5, segments))              # prefix sums over the whole segments
+    for j in range(segments - 1):
+        va, vc, vv = body_variance_at(model, bounds[j + 1] - start,
+                                      flown_at(bounds[j + 1], starts, *flown) - s0)
+        whole = rotated_diagonal(headings[j], va - variance[0, j], vc - variance[1, j],
+                                 vv - variance[2, j])
+        for e in range(5):
+            before[e, j + 1] = before[e, j] + whole[e]
+    out = np.empty((5, times.size))
+    for i in range(times.size):
+        flat = max(times[i], start)
+        k = min(segment_at(flat, bounds), segments - 1)
+        va, vc, vv = body_variance_at(model, flat - start, flown_at(flat, starts, *flown) - s0)
+        part = rotated_diagonal(headings[k], va - variance[0, k], vc - variance[1, k],
+                                vv - variance[2, k])
+        for e in range(5):
+            out[e, i] = part[e] + before[e, k]
+    return out
 
 
 def straight_leg_covariance(headings: np.ndarray, speeds: np.ndarray, model: Diffusion,
@@ -140,49 +176,66 @@ def straight_leg_planes(headings: np.ndarray, speeds: np.ndarray, model: Diffusi
     The planes are xx, xy, yx, yy, zz (the other entries are 0): one contiguous array per
     entry, which is what the probability needs, without the 3x3 blocks.
     """
-    tau = np.asarray(tau, dtype=float)
-    speeds = np.asarray(speeds, dtype=float)
-    tau_rows = np.repeat(tau[None, :], len(speeds), axis=0)     # (M, N), contiguous
-    distance = tau_rows * speeds[:, None]
-    variance = model.body_variance_planes(tau_rows, distance)
-    return rotated_diagonal_planes(np.asarray(headings, dtype=float)[:, None], variance)
+    return straight_leg_rows(np.ascontiguousarray(headings, dtype=float),
+                             np.ascontiguousarray(speeds, dtype=float), model.parameters,
+                             np.ascontiguousarray(tau, dtype=float))
 
 
-def rotated_diagonal_planes(headings: np.ndarray, variance: np.ndarray) -> np.ndarray:
-    """
-    Return the entries xx, xy, yx, yy, zz of ``R(heading) diag(variance) R^T``: (5, ...).
-
-    ``variance`` is given axis first, as (3, ...); the shapes broadcast.
-    """
-    c, s = np.cos(headings), np.sin(headings)
-    va, vc, vv = variance
-    shape = np.broadcast_shapes(np.shape(c), va.shape)
-    if np.shape(c) != shape and va.shape == shape:
-        # Copied to the variances' shape once: broadcast operands would take numpy's
-        # buffered iteration in each of the products below, several times slower.
-        c, s = (np.ascontiguousarray(np.broadcast_to(x, shape)) for x in (c, s))
-    # Each plane computed in place: the same operations as va * c * c + vc * s * s and so
-    # on, without a temporary copied into it.
-    out = np.empty((5,) + shape)
-    xx, xy, yx, yy, zz = out
-    _add_weighted_squares(va, c, vc, s, xx)
-    np.subtract(va, vc, out=xy)
-    xy *= s
-    xy *= c
-    yx[...] = xy
-    _add_weighted_squares(va, s, vc, c, yy)
-    zz[...] = vv
+@kernel
+def straight_leg_rows(headings, speeds, model, tau):
+    """Return the planes of :func:`straight_leg_planes`: headings, speeds (M,), tau (N,)."""
+    out = np.empty((5, speeds.size, tau.size))
+    for m in range(speeds.size):
+        c, s = math.cos(headings[m]), math.sin(headings[m])
+        for n in range(tau.size):
+            va, vc, vv = body_variance_at(model, tau[n], tau[n] * speeds[m])
+            (out[0, m, n], out[1, m, n], out[2, m, n], out[3, m, n],
+             out[4, m, n]) = rotated_at(c, s, va, vc, vv)
     return out
 
 
-def _add_weighted_squares(p: np.ndarray, x: np.ndarray, q: np.ndarray, y: np.ndarray,
-                          out: np.ndarray) -> None:
-    """Write p * x * x + q * y * y into ``out`` (evaluated in that order)."""
-    np.multiply(p, x, out=out)
-    out *= x
-    qyy = q * y
-    qyy *= y
-    out += qyy
+@kernel
+def rotated_diagonal(heading, va, vc, vv):
+    """Return the entries xx, xy, yx, yy, zz of ``R(heading) diag(va, vc, vv) R^T``."""
+    return rotated_at(math.cos(heading), math.sin(heading), va, vc, vv)
+
+
+@kernel
+def rotated_at(c, s, va, vc, vv):
+    """Return :func:`rotated_diagonal` from the heading's cosine ``c`` and sine ``s``."""
+    xy = ((va - vc) * s) * c
+    return ((va * c) * c + (vc * s) * s, xy, xy, (va * s) * s + (vc * c) * c, vv)
+
+
+@kernel
+def body_variance_at(model, tau, s):
+    """
+    Return the body-axis variances after ``tau`` seconds and ``s`` metres flown.
+
+    ``model`` is a model's ``parameters``: its code, then its four numbers.
+    """
+    code, p0, p1, p2, p3 = model
+    if code == _BROWNIAN:
+        return p0 * tau, p1 * tau, p2 * tau
+    along, cross = p0 * tau, min(p1 * s, p2)
+    vertical = p3 * tau
+    return along * along, cross * cross, vertical * vertical
+
+
+def body_variance_planes(model: tuple, tau: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Return :func:`body_variance_at` of ``model`` at ``tau`` and ``s``: ``(3,) + shape``."""
+    tau, s = np.broadcast_arrays(np.asarray(tau, dtype=float), np.asarray(s, dtype=float))
+    out = _body_variance_rows(model, np.ascontiguousarray(tau).reshape(-1),
+                              np.ascontiguousarray(s).reshape(-1))
+    return out.reshape((3,) + tau.shape)
+
+
+@kernel
+def _body_variance_rows(model, tau, s):
+    out = np.empty((3, tau.size))
+    for i in range(tau.size):
+        out[0, i], out[1, i], out[2, i] = body_variance_at(model, tau[i], s[i])
+    return out
 
 
 def planes_to_matrices(planes: np.ndarray) -> np.ndarray:

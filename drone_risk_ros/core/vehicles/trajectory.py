@@ -37,31 +37,6 @@ class PiecewiseTrajectory:
         """Index of the segment that holds each time (``-1`` before the first)."""
         return self.start_times.searchsorted(t, side='right') - 1
 
-    def _local(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Segment index of ``t`` and the time into it, both 0 before the first segment."""
-        k = self._segment(t)
-        return k, self._into(t, self.start_times.take(k))
-
-    def _segment(self, t: np.ndarray | float) -> np.ndarray:
-        """Index of the segment that holds each time, 0 before the first."""
-        # Searching the later starts gives the index already clamped at 0, and a time held
-        # at the first start has 0 time into it (see :meth:`_into`): no correction needed.
-        return self._starts[1].searchsorted(t, side='right')
-
-    def _into(self, t: np.ndarray | float, start: np.ndarray) -> np.ndarray:
-        """Time into the segments that start at ``start`` (0 before the first segment)."""
-        return np.maximum(t, self._starts[0]) - start
-
-    @cached_property
-    def _starts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the first segment's start (0-d: quicker in ufuncs) and the later starts."""
-        return self.start_times[:1].reshape(()), self.start_times[1:]
-
-    # Evaluated component by component: the segments' coefficients are gathered (take:
-    # several times quicker than fancy indexing) as rows of all the times, so numpy's
-    # loops run along the times instead of over one short triple per time; the results
-    # come back in the usual layout, times first, components last.
-
     @cached_property
     def _columns(self) -> np.ndarray:
         """Position, velocity, half acceleration, acceleration by component: (12, K)."""
@@ -74,10 +49,13 @@ class PiecewiseTrajectory:
         """Return what ``state_at`` takes: the rows of ``_columns`` (12, K), C-contiguous."""
         return self._columns
 
-    @cached_property
-    def _position_columns(self) -> np.ndarray:
-        """Position, velocity, half acceleration by component, then the start time: (10, K)."""
-        return np.ascontiguousarray(np.concatenate((self._columns[:9], self.start_times[None])))
+    def _states(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
+        """Return :func:`states` at the times ``t`` (any shape), each reshaped to it."""
+        t = np.asarray(t, dtype=float)
+        k, position, velocity = states(np.ascontiguousarray(t).reshape(-1), self.start_times,
+                                       self._columns)
+        return (k.reshape(t.shape), position.reshape(t.shape + (3,)),
+                velocity.reshape(t.shape + (3,)))
 
     def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                  ) -> np.ndarray:
@@ -87,33 +65,18 @@ class PiecewiseTrajectory:
     def segment_and_position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                              ) -> tuple[np.ndarray, np.ndarray]:
         """Return the segment that holds each time (0 before the first) and the position."""
-        k = self._segment(t)
-        rows = self._position_columns.take(k, axis=1)
-        tau = self._into(t, rows[9])
-        position = _position_rows(rows, tau)
+        k, position, _ = self._states(t)
         if origin is not None:
-            position -= origin.reshape((3,) + (1,) * tau.ndim)
-        return k, _components_last(position)
+            position -= origin
+        return k, position
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Nominal velocity at times ``t``; zero before the first segment."""
-        k, tau = self._local(t)
-        return _components_last(self._velocity_rows(self._columns.take(k, axis=1), tau, t))
+        return self._states(t)[2]
 
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Return the nominal position and velocity at ``t``, from one segment look-up."""
-        k, tau = self._local(t)
-        rows = self._columns.take(k, axis=1)
-        return (_components_last(_position_rows(rows, tau)),
-                _components_last(self._velocity_rows(rows, tau, t)))
-
-    def _velocity_rows(self, rows: np.ndarray, tau: np.ndarray, t: np.ndarray | float
-                       ) -> np.ndarray:
-        """Velocity by component from gathered coefficients; zero before the first segment."""
-        v = rows[3:6] + rows[9:12] * tau
-        # Whether each time lies before the first segment (the vehicle stands still there).
-        before = np.less(t, self._starts[0])
-        return np.where(before, 0.0, v) if np.count_nonzero(before) else v
+        return self._states(t)[1:]
 
     def headings(self) -> np.ndarray:
         """
@@ -153,26 +116,54 @@ class PiecewiseTrajectory:
 
     def distance_flown(self, t: np.ndarray | float) -> np.ndarray:
         """Path length flown from the first segment's start to ``t`` (0 before it)."""
-        cumulative, speed0, along = self._flown
-        k, tau = self._local(t)
-        return cumulative.take(k) + speed0.take(k) * tau + 0.5 * along.take(k) * tau ** 2
+        t = np.asarray(t, dtype=float)
+        return flown_rows(np.ascontiguousarray(t).reshape(-1), self.start_times,
+                          *self._flown).reshape(t.shape)
+
+    @property
+    def flown_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return what ``flown_at`` takes besides the starts (see :meth:`distance_flown`)."""
+        return self._flown
 
 
 @kernel
-def state_at(t, starts, rows):
-    """
-    Return the position and velocity at time ``t`` (six doubles), as ``state`` does.
+def flown_at(t, starts, cumulative, speed0, along):
+    """Return the path length flown by time ``t`` (0 before the first segment)."""
+    k = segment_at(t, starts)
+    tau = max(t, starts[0]) - starts[k]
+    return (cumulative[k] + speed0[k] * tau) + (0.5 * along[k]) * (tau * tau)
 
-    ``starts`` are the segments' start times, ``rows`` their ``coefficient_rows``.
-    """
-    lo, hi = 1, starts.size                      # the segment: starts[k] <= t < starts[k + 1]
+
+@kernel
+def flown_rows(t, starts, cumulative, speed0, along):
+    """Return :func:`flown_at` at each of the times ``t`` (n,)."""
+    out = np.empty(t.size)
+    for i in range(t.size):
+        out[i] = flown_at(t[i], starts, cumulative, speed0, along)
+    return out
+
+
+@kernel
+def segment_at(t, starts):
+    """Return the segment that holds time ``t``: starts[k] <= t < starts[k + 1], 0 before."""
+    lo, hi = 1, starts.size
     while lo < hi:
         mid = (lo + hi) // 2
         if starts[mid] <= t:
             lo = mid + 1
         else:
             hi = mid
-    k = lo - 1
+    return lo - 1
+
+
+@kernel
+def state_at(t, starts, rows):
+    """
+    Return the position and velocity at time ``t`` (six doubles): the one evaluation.
+
+    ``starts`` are the segments' start times, ``rows`` their ``coefficient_rows``.
+    """
+    k = segment_at(t, starts)
     tau = max(t, starts[0]) - starts[k]
     tau2 = tau * tau
     still = t < starts[0]                        # before the first segment: standing still
@@ -184,14 +175,21 @@ def state_at(t, starts, rows):
             0.0 if still else rows[5, k] + rows[11, k] * tau)
 
 
-def _position_rows(rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Position by component from gathered coefficients and the times into the segments."""
-    return rows[0:3] + rows[3:6] * tau + rows[6:9] * tau ** 2
+@kernel
+def states(t, starts, rows):
+    """
+    Return the segment (0 before the first), position (n, 3) and velocity (n, 3) at ``t``.
 
-
-def _components_last(rows: np.ndarray) -> np.ndarray:
-    """Return ``(3,) + shape`` component rows as a C-contiguous ``shape + (3,)`` array."""
-    return rows.transpose(tuple(range(1, rows.ndim)) + (0,)).copy()
+    ``t`` (n,); ``starts`` and ``rows`` as :func:`state_at` takes them.
+    """
+    n = t.size
+    k = np.empty(n, np.int64)
+    position, velocity = np.empty((n, 3)), np.empty((n, 3))
+    for i in range(n):
+        k[i] = segment_at(t[i], starts)
+        (position[i, 0], position[i, 1], position[i, 2],
+         velocity[i, 0], velocity[i, 1], velocity[i, 2]) = state_at(t[i], starts, rows)
+    return k, position, velocity
 
 
 def norm(rows: np.ndarray) -> np.ndarray:

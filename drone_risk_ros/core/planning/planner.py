@@ -28,6 +28,7 @@ drone paths, since the cylinder is what any path within the envelope can reach).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -35,9 +36,10 @@ import numpy as np
 from .collision_roots import CollisionQuartics
 from .passage_grid import passage_rows, refine_minima, sample_passages
 from .root_finding import first_crossings, first_passage, least_on_grid
+from ..jit import kernel
 from ..vehicles.flight_plan import FlightPlan
 from ..vehicles.reach import DronePerformance, reach_offset
-from ..vehicles.trajectory import norm, PiecewiseTrajectory
+from ..vehicles.trajectory import PiecewiseTrajectory, segment_at, state_at
 
 COLLISION_COURSE = 'collision_course'
 ENVELOPE = 'envelope'
@@ -215,44 +217,42 @@ class CoursePlanner:
         ``collision_course=False`` skips the collision course where the caller knows that
         none is feasible for these tolerances (they get the envelope planning directly).
         """
-        x_d, t_s = self.x_d, self.t_s
-        tol = np.asarray(tolerances, dtype=float)
+        tol = np.ascontiguousarray(tolerances, dtype=float)
         if collision_course:
-            t_c, target_t, vel, segment, ca_at, modes = self._collision_or_envelope(tol)
+            t_c = self.collision_times(tol)
+            found = np.isfinite(t_c)
+            course = self._courses_at(np.where(found, t_c, self.t0), _COLLISION)
+            ok = found & course[-1]
+            modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
+            if np.count_nonzero(ok) < ok.size:
+                times, closest = self._envelope_times(tol[~ok])
+                for full, part in zip(course, self._courses_at(times, _ENVELOPE)):
+                    full[~ok] = part
+                t_c[~ok] = np.where(closest, np.nan, times)
+                sub = modes[~ok]
+                sub[closest] = CLOSEST_APPROACH
+                modes[~ok] = sub
+            modes = tuple(modes)
         else:
-            target_t, vel, closest, segment, ca_at = self._envelope_courses(tol)
-            t_c = np.where(closest, np.nan, target_t)
+            times, closest = self._envelope_times(tol)
+            course = self._courses_at(times, _ENVELOPE)
+            t_c = np.where(closest, np.nan, times)
             modes = tuple(CLOSEST_APPROACH if c else ENVELOPE for c in closest)
-        drone_at = x_d + vel * (target_t - t_s)[:, None]
-        miss = norm(ca_at - drone_at)
-        angles = _angles(vel, *(rows.take(segment, axis=0) for rows in self._phase_lines()))
-        return Courses(t_s, x_d, tol, vel, t_c, target_t, miss, angles, modes)
+        target_t, vel, miss, angles, _ = course
+        return Courses(self.t_s, self.x_d, tol, vel, t_c, target_t, miss, angles, modes)
 
-    def _collision_or_envelope(self, tol: np.ndarray) -> tuple:
+    def _courses_at(self, times: np.ndarray, kind: int) -> tuple[np.ndarray, ...]:
         """
-        Plan each tolerance's collision course, the envelope's where that is not feasible.
+        Return the courses to the CA's positions at ``times`` (see :func:`course_rows`).
 
-        Return the collision times (nan: closest approach), target times, velocities, the
-        CA's segments and positions at the target times, and the modes.
+        The times, velocities, miss distances, angles and whether the climb or descent is
+        within the drone's limits.
         """
-        drone, x_d, t_s = self.drone, self.x_d, self.t_s
-        t_c = self.collision_times(tol)
-        found = np.isfinite(t_c)
-        target_t = np.where(found, t_c, self.t0)
-        segment, ca_at = self.plan.trajectory.segment_and_position(target_t)
-        vel = course_velocity(ca_at - x_d, target_t - t_s, drone.speed)
-        vz = vel[:, 2]
-        ok = found & (vz <= drone.max_climb_rate) & (vz >= -drone.max_descent_rate)
-        modes = np.where(ok, COLLISION_COURSE, ENVELOPE).astype(object)
-        if np.count_nonzero(ok) < ok.size:
-            env_t, env_v, closest, env_segment, env_at = self._envelope_courses(tol[~ok])
-            vel[~ok], target_t[~ok] = env_v, env_t
-            segment[~ok], ca_at[~ok] = env_segment, env_at
-            t_c[~ok] = np.where(closest, np.nan, env_t)
-            sub = modes[~ok]
-            sub[closest] = CLOSEST_APPROACH
-            modes[~ok] = sub
-        return t_c, target_t, vel, segment, ca_at, tuple(modes)
+        traj = self.plan.trajectory
+        times = np.ascontiguousarray(times, dtype=float)
+        return (times, *course_rows(times, kind, self.x_d, self.t_s, self.performance,
+                                    traj.start_times, traj.coefficient_rows,
+                                    *self._phase_lines()))
 
     def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
         """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
@@ -274,12 +274,11 @@ class CoursePlanner:
         at_start = self.passage_samples()[2][1][0] <= tol
         return np.where(at_start, self.t0, t_c)
 
-    def _envelope_courses(self, tol: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _envelope_times(self, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """
-        Earliest envelope intercepts (or closest approach).
+        Return the earliest envelope intercepts' times, and where there is none.
 
-        Return their times, velocities, closest-approach flags, and the CA's segments and
-        positions at those times.
+        The time of closest approach where there is none.
         """
         grid, dist, _, running = self.reach_grid()
         first = first_passage(running, tol)
@@ -292,12 +291,7 @@ class CoursePlanner:
                                                 dist[k - 1] - tol[inner], dist[k] - tol[inner])
         if np.count_nonzero(hit) < hit.size:
             times[~hit] = self.closest_time()
-        tau = times - self.t_s
-        segment, ca_at = self.plan.trajectory.segment_and_position(times)
-        offset = reach_offset(ca_at - self.x_d, tau, self.drone)
-        safe = np.where(tau > 0, tau, 1.0)
-        velocities = np.where(tau[:, None] > 0, offset / safe[:, None], 0.0)
-        return times, velocities, ~hit, segment, ca_at
+        return times, ~hit
 
     def _first_crossing(self, tol: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                         f_lo: np.ndarray, f_hi: np.ndarray) -> np.ndarray:
@@ -323,21 +317,84 @@ def _rate_bound(plan: FlightPlan, drone: DronePerformance) -> float:
             + max(drone.max_climb_rate, drone.max_descent_rate))
 
 
-def course_velocity(offset: np.ndarray, tau: np.ndarray, speed: float) -> np.ndarray:
-    """
-    Velocity of the straight course from the sighting towards ``offset`` reached at ``tau``.
+_COLLISION, _ENVELOPE = 0, 1   # the kinds of course of course_rows
 
-    Speed ``speed`` along ``offset``; slower when the offset is nearer than ``speed * tau``
-    (an intercept at t0 with time to spare: the drone arrives exactly at t0).
+
+@kernel
+def course_rows(times, kind, x_d, t_s, drone, starts, rows, u, perp):
     """
-    length = norm(offset)[:, None]
-    tau = np.asarray(tau, dtype=float)[:, None]
-    reach = speed * tau
-    # Divided only where used: a subnormal tau would overflow elsewhere.
-    wanted = np.divide(length, tau, out=np.full(length.shape, float(speed)),
-                       where=(length <= reach) & (tau > 0))
-    unit = np.divide(offset, length, out=np.zeros(offset.shape), where=length > 0)
-    return unit * np.where(tau > 0, wanted, speed)
+    Return the straight courses from the sighting to the CA at ``times`` (M,).
+
+    Their velocities (M, 3), miss distances and collision angles, and whether each climbs
+    or descends within the drone's limits.  ``kind`` _COLLISION: the collision course,
+    at the drone's speed towards the CA's position (slower where it is nearer than speed
+    times tau: an intercept at t0 with time to spare); _ENVELOPE: to the reachable point
+    nearest it.  ``u`` and ``perp`` are the CA segments' :func:`phase_lines`.
+    """
+    speed, climb, descent = drone
+    m = times.size
+    velocities = np.empty((m, 3))
+    miss, angles = np.empty(m), np.empty(m)
+    within = np.empty(m, np.bool_)
+    for i in range(m):
+        k = segment_at(times[i], starts)
+        px, py, pz, _, _, _ = state_at(times[i], starts, rows)
+        ox, oy, oz = px - x_d[0], py - x_d[1], pz - x_d[2]
+        tau = times[i] - t_s
+        if kind == _COLLISION:
+            vx, vy, vz = _course_velocity(ox, oy, oz, tau, speed)
+        else:
+            vx, vy, vz = _envelope_velocity(ox, oy, oz, tau, drone)
+        velocities[i, 0], velocities[i, 1], velocities[i, 2] = vx, vy, vz
+        within[i] = -descent <= vz <= climb
+        dx = px - (x_d[0] + vx * tau)
+        dy = py - (x_d[1] + vy * tau)
+        dz = pz - (x_d[2] + vz * tau)
+        miss[i] = math.sqrt((dx * dx + dy * dy) + dz * dz)
+        angles[i] = _angle(vx, vy, vz, u[k], perp[k])
+    return velocities, miss, angles, within
+
+
+@kernel
+def _course_velocity(ox, oy, oz, tau, speed):
+    """
+    Velocity of the straight course towards the offset (ox, oy, oz) reached at ``tau``.
+
+    Speed ``speed`` along it; slower when it is nearer than ``speed * tau``.
+    """
+    length = math.sqrt((ox * ox + oy * oy) + oz * oz)
+    wanted = length / tau if length <= speed * tau and tau > 0.0 else speed
+    scale = wanted if tau > 0.0 else speed
+    if not length > 0.0:
+        return 0.0, 0.0, 0.0
+    return ox / length * scale, oy / length * scale, oz / length * scale
+
+
+@kernel
+def _envelope_velocity(ox, oy, oz, tau, drone):
+    """Velocity of the course to the point nearest the offset reachable at ``tau`` (0 at 0)."""
+    if not tau > 0.0:
+        return 0.0, 0.0, 0.0
+    hx, hy, vz = reach_offset(ox, oy, oz, tau, drone)
+    return hx / tau, hy / tau, vz / tau
+
+
+@kernel
+def _angle(vx, vy, vz, u, perp):
+    """
+    Collision angle gamma (deg) of a course, paper Eq. 1 (nan for a course of zero speed).
+
+    The angle between the course and the perpendicular ``perp`` from X_D to the CA's phase
+    line (direction ``u``) that holds the target point (see :func:`phase_lines`); positive
+    when the course leans in the CA's direction of travel.
+    """
+    vn = math.sqrt((vx * vx + vy * vy) + vz * vz)
+    if not vn > 0.0:
+        return math.nan          # the drone sighted on the CA's path has no angle
+    cx, cy, cz = vx / vn, vy / vn, vz / vn
+    cos_g = min(max((cx * perp[0] + cy * perp[1]) + cz * perp[2], -1.0), 1.0)
+    sign = -1.0 if (cx * u[0] + cy * u[1]) + cz * u[2] < 0.0 else 1.0
+    return (sign * math.acos(cos_g)) * (180.0 / math.pi)
 
 
 def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -> Courses:
@@ -370,20 +427,3 @@ def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray,
     perp = foot - x_d
     pn = np.linalg.norm(perp, axis=1, keepdims=True)
     return u, np.divide(perp, pn, out=np.zeros(perp.shape), where=pn > 0)
-
-
-def _angles(velocities: np.ndarray, u: np.ndarray, perp: np.ndarray) -> np.ndarray:
-    """
-    Collision angle gamma (deg) of each course, paper Eq. 1.
-
-    The angle between the course and the perpendicular ``perp`` from X_D to the CA's phase
-    line (direction ``u``) that holds the target point, one row per course (see
-    :func:`phase_lines`); positive when the course leans in the CA's direction of travel.
-    """
-    vn = norm(velocities)[:, None]
-    c = np.divide(velocities, vn, out=np.zeros(velocities.shape), where=vn > 0)
-    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
-    cos_g = np.minimum(np.maximum(np.einsum('mi,mi->m', c, perp), -1.0), 1.0)
-    sign = np.where(np.einsum('mi,mi->m', c, u) < 0, -1.0, 1.0)
-    # A course of zero speed (the drone sighted on the CA's path) has no angle.
-    return np.where(vn[:, 0] > 0, np.degrees(sign * np.arccos(cos_g)), np.nan)

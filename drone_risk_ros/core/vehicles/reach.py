@@ -12,9 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
-from .trajectory import norm
 from ..jit import kernel
 
 
@@ -58,14 +55,16 @@ def reach_distance_rate(rx, ry, rz, vx, vy, vz, tau, speed, climb, descent):
     return vertical, vertical_rate
 
 
-def reach_offset(rel: np.ndarray, tau: np.ndarray, drone: DronePerformance) -> np.ndarray:
-    """Offset from the sighting of the reachable point nearest to ``rel`` after ``tau``."""
-    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
-    h = rel[..., :2]
-    hn = norm(h)[..., None]
-    reach = np.minimum(hn, drone.speed * tau[..., None])
-    hor = np.divide(h * reach, hn, out=np.zeros(h.shape), where=hn > 0)
-    # minimum(maximum()) is what np.clip computes, without its Python-level overhead.
-    vert = np.minimum(np.maximum(rel[..., 2], -drone.max_descent_rate * tau),
-                      drone.max_climb_rate * tau)
-    return np.concatenate((hor, vert[..., None]), axis=-1)
+@kernel
+def reach_offset(rx, ry, rz, tau, drone):
+    """
+    Return the offset from the sighting of the reachable point nearest to (rx, ry, rz).
+
+    ``tau`` after the sighting; ``drone`` is (speed, climb, descent).
+    """
+    speed, climb, descent = drone
+    tau = max(tau, 0.0)
+    hn = math.sqrt(rx * rx + ry * ry)
+    reach = min(hn, speed * tau)
+    hx, hy = ((rx * reach) / hn, (ry * reach) / hn) if hn > 0.0 else (0.0, 0.0)
+    return hx, hy, min(max(rz, -descent * tau), climb * tau)

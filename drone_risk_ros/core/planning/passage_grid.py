@@ -62,8 +62,8 @@ def _sample_at(t, ca, drone, rel, values, i):
     rx, ry, rz = ca_offset(t, ca)
     rel[i, 0], rel[i, 1], rel[i, 2] = rx, ry, rz
     tau = t - ca[3]
-    values[0, i] = passage_value(0, rx, ry, rz, tau, drone)
-    values[1, i] = passage_value(1, rx, ry, rz, tau, drone)
+    for k in range(2):              # (a loop: a literal k would compile a kernel of its own)
+        values[k, i] = passage_value(k, rx, ry, rz, tau, drone)
 
 
 @kernel
@@ -74,7 +74,9 @@ def merge_order(old, new):
     ``old`` is sorted; ``new`` need not be (sorted stably first).  What a stable argsort
     of the concatenation gives, by one merge.
     """
-    own = np.arange(new.size)              # insertion sort, stable: new is short, near sorted
+    own = np.empty(new.size, np.int64)     # insertion sort, stable: new is short, near sorted
+    for i in range(new.size):
+        own[i] = i
     for i in range(1, new.size):
         j, moving = i, own[i]
         while j > 0 and new[own[j - 1]] > new[moving]:
@@ -108,7 +110,9 @@ def sample_passages(fine, coarse, margin, max_tolerance, ca, drone):
     for i in range(m):
         t[i] = fine[coarse * i]
         _sample_at(t[i], ca, drone, rel, values, i)
-    least = values[0].min()
+    least = values[0, 0]
+    for i in range(1, m):
+        least = min(least, values[0, i])
     wanted = least if least > max_tolerance else max_tolerance
     cells = np.empty(m, np.int64)
     count = 0
@@ -132,11 +136,20 @@ def sample_passages(fine, coarse, margin, max_tolerance, ca, drone):
     for p in range(m + n):
         q = order[p]
         if q < m:
-            out_t[p], out_rel[p], out_values[:, p] = t[q], rel[q], values[:, q]
+            _copy_sample(out_t, out_rel, out_values, p, t, rel, values, q)
         else:
-            q -= m
-            out_t[p], out_rel[p], out_values[:, p] = t_new[q], rel_new[q], values_new[:, q]
+            _copy_sample(out_t, out_rel, out_values, p, t_new, rel_new, values_new, q - m)
     return out_t, out_rel, out_values
+
+
+@kernel
+def _copy_sample(t, rel, values, p, from_t, from_rel, from_values, q):
+    """Copy sample ``q`` of the times, CA offsets and passage rows ``from_*`` to ``p``."""
+    t[p] = from_t[q]
+    for e in range(3):
+        rel[p, e] = from_rel[q, e]
+    for e in range(values.shape[0]):
+        values[e, p] = from_values[e, q]
 
 
 @kernel
@@ -157,7 +170,10 @@ def _zoom(k, grid, i, start, ca, drone):
             t[j] = a + (b - a) * ZOOM_STEPS[j]
             rx, ry, rz = ca_offset(t[j], ca)
             v[j] = passage_value(k, rx, ry, rz, t[j] - ca[3], drone)
-        best = np.argmin(v)
+        best = 0
+        for j in range(1, ZOOM_POINTS):
+            if v[j] < v[best]:
+                best = j
         if v[best] <= best_v:
             best_t, best_v = t[best], v[best]
         a, b = t[max(best - 1, 0)], t[min(best + 1, ZOOM_POINTS - 1)]
@@ -188,12 +204,15 @@ def refine_minima(k, t, rel, values, ca, drone):
     order = merge_order(t, t_new)
     out_t, out_v, out_rel = np.empty(n + count), np.empty(n + count), np.empty((n + count, 3))
     running = np.empty(n + count)
+    # One passage's rows as views of shape (1, N), what _copy_sample takes.
+    out_row, row, new_row = (out_v.reshape((1, n + count)), values.reshape((1, n)),
+                             v_new.reshape((1, count)))
     for p in range(n + count):
         q = order[p]
         if q < n:
-            out_t[p], out_v[p], out_rel[p] = t[q], values[q], rel[q]
+            _copy_sample(out_t, out_rel, out_row, p, t, rel, row, q)
         else:
-            out_t[p], out_v[p], out_rel[p] = t_new[q - n], v_new[q - n], rel_new[q - n]
+            _copy_sample(out_t, out_rel, out_row, p, t_new, rel_new, new_row, q - n)
         low = running[p - 1] if p else out_v[p]
         running[p] = out_v[p] if out_v[p] < low else low
     return out_t, out_v, out_rel, running

@@ -167,8 +167,11 @@ def may_meet_limits(g, t, rel, level, ca, drone):
         if g[i] <= low:
             if g[i] <= level:
                 tau = t[i] - ca[3]
-                if not (switch_value(3, rel[i, 0], rel[i, 1], rel[i, 2], tau, drone) > 0.0
-                        or switch_value(4, rel[i, 0], rel[i, 1], rel[i, 2], tau, drone) > 0.0):
+                within = True
+                for row in range(3, 5):     # (a loop: a literal row compiles a kernel anew)
+                    within = within and not switch_value(row, rel[i, 0], rel[i, 1], rel[i, 2],
+                                                         tau, drone) > 0.0
+                if within:
                     return True
         low = g[i] if g[i] < low else low
     return False

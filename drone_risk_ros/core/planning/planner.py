@@ -131,7 +131,6 @@ class CoursePlanner:
         self._samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._grids: list[PassageGrid | None] = [None, None]
         self._closest: float | None = None
-        self._lines: tuple[np.ndarray, np.ndarray] | None = None
         self._quartics: CollisionQuartics | None = None
 
     # --- the two L-independent passage functions -----------------------------------------
@@ -251,14 +250,8 @@ class CoursePlanner:
         traj = self.plan.trajectory
         times = np.ascontiguousarray(times, dtype=float)
         return (times, *course_rows(times, kind, self.x_d, self.t_s, self.performance,
-                                    traj.start_times, traj.coefficient_rows,
-                                    *self._phase_lines()))
-
-    def _phase_lines(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return :func:`phase_lines` of the CA's segments seen from X_D (cached)."""
-        if self._lines is None:
-            self._lines = phase_lines(self.plan.trajectory, self.x_d)
-        return self._lines
+                                    traj.start_times, traj.coefficient_rows, traj.positions,
+                                    traj.directions))
 
     def collision_times(self, tol: np.ndarray) -> np.ndarray:
         """Earliest t >= t0 with |X_CA(t) - X_D| <= V (t - t_s) + L, or nan (exact)."""
@@ -321,7 +314,7 @@ _COLLISION, _ENVELOPE = 0, 1   # the kinds of course of course_rows
 
 
 @kernel
-def course_rows(times, kind, x_d, t_s, drone, starts, rows, u, perp):
+def course_rows(times, kind, x_d, t_s, drone, starts, rows, positions, directions):
     """
     Return the straight courses from the sighting to the CA at ``times`` (M,).
 
@@ -329,7 +322,8 @@ def course_rows(times, kind, x_d, t_s, drone, starts, rows, u, perp):
     or descends within the drone's limits.  ``kind`` _COLLISION: the collision course,
     at the drone's speed towards the CA's position (slower where it is nearer than speed
     times tau: an intercept at t0 with time to spare); _ENVELOPE: to the reachable point
-    nearest it.  ``u`` and ``perp`` are the CA segments' :func:`phase_lines`.
+    nearest it.  ``positions`` and ``directions`` are the CA segments' starts and unit
+    directions (their phase lines).
     """
     speed, climb, descent = drone
     m = times.size
@@ -351,7 +345,8 @@ def course_rows(times, kind, x_d, t_s, drone, starts, rows, u, perp):
         dy = py - (x_d[1] + vy * tau)
         dz = pz - (x_d[2] + vz * tau)
         miss[i] = math.sqrt((dx * dx + dy * dy) + dz * dz)
-        angles[i] = _angle(vx, vy, vz, u[k], perp[k])
+        angles[i] = _angle(vx, vy, vz, directions[k], _perpendicular(x_d, positions[k],
+                                                                     directions[k]))
     return velocities, miss, angles, within
 
 
@@ -380,12 +375,28 @@ def _envelope_velocity(ox, oy, oz, tau, drone):
 
 
 @kernel
+def _perpendicular(x_d, position, u):
+    """
+    Return the unit perpendicular from ``x_d`` to the phase line through ``position`` along ``u``.
+
+    (0 if ``x_d`` is on it.)
+    """
+    dx, dy, dz = x_d[0] - position[0], x_d[1] - position[1], x_d[2] - position[2]
+    along = (dx * u[0] + dy * u[1]) + dz * u[2]
+    px = (position[0] + u[0] * along) - x_d[0]
+    py = (position[1] + u[1] * along) - x_d[1]
+    pz = (position[2] + u[2] * along) - x_d[2]
+    pn = math.sqrt((px * px + py * py) + pz * pz)
+    return (px / pn, py / pn, pz / pn) if pn > 0.0 else (0.0, 0.0, 0.0)
+
+
+@kernel
 def _angle(vx, vy, vz, u, perp):
     """
     Collision angle gamma (deg) of a course, paper Eq. 1 (nan for a course of zero speed).
 
     The angle between the course and the perpendicular ``perp`` from X_D to the CA's phase
-    line (direction ``u``) that holds the target point (see :func:`phase_lines`); positive
+    line (direction ``u``) that holds the target point (:func:`_perpendicular`); positive
     when the course leans in the CA's direction of travel.
     """
     vn = math.sqrt((vx * vx + vy * vy) + vz * vz)
@@ -414,16 +425,3 @@ def given_courses(plan: FlightPlan, path: PiecewiseTrajectory, horizon: float) -
     nan = np.array([np.nan])
     return Courses(t_s, path.positions[0].copy(), nan, path.velocities[:1].copy(), nan,
                    np.array([t_best]), np.array([miss]), nan, (GIVEN,))
-
-
-def phase_lines(traj: PiecewiseTrajectory, x_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Each segment's phase line seen from ``x_d``: its unit direction, the unit perpendicular.
-
-    Both (K, 3); the perpendicular runs from ``x_d`` to the line (0 if ``x_d`` is on it).
-    """
-    u = traj.directions
-    foot = traj.positions + u * np.einsum('mi,mi->m', x_d - traj.positions, u)[:, None]
-    perp = foot - x_d
-    pn = np.linalg.norm(perp, axis=1, keepdims=True)
-    return u, np.divide(perp, pn, out=np.zeros(perp.shape), where=pn > 0)

@@ -34,6 +34,7 @@ from .planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
 )
 from .switches import grid_levels, may_meet_limits, SWITCH_ROWS, switch_rows
+from ..jit import kernel
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,20 +153,39 @@ def collision_courses_matter(planner: CoursePlanner, r_min: float) -> bool:
 def _candidate_levels(planner: CoursePlanner, r_min: float, use_cc: bool
                       ) -> tuple[np.ndarray, np.ndarray]:
     """All levels in [0, r_min], increasing, with the bits of where each comes from."""
-    found, passage = passage_levels(planner, use_cc)
-    levels = np.concatenate(([0.0, r_min], found))
-    source = np.concatenate(([_END, _END], np.where(passage == 0, _REACH, _SPHERE)))
-    inside = (levels >= 0.0) & (levels <= r_min)
-    levels, source = levels[inside], source[inside]
-    order = np.argsort(levels, kind='stable')
-    levels, source = levels[order], source[order]
-    # Levels that agree to rounding are one, with the sources of all.
-    new = np.concatenate(([True], np.diff(levels) > 1e-12 * max(r_min, 1.0)))
-    bits = np.bitwise_or.reduceat(source, new.nonzero()[0])
-    levels = levels[new]
-    levels[-1] = r_min
-    bits[-1] |= _END
-    return levels, bits
+    return merge_levels(*passage_levels(planner, use_cc), float(r_min))
+
+
+@kernel
+def merge_levels(found, passage, r_min):
+    """
+    Return the levels ``found`` (of passage 0 or 1) in [0, r_min] with its ends, sorted.
+
+    With the bits of where each comes from.  Levels that agree to rounding are one, with
+    the sources of all; the last is r_min.
+    """
+    levels = np.empty(found.size + 2)
+    source = np.empty(found.size + 2, np.int64)
+    levels[0], levels[1], source[0], source[1] = 0.0, r_min, _END, _END
+    count = 2
+    for i in range(found.size):
+        if 0.0 <= found[i] <= r_min:
+            levels[count] = found[i]
+            source[count] = _REACH if passage[i] == 0 else _SPHERE
+            count += 1
+    order = np.argsort(levels[:count], kind='mergesort')    # (stable)
+    tie = 1e-12 * max(r_min, 1.0)
+    out, bits = np.empty(count), np.zeros(count, np.int64)
+    merged = -1
+    for j in range(count):
+        level = levels[order[j]]
+        if merged < 0 or level - levels[order[j - 1]] > tie:
+            merged += 1
+            out[merged] = level
+        bits[merged] |= source[order[j]]
+    out[merged] = r_min
+    bits[merged] |= _END
+    return out[:merged + 1].copy(), bits[:merged + 1].copy()
 
 
 # --- regime labels as functions of the intercept time ---------------------------------

@@ -1,9 +1,10 @@
 """
-Benchmark: ``assess`` against its 5 ms target, and the Monte-Carlo check of the same model.
+Benchmark: ``assess`` against its targets, and the Monte-Carlo check of the same model.
 
-(a) median ``assess`` of the three target encounters (the default scenario, the paper's
-    Fig. 14(c) with its three sightings, an all-collision-course family), and of the
-    paper's geometry with a Brownian CA; the paper's plain mean (Eq. 19-20) beside each;
+(a) median ``assess`` of the four target encounters (the default scenario, the paper's
+    Fig. 14(c) with its three sightings, an all-collision-course family, the paper's
+    geometry with a Brownian CA; targets 3, 5, 3 and 8 ms, issue 19); the paper's plain
+    mean (Eq. 19-20) beside each;
 (b) a 50,000-path Monte-Carlo of the default scenario, timed in the same run: its ratio to
     the analytic median (target >= 1000x; the paper: 53.54 s / 7.93 s = 6.75x);
 (c) paper Table 3: MC with 5k ... 200k samples against the analytic series.
@@ -18,10 +19,14 @@ import argparse
 import cProfile
 import dataclasses
 import functools
+import json
+import os
 from pathlib import Path
 import pstats
 import resource
+import subprocess
 import sys
+import tempfile
 import time
 
 from bench_report import machine, publish  # noqa: I100 - bench/ on path
@@ -35,7 +40,7 @@ SECTION = '## assess and Monte-Carlo'
 MC_SAMPLES = (5_000, 10_000, 50_000, 100_000, 200_000)
 ROOT = Path(__file__).resolve().parents[1]
 HERE = Path(__file__).resolve().parent
-#: The encounters timed; the first three carry the 5 ms target.
+#: The encounters timed, each with its target median (ms).
 CASES = {
     'default scenario': {},
     'Fig. 14(c), three sightings': ROOT / 'examples' / 'fig14c_two_updates.yaml',
@@ -43,8 +48,8 @@ CASES = {
     "paper's geometry, Brownian CA": {'aircraft': {'uncertainty': {
         'model': 'brownian', 'diffusion': [40.0, 40.0, 10.0]}}},
 }
-TARGETED = 3
-TARGET_MS = 5.0
+TARGETS_MS = {'default scenario': 3.0, 'Fig. 14(c), three sightings': 5.0,
+              'all collision courses': 3.0, "paper's geometry, Brownian CA": 8.0}
 #: The machine-speed probes' sizes (see probe_calls).
 PROBE_CALLS = 1000
 PROBE_ELEMENTS = 50_000
@@ -108,6 +113,43 @@ def probe_figures(cpu: np.ndarray) -> dict:
                     f'{p90:.2f} us), erfc {erfc_ns:.1f} ns per element'}
 
 
+#: A fresh process: import, one assess of the default scenario, then the node's warm-up.
+STARTUP_CHILD = """
+import json, time
+c0, w0 = time.process_time(), time.perf_counter()
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess
+from drone_risk_ros.core.startup import warm_up
+scenario = load_scenario({})
+c1, w1 = time.process_time(), time.perf_counter()
+assess(scenario)
+c2, w2 = time.process_time(), time.perf_counter()
+warm_up(scenario)
+c3 = time.process_time()
+assess(scenario)
+c4 = time.process_time()
+print(json.dumps({'import_cpu': c1 - c0, 'import_wall': w1 - w0, 'first_cpu': c2 - c1,
+                  'first_wall': w2 - w1, 'warm_up_cpu': c3 - c2, 'next_ms': (c4 - c3) * 1e3}))
+"""
+
+
+def startup_times() -> dict:
+    """
+    Return the start-up costs of a process with an empty kernel cache, then with it full.
+
+    The cache is a fresh ``NUMBA_CACHE_DIR``: the first process compiles the kernels that
+    one assess needs, then the node's warm-up the rest (the panels); the second loads them.
+    """
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, 'NUMBA_CACHE_DIR': cache}
+        for name in ('cold', 'warm'):
+            done = subprocess.run([sys.executable, '-c', STARTUP_CHILD], env=env,
+                                  capture_output=True, text=True, check=True)
+            out[name] = json.loads(done.stdout)
+    return out
+
+
 def time_sightings(scenario, runs: int) -> list[float]:
     """
     Median CPU time (ms) of each sighting assessed alone (round robin).
@@ -125,7 +167,7 @@ PARTS = {
     'planning: regime pieces (tolerance_pieces)': ('tolerance_pieces.py', 'tolerance_pieces'),
     'planning: all courses (planner.plan_courses)': ('planner.py', 'plan_courses'),
     'CA + drone covariances (diffusion)': (
-        'diffusion.py', ('noise_covariance', 'straight_leg_planes')),
+        'diffusion.py', ('noise_covariance_planes', 'straight_leg_planes')),
     # P_H runs inside P's kernel, where cProfile does not see: P is one part.
     'P = P_V * P_H (cylinder.collision_probability_of_planes)': (
         'cylinder.py', 'collision_probability_of_planes'),
@@ -166,6 +208,7 @@ def time_cases(runs: int) -> tuple[list[dict], dict]:
         result = assess(scenarios[k])
         out.append({
             'case': label,
+            'target_ms': TARGETS_MS[label],
             'sightings': len(result.updates),
             'samples': len(result.t),
             'courses': [u.trajectories for u in result.updates],
@@ -199,7 +242,8 @@ def table3(scenario, analytic, samples: tuple[int, ...]) -> list[tuple]:
 
 
 def report(info: dict, runs: int, cases: list[dict], probes: dict, shares: dict,
-           profiled: float, rows: list[tuple], ratio: float, mc50: tuple) -> str:
+           profiled: float, rows: list[tuple], ratio: float, mc50: tuple,
+           startup: dict) -> str:
     """Return the markdown section."""
     lines = [
         SECTION, '',
@@ -209,20 +253,30 @@ def report(info: dict, runs: int, cases: list[dict], probes: dict, shares: dict,
         f'CPU time of one process, median of {runs} runs after 3 warm-up runs, the cases '
         'timed in turn (round robin); '
         '0.1 s output step, horizon the end of the take-off (69.9 s).', '',
-        f'(a) `assess` (target: median <= {TARGET_MS:g} ms for the first three):', '',
-        '| encounter | sightings | samples | courses (M) | modes | median | p10-p90 | '
-        'paper Eq. 19-20: M | its median |',
-        '|---|---:|---:|---|---|---:|---:|---|---:|']
+        '(a) `assess`:', '',
+        '| encounter | sightings | samples | courses (M) | modes | median | target | '
+        'p10-p90 | paper Eq. 19-20: M | its median |',
+        '|---|---:|---:|---|---|---:|---:|---:|---|---:|']
     for c in cases:
         lines.append(f'| {c["case"]} | {c["sightings"]} | {c["samples"]} | '
                      f'{", ".join(map(str, c["courses"]))} | {", ".join(c["modes"])} | '
-                     f'{c["median_ms"]:.2f} ms | {c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms | '
+                     f'{c["median_ms"]:.2f} ms | {c["target_ms"]:g} ms | '
+                     f'{c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms | '
                      f'{", ".join(map(str, c["paper_courses"]))}'
                      f' | {c["paper_median_ms"]:.1f} ms |')
     lines += ['', f'Probes timed in the same round robin, to compare runs by: {probes["text"]}.']
     for c in (c for c in cases if 'each_ms' in c):
         lines += ['', f'{c["case"]}, each sighting alone (`Assessor.update`, the CA\'s grid '
                   f'built once for all): {", ".join(f"{ms:.2f}" for ms in c["each_ms"])} ms.']
+    cold, warm = startup['cold'], startup['warm']
+    lines += ['', 'Start-up (a fresh process, the default scenario; `startup_times`): '
+              f'with an empty kernel cache the first assess takes {cold["first_cpu"]:.1f} s of '
+              f'CPU ({cold["first_wall"]:.1f} s wall) to compile what it needs, the node\'s '
+              f'warm-up then {cold["warm_up_cpu"]:.1f} s more (the panels); from the cache '
+              f'the first assess takes {warm["first_cpu"]:.2f} s ({warm["first_wall"]:.2f} s '
+              f'wall), the warm-up {warm["warm_up_cpu"]:.2f} s, the next assess '
+              f'{warm["next_ms"]:.1f} ms; importing the package {warm["import_cpu"]:.2f} s '
+              '(numba included).']
     lines += ['', 'Where the default scenario spends its time (cProfile; shares of its '
               f'{profiled * 1e3:.1f} ms under the profiler; the parts nest: P_H is inside P, '
               'the pieces include planning their middle courses):', '',
@@ -271,9 +325,10 @@ def main(argv=None) -> int:
     rows = table3(scenario, analytic, tuple(int(x) for x in args.samples.split(',')))
     mc50 = next((r for r in rows if r[0] == 50_000), rows[-1])
     ratio = mc50[3] / (cases[0]['median_ms'] * 1e-3)
-    text = report(info, args.runs, cases, probes, shares, profiled, rows, ratio, mc50)
+    startup = startup_times()
+    text = report(info, args.runs, cases, probes, shares, profiled, rows, ratio, mc50, startup)
     publish(SECTION, text, args.record, 'assess', {
-        'machine': info, 'cases': cases[:TARGETED], 'probes': probes, 'target_ms': TARGET_MS,
+        'machine': info, 'cases': cases, 'probes': probes, 'startup': startup,
         'mc_samples': mc50[0], 'mc_seconds': mc50[3], 'ratio': ratio})
     return 0
 

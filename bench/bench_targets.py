@@ -20,6 +20,8 @@ from bench_report import machine, publish, RESULTS  # noqa: I100 - bench/ on pat
 
 SECTION = '## Targets'
 Row = tuple[str, str, Optional[bool]]
+#: A benchmark that left no figures in this run: its section below keeps its last run.
+_NOT_RUN = 'not measured with this table: bench/{}.py not run (its section below: its last run)'
 
 
 def _load(name: str) -> Optional[dict]:
@@ -34,17 +36,24 @@ def _verdict(ok: Optional[bool]) -> str:
 def assess_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the assess and Monte-Carlo targets."""
     if data is None:
-        return [('assess and Monte-Carlo', 'not measured: bench/bench_assess.py not run', None)]
-    limit = data['target_ms']
+        return [('assess and Monte-Carlo', _NOT_RUN.format('bench_assess'), None)]
     rows: list[Row] = [
-        (f'median assess <= {limit:g} ms: {c["case"]}',
+        (f'median assess <= {c["target_ms"]:g} ms: {c["case"]}',
          f'{c["median_ms"]:.2f} ms (M = {", ".join(map(str, c["courses"]))}; p10-p90 '
          f'{c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms)',
-         c['median_ms'] <= limit) for c in data['cases']]
+         c['median_ms'] <= c['target_ms']) for c in data['cases']]
     rows.append((f'MC-{data["mc_samples"] // 1000}k at least 1000x slower than assess',
                  f'{data["ratio"]:.0f}x ({data["mc_seconds"]:.2f} s)', data['ratio'] >= 1000))
     rows.append(('machine speed while assess was timed (no target)', data['probes']['text'],
                  None))
+    startup = data.get('startup')
+    if startup:
+        cold, warm = startup['cold'], startup['warm']
+        rows.append(('start-up: compile lazily what a run needs, then load it from the cache '
+                     '(no target)',
+                     f'first assess with an empty cache {cold["first_cpu"]:.1f} s CPU (the '
+                     f'warm-up of the rest {cold["warm_up_cpu"]:.1f} s); from the cache '
+                     f'{warm["first_cpu"]:.2f} s, then {warm["next_ms"]:.1f} ms', None))
     return rows
 
 
@@ -52,7 +61,7 @@ def disc_rows(data: Optional[dict]) -> list[Row]:
     """Return the row of the P_H accuracy target."""
     if data is None:
         return [('P_H within 1e-10 of a high-precision reference',
-                 'not measured: bench/bench_disc_probability.py not run', None)]
+                 _NOT_RUN.format('bench_disc_probability'), None)]
     error = data['max_error']
     return [('P_H within 1e-10 of a high-precision reference',
              f'max error {error:.1e} ({data["reference"]})', error <= 1e-10)]
@@ -62,7 +71,7 @@ def node_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the node's latency, answering and memory targets."""
     if data is None:
         return [('node latency, answering, memory',
-                 'not measured: bench/bench_node_latency.py not run', None)]
+                 _NOT_RUN.format('bench_node_latency'), None)]
     rows: list[Row] = []
     for r in data.get('rows', []):
         label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
@@ -90,7 +99,7 @@ def node_rows(data: Optional[dict]) -> list[Row]:
 def map_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the restricted-area map's targets (bench_map.py)."""
     if data is None:
-        return [('restricted-area map', 'not measured: bench/bench_map.py not run', None)]
+        return [('restricted-area map', _NOT_RUN.format('bench_map'), None)]
     cells, seconds, per_cell = data['cells'], data['local2_s'], data['assess_cells_per_s']
     rate = cells / seconds
     return [(f'default map ({cells} cells) <= {data["target_s"]:g} s on 2 workers',

@@ -52,6 +52,11 @@ class Piece:
         """Return the course at the middle of the piece."""
         return self.courses.subset((self.x == 0.0).nonzero()[0])
 
+    @property
+    def mode(self) -> str:
+        """Return the mode of the course at the middle of the piece (that of all of them)."""
+        return self.courses.modes[int((self.x == 0.0).nonzero()[0][0])]
+
 
 class Split(NamedTuple):
     """The pieces of [0, r_min], and the courses at its ends (L = 0 and r_min)."""
@@ -100,7 +105,7 @@ ModeChange = tuple[float, str, str]
 
 def mode_changes(pieces: list[Piece]) -> tuple[ModeChange, ...]:
     """Return the levels between pieces whose modes differ (exact: they are the split's)."""
-    modes = [p.middle.modes[0] for p in pieces]
+    modes = [p.mode for p in pieces]
     return tuple((pieces[k + 1].lo, modes[k], modes[k + 1]) for k in range(len(pieces) - 1)
                  if modes[k] != modes[k + 1])
 

@@ -142,7 +142,7 @@ def quadrature_steps(scenario: Scenario, sighting: Sighting) -> Steps:
         return Family(courses, np.ones(1), series[0], True, courses.subset(np.array([0, 0])))
     # The pieces come with the courses of the first rule planned.
     split = tolerance_pieces(planner, r_min, LEVELS[0][0].nodes)
-    pieces = [_Piece(p.lo, p.hi, p.constant, p.middle.modes[0], course_x=p.x,
+    pieces = [_Piece(p.lo, p.hi, p.constant, p.mode, course_x=p.x,
                      courses=p.courses) for p in split.pieces]
     todo, used = pieces, 0
     while True:

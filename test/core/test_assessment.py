@@ -241,3 +241,50 @@ def test_an_update_whose_courses_mix_modes_is_mixed(method):
         {'tolerance': change, 'below': below, 'above': above}]
     assert second.mode == 'closest_approach' and second.mode_changes == ()
     assert 'mode_changes' not in second.to_dict()
+
+
+_PLAIN_CASES = [{}, {'aircraft': {'uncertainty': {'model': 'brownian',
+                                                  'diffusion': [40.0, 40.0, 10.0]}}},
+                str(Path(__file__).resolve().parents[2] / 'examples' / 'fig08_collision.yaml'),
+                str(Path(__file__).resolve().parents[2] / 'examples' / 'fig14c_two_updates.yaml')]
+
+_PLAIN_CHILD = """
+import ast, json, sys
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import assess
+out = [assess(load_scenario(case)).to_dict() for case in ast.literal_eval(sys.argv[1])]
+print(json.dumps(out))
+"""
+
+
+def _numbers(data) -> list:
+    """Return the numbers of a nested dict and list structure, in order (None as nan)."""
+    if isinstance(data, dict):
+        return [x for key in sorted(data) for x in _numbers(data[key])]
+    if isinstance(data, (list, tuple)):
+        return [x for item in data for x in _numbers(item)]
+    if isinstance(data, (int, float)) and not isinstance(data, bool):
+        return [float(data)]
+    return [np.nan] if data is None else []
+
+
+def test_jit_and_plain_python_assess_alike():
+    """
+    NUMBA_DISABLE_JIT=1 assesses as the kernels do, to 1e-15.
+
+    Every kernel an assessment runs: planning, covariances, the cases' planes, P_H by
+    Gauss-Hermite and by the panels (the Brownian CA), a given drone path.
+    """
+    import os
+    import subprocess
+    import sys
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
+    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, repr(_PLAIN_CASES)], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    plain = json.loads(done.stdout)
+    for case, got in zip(_PLAIN_CASES, plain):
+        want = json.loads(json.dumps(assess(load_scenario(case)).to_dict()))
+        np.testing.assert_allclose(_numbers(got), _numbers(want), rtol=1e-15, atol=1e-15,
+                                   equal_nan=True, err_msg=str(case))

@@ -269,9 +269,9 @@ class CoursePlanner:
 
     def _envelope_times(self, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """
-        Return the earliest envelope intercepts' times, and where there is none.
+        Return the times of the earliest envelope intercepts, and where there is none.
 
-        The time of closest approach where there is none.
+        Where there is none, the time is that of the closest approach.
         """
         grid, dist, _, running = self.reach_grid()
         first = first_passage(running, tol)

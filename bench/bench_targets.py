@@ -82,18 +82,27 @@ def node_rows(data: Optional[dict]) -> list[Row]:
                          f'{r["coalesced"]} coalesced'
                          + (f'; the sender paused up to {r["pause_ms"]:.0f} ms'
                             if 'pause_ms' in r else '') + ')')
-        if r['tracks'] > 1:
-            rows.append((f'node with several tracks (no target): {label}', measured, None))
-        elif r['rate_hz'] <= 10:
-            rows.append((f'node p99 < 20 ms: {label}', measured, r['p99_ms'] < 20.0))
-        else:
-            rows.append((f'node answers every sighting: {label}', measured,
-                         r['answered'] >= 1.0))
+        rows.append(_node_row(r, label, measured))
     memory = data.get('memory')
     if memory:
         rows.append(('node memory flat over a long multi-track replay',
                      memory['text'], memory['flat']))
     return rows
+
+
+#: Issue 19's node targets: p99 (ms) at 10 Hz by number of tracks (every fix answered too).
+NODE_P99_MS = {1: 10.0, 20: 50.0}
+
+
+def _node_row(r: dict, label: str, measured: str) -> Row:
+    """Return the target row of one node run (issue 19; other track counts: no target)."""
+    if r['rate_hz'] > 10 and r['tracks'] == 1:
+        return (f'node answers every sighting: {label}', measured, r['answered'] >= 1.0)
+    limit = NODE_P99_MS.get(r['tracks']) if r['rate_hz'] <= 10 else None
+    if limit is None:
+        return (f'node (no target): {label}', measured, None)
+    return (f'node p99 < {limit:g} ms, every fix answered: {label}', measured,
+            r['p99_ms'] < limit and r['answered'] >= 1.0)
 
 
 def map_rows(data: Optional[dict]) -> list[Row]:

@@ -20,6 +20,8 @@ from bench_report import machine, publish, RESULTS  # noqa: I100 - bench/ on pat
 
 SECTION = '## Targets'
 Row = tuple[str, str, Optional[bool]]
+#: A benchmark that left no figures in this run: its section below keeps its last run.
+_NOT_RUN = 'not measured with this table: bench/{}.py not run (its section below: its last run)'
 
 
 def _load(name: str) -> Optional[dict]:
@@ -34,17 +36,24 @@ def _verdict(ok: Optional[bool]) -> str:
 def assess_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the assess and Monte-Carlo targets."""
     if data is None:
-        return [('assess and Monte-Carlo', 'not measured: bench/bench_assess.py not run', None)]
-    limit = data['target_ms']
+        return [('assess and Monte-Carlo', _NOT_RUN.format('bench_assess'), None)]
     rows: list[Row] = [
-        (f'median assess <= {limit:g} ms: {c["case"]}',
+        (f'median assess <= {c["target_ms"]:g} ms: {c["case"]}',
          f'{c["median_ms"]:.2f} ms (M = {", ".join(map(str, c["courses"]))}; p10-p90 '
          f'{c["p10_ms"]:.2f}-{c["p90_ms"]:.2f} ms)',
-         c['median_ms'] <= limit) for c in data['cases']]
+         c['median_ms'] <= c['target_ms']) for c in data['cases']]
     rows.append((f'MC-{data["mc_samples"] // 1000}k at least 1000x slower than assess',
                  f'{data["ratio"]:.0f}x ({data["mc_seconds"]:.2f} s)', data['ratio'] >= 1000))
     rows.append(('machine speed while assess was timed (no target)', data['probes']['text'],
                  None))
+    startup = data.get('startup')
+    if startup:
+        cold, warm = startup['cold'], startup['warm']
+        rows.append(('start-up: compile lazily what a run needs, then load it from the cache '
+                     '(no target)',
+                     f'first assess with an empty cache {cold["first_cpu"]:.1f} s CPU (the '
+                     f'warm-up of the rest {cold["warm_up_cpu"]:.1f} s); from the cache '
+                     f'{warm["first_cpu"]:.2f} s, then {warm["next_ms"]:.1f} ms', None))
     return rows
 
 
@@ -52,7 +61,7 @@ def disc_rows(data: Optional[dict]) -> list[Row]:
     """Return the row of the P_H accuracy target."""
     if data is None:
         return [('P_H within 1e-10 of a high-precision reference',
-                 'not measured: bench/bench_disc_probability.py not run', None)]
+                 _NOT_RUN.format('bench_disc_probability'), None)]
     error = data['max_error']
     return [('P_H within 1e-10 of a high-precision reference',
              f'max error {error:.1e} ({data["reference"]})', error <= 1e-10)]
@@ -62,7 +71,7 @@ def node_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the node's latency, answering and memory targets."""
     if data is None:
         return [('node latency, answering, memory',
-                 'not measured: bench/bench_node_latency.py not run', None)]
+                 _NOT_RUN.format('bench_node_latency'), None)]
     rows: list[Row] = []
     for r in data.get('rows', []):
         label = f'{r["plan"]}, {r["rate_hz"]:g} Hz, {r["tracks"]} track(s)'
@@ -73,13 +82,7 @@ def node_rows(data: Optional[dict]) -> list[Row]:
                          f'{r["coalesced"]} coalesced'
                          + (f'; the sender paused up to {r["pause_ms"]:.0f} ms'
                             if 'pause_ms' in r else '') + ')')
-        if r['tracks'] > 1:
-            rows.append((f'node with several tracks (no target): {label}', measured, None))
-        elif r['rate_hz'] <= 10:
-            rows.append((f'node p99 < 20 ms: {label}', measured, r['p99_ms'] < 20.0))
-        else:
-            rows.append((f'node answers every sighting: {label}', measured,
-                         r['answered'] >= 1.0))
+        rows.append(_node_row(r, label, measured))
     memory = data.get('memory')
     if memory:
         rows.append(('node memory flat over a long multi-track replay',
@@ -87,10 +90,25 @@ def node_rows(data: Optional[dict]) -> list[Row]:
     return rows
 
 
+#: Issue 19's node targets: p99 (ms) at 10 Hz by number of tracks (every fix answered too).
+NODE_P99_MS = {1: 10.0, 20: 50.0}
+
+
+def _node_row(r: dict, label: str, measured: str) -> Row:
+    """Return the target row of one node run (issue 19; other track counts: no target)."""
+    if r['rate_hz'] > 10 and r['tracks'] == 1:
+        return (f'node answers every sighting: {label}', measured, r['answered'] >= 1.0)
+    limit = NODE_P99_MS.get(r['tracks']) if r['rate_hz'] <= 10 else None
+    if limit is None:
+        return (f'node (no target): {label}', measured, None)
+    return (f'node p99 < {limit:g} ms, every fix answered: {label}', measured,
+            r['p99_ms'] < limit and r['answered'] >= 1.0)
+
+
 def map_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the restricted-area map's targets (bench_map.py)."""
     if data is None:
-        return [('restricted-area map', 'not measured: bench/bench_map.py not run', None)]
+        return [('restricted-area map', _NOT_RUN.format('bench_map'), None)]
     cells, seconds, per_cell = data['cells'], data['local2_s'], data['assess_cells_per_s']
     rate = cells / seconds
     return [(f'default map ({cells} cells) <= {data["target_s"]:g} s on 2 workers',

@@ -153,7 +153,8 @@ def figures(cases: Cases) -> dict[str, Callable[[Path], None]]:
         def draw(path: Path) -> None:
             named = {label: cases.get(name, *variants)[1]
                      for label, name, variants in members}
-            plot_series(named, path, title, updates=updates)
+            plan = cases.get(members[0][1], *members[0][2])[0].aircraft.flight_plan
+            plot_series(named, path, title, plan=plan, updates=updates)
         jobs[png] = draw
 
     sigma = [('0', 'zero'), ('1', 'basic'), ('1.5', '1.5 x basic'), ('6', '6 x basic')]

@@ -32,7 +32,7 @@ from .series.out_of_reach import out_of_reach
 from .series.peak import Peak
 from .series.peaks import OUT_OF_REACH, Peaks, sighting_peaks
 from .startup import warm_up
-from .vehicles.flight_plan import FlightPlan, Phase
+from .vehicles.flight_plan import AIRBORNE, DEPARTURE, FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
 
 __all__ = [
@@ -48,4 +48,5 @@ __all__ = [
     'Phase', 'PiecewiseTrajectory', 'Planning', 'PLANNING_METHODS', 'QUADRATURE',
     'read_scenario_dict', 'sample_count', 'Scenario', 'ScenarioError', 'Sighting',
     'sighting_peaks', 'Source', 'Update', 'vector', 'warm_up',
+    'AIRBORNE', 'DEPARTURE',
 ]

@@ -211,7 +211,8 @@ def summary(name: str, scenario: Scenario, assessment: Assessment) -> str:
     if len(t) == 0:
         lines.append('no sightings: nothing to assess (P = 0)')
         return '\n'.join(lines)
-    lines.append(f'{len(t)} samples, t = {t[0]:.2f} .. {t[-1]:.2f} s after liftoff '
+    since = scenario.aircraft.flight_plan.start_name
+    lines.append(f'{len(t)} samples, t = {t[0]:.2f} .. {t[-1]:.2f} s since {since} '
                  f'(step {scenario.time_step:g} s)')
     peak = assessment.peak
     lines.append(f'peak P = {_fmt_p(peak.probability)} at t = {peak.t:.2f} s')

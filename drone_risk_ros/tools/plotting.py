@@ -95,8 +95,13 @@ def _draw_probability(ax: Any, ax_log: Any, t: np.ndarray, p: np.ndarray, label:
     return line
 
 
+def time_axis_label(plan: Any) -> str:
+    """Return the time axis of a plan's series: s since liftoff or its start (FlightPlan.kind)."""
+    return f't (s since {plan.start_name})'
+
+
 def _finish_probability_axes(ax: Any, ax_log: Any, t_all: np.ndarray,
-                             peaks: Sequence[float]) -> None:
+                             peaks: Sequence[float], time_label: str) -> None:
     if len(t_all):
         lo, hi = float(np.min(t_all)), float(np.max(t_all))
         pad = 0.01 * max(hi - lo, 1.0)
@@ -104,10 +109,10 @@ def _finish_probability_axes(ax: Any, ax_log: Any, t_all: np.ndarray,
             a.set_xlim(lo - pad, hi + pad)
     top = max(peaks, default=0.0)
     ax.set_ylim(-0.02 * max(top, 1e-3), 1.08 * max(top, 1e-3))
-    ax.set_xlabel('t (s since CA liftoff)')
+    ax.set_xlabel(time_label)
     ax.set_ylabel('collision probability P(t)')
     ax.grid(True, alpha=0.3)
-    ax_log.set_xlabel('t (s since CA liftoff)')
+    ax_log.set_xlabel(time_label)
     ax_log.set_ylabel('P(t), log scale')
     ax_log.set_yscale('log')
     if top > 0:
@@ -119,15 +124,15 @@ def _finish_probability_axes(ax: Any, ax_log: Any, t_all: np.ndarray,
 
 
 def plot_series(named_series: Mapping[str, Any], path: str | Path, title: str, *,
-                updates: Sequence[float] = ()) -> None:
+                plan: Any, updates: Sequence[float] = ()) -> None:
     """
     Overlay the P(t) of several cases (a parameter sweep) in one PNG.
 
     ``named_series`` maps a legend label to an Assessment (anything with ``t`` and
     ``probability``) or to a pair ``(t, p)``.  Each curve's peak is marked and quoted in
     the legend; colours and line styles cycle, so that coinciding curves stay visible;
-    ``updates`` are sighting times, drawn as vertical lines.  Left: linear scale, right:
-    log scale.
+    ``updates`` are sighting times, drawn as vertical lines; ``plan`` (the cases' FlightPlan)
+    names the time axis.  Left: linear scale, right: log scale.
     """
     fig = _new_figure(12.0, 5.0)
     grid = fig.add_gridspec(1, 3)
@@ -148,7 +153,7 @@ def plot_series(named_series: Mapping[str, Any], path: str | Path, title: str, *
             a.axvline(tu, color='0.4', ls='--', lw=0.9,
                       label='sighting / update' if (k == 0 and a is ax) else None)
     _finish_probability_axes(ax, ax_log, np.concatenate(times) if times else np.empty(0),
-                             peaks)
+                             peaks, time_axis_label(plan))
     ax.legend(loc='best', fontsize=8)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
@@ -352,7 +357,7 @@ class _Views:
 
 
 def _draw_probability_panel(ax_p: Any, ax_log: Any, assessment: Any,
-                            shown: Sequence[int]) -> None:
+                            shown: Sequence[int], time_label: str) -> None:
     """Draw P(t) on both scales, a dashed line at each sighting (coloured where drawn)."""
     t_all = np.asarray(assessment.t, dtype=float)
     p_all = np.asarray(assessment.probability, dtype=float)
@@ -382,7 +387,7 @@ def _draw_probability_panel(ax_p: Any, ax_log: Any, assessment: Any,
             a.vlines(times, 0.0, 0.04, transform=a.get_xaxis_transform(), colors=_OTHERS_COLOUR,
                      lw=0.8, label=(f'{len(others)} other sightings (courses not drawn)'
                                     if a is ax_p else None))
-    _finish_probability_axes(ax_p, ax_log, t_all, peaks)
+    _finish_probability_axes(ax_p, ax_log, t_all, peaks, time_label)
     if ax_p.get_legend_handles_labels()[0]:
         ax_p.legend(loc='best', fontsize=7.5, framealpha=0.9)
     if not updates:
@@ -524,7 +529,7 @@ def assessment_figure(scenario: Any, assessment: Any, title: str | None = None) 
     updates = list(assessment.updates)
     shown = drawn_updates(updates)
     peak = assessment.peak
-    _draw_probability_panel(ax_p, ax_log, assessment, shown)
+    _draw_probability_panel(ax_p, ax_log, assessment, shown, time_axis_label(plan))
 
     ca = plan.position(np.linspace(0.0, horizon, 1200))
     step = _time_mark_step(horizon)
@@ -553,7 +558,7 @@ def assessment_figure(scenario: Any, assessment: Any, title: str | None = None) 
     handles += ax_xy.get_legend_handles_labels()[0]
     ax_z.set_xlabel('distance along the CA ground track (m)')
     ax_z.set_ylabel('altitude z (m)')
-    ax_z.set_title('side view (CA marks: s since liftoff)', fontsize=10)
+    ax_z.set_title(f'side view (CA marks: s since {plan.start_name})', fontsize=10)
     ax_z.grid(True, alpha=0.3)
     if title is None:
         title = 'drone-CA encounter'

@@ -9,6 +9,12 @@ import numpy as np
 
 from .trajectory import PiecewiseTrajectory
 
+#: What a plan is at its start (the shared contract of issue 21): a departure starts at rest
+#: on the ground, and its start is its liftoff time; any other plan (an arrival, an aircraft
+#: already climbing) is airborne at its start.
+DEPARTURE = 'departure'
+AIRBORNE = 'airborne'
+
 
 @dataclass(frozen=True)
 class Phase:
@@ -70,6 +76,16 @@ class FlightPlan:
         vel = np.vstack((vel, vel[-1]))
         return cls(PiecewiseTrajectory(times.copy(), positions.copy(), vel,
                                        np.zeros_like(vel)), float(times[-1]))
+
+    @property
+    def kind(self) -> str:
+        """Return DEPARTURE if the plan starts at rest (first velocity 0), else AIRBORNE."""
+        return AIRBORNE if np.any(self.trajectory.velocities[0]) else DEPARTURE
+
+    @property
+    def start_name(self) -> str:
+        """Name t = 0 in words: 'liftoff' for a departure, "the plan's start" otherwise."""
+        return 'liftoff' if self.kind == DEPARTURE else "the plan's start"
 
     def position(self, t: np.ndarray | float, origin: np.ndarray | None = None
                  ) -> np.ndarray:

@@ -82,7 +82,8 @@ NAMES = ['default_single', 'fig14a_far', 'fig14b_approach', 'fig14c_two_updates'
 
 def test_the_bags_are_those_make_bags_writes(make_bags):
     assert sorted(make_bags.ENCOUNTERS) == sorted(NAMES)
-    assert sorted(p.name for p in DATA.iterdir() if p.is_dir()) == sorted(NAMES)
+    assert sorted(p.name for p in DATA.iterdir() if p.is_dir()) == sorted(
+        NAMES + [make_bags.TOWER])
     plans = {e.plan for e in make_bags.ENCOUNTERS.values()}
     assert plans == {'/flight_plan_phases', '/flight_plan'}
     assert [n for n, e in make_bags.ENCOUNTERS.items() if e.plan == '/flight_plan'] == [

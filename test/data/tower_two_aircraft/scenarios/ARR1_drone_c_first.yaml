@@ -1,0 +1,14 @@
+# ARR1_drone_c_first: made by test/data/make_bags.py (drone-risk assess this file)
+aircraft:
+  start: [-6366.646641, -4366.646641, 397.753267]
+  phases:
+  - {duration: 100.0, speed: 80.0, acceleration: -0.08, heading: 45.0, climb: -3.0}
+  - {duration: 25.0, speed: 72.0, acceleration: -2.4, heading: 45.0, climb: 0.0}
+drone:
+  sightings:
+  - t: 0.0
+    position: [4596.194078, 1060.660172, 300.0]
+    covariance:
+    - [16.0, 4.0, 0.0]
+    - [4.0, 16.0, 0.0]
+    - [0.0, 0.0, 4.0]

@@ -10,6 +10,12 @@ axis). Everything on one computation's lines comes from that computation: the al
 read from its track_status, never from the separate ``alert`` topic, so it cannot lag behind
 the series it is printed with. It stands in for ``ros2 topic echo`` where ros2cli is not
 installed.
+
+Once the node names an aircraft other than the default one (several aircraft, with ids on
+``flight_plan_phases``) or gives a hold advice, the monitor prints the tower's picture instead
+(:mod:`.aircraft_view`): per aircraft its combined risk, its alert and each track's peak
+against it (``aircraft_status``, ``aircraft_risk``), and per departure not yet airborne its
+hold advice (``hold_advice``).
 """
 
 import argparse
@@ -17,7 +23,7 @@ import collections
 import math
 import sys
 import time
-from typing import Deque, Dict, List, Optional, Sequence, TextIO, Tuple
+from typing import Deque, Dict, List, Optional, TextIO, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -26,13 +32,19 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
+from .aircraft_view import aircraft_risk
+from .aircraft_view import aircraft_statuses
+from .aircraft_view import FleetView
+from .aircraft_view import hold_statuses
+from .sparkline import sparkline
+from ..ros.convert import LATCHED_QOS
 from ..ros.convert import RESULT_QOS
 from ..ros.convert import series_from_msg
 from ..ros.convert import statuses_by_id
 from ..tracking.stamps import stamp_from_text
 
-BARS = '▁▂▃▄▅▆▇█'
 #: Unpaired messages kept while waiting for their partner (a computation's series and status).
 MAX_UNPAIRED = 50
 
@@ -40,42 +52,6 @@ Series = Tuple[np.ndarray, np.ndarray]
 Values = Dict[str, str]
 #: hardware_id -> (level, message, key-values), as ros_convert.statuses_by_id gives it
 Statuses = Dict[str, Tuple[int, str, Values]]
-
-
-def sparkline(values: Sequence[float], width: int = 60, top: Optional[float] = None,
-              times: Optional[Sequence[float]] = None,
-              span: Optional[Tuple[float, float]] = None) -> str:
-    """
-    Draw the values as ``width`` bars, each the maximum of its bin, scaled to ``top``.
-
-    ``top`` defaults to the maximum. With ``times`` and ``span`` the bins cover the time
-    span (so the lines of successive series line up in time) and bins without samples are
-    blank; otherwise they split the samples evenly. An exact 0 is a blank, so "no risk at
-    all" and "tiny risk" look different.
-    """
-    v = np.asarray(values, dtype=float)
-    if v.size == 0 or width <= 0:
-        return ''
-    if times is None or span is None:
-        width = min(width, v.size)
-        edges = np.linspace(0, v.size, width + 1).astype(int)
-    else:
-        t = np.asarray(times, dtype=float)
-        lo, hi = span
-        cuts = np.linspace(lo, hi, width + 1)
-        cuts[-1] = np.inf
-        edges = np.searchsorted(t, cuts, side='left')
-        edges[0] = np.searchsorted(t, lo, side='left')
-    binned = np.array([np.max(v[a:b]) if b > a else 0.0
-                       for a, b in zip(edges[:-1], edges[1:])])
-    scale = float(np.max(binned)) if top is None else float(top)
-    out = []
-    for x in binned:
-        if not x > 0 or not scale > 0:
-            out.append(' ')
-        else:
-            out.append(BARS[min(int(x / scale * (len(BARS) - 1) + 0.5), len(BARS) - 1)])
-    return ''.join(out)
 
 
 def _number(values: Values, key: str) -> float:
@@ -246,6 +222,7 @@ class Monitor(Node):
         super().__init__('drone_risk_monitor', **kwargs)
         self.out = out
         self.view = MonitorView(width)
+        self.fleet = FleetView(width)
         self.pairing = Pairing()
         self.last_output = time.monotonic()
         self.connected = False
@@ -253,6 +230,11 @@ class Monitor(Node):
             Float64MultiArray, 'collision_probability', self._on_series, RESULT_QOS)
         self._status_sub = self.create_subscription(
             DiagnosticArray, 'track_status', self._on_status, RESULT_QOS)
+        self.create_subscription(DiagnosticArray, 'aircraft_status', self._on_aircraft,
+                                 RESULT_QOS)
+        self.create_subscription(JointTrajectory, 'aircraft_risk', self._on_aircraft_risk,
+                                 RESULT_QOS)
+        self.create_subscription(DiagnosticArray, 'hold_advice', self._on_hold, LATCHED_QOS)
 
     def check_connection(self) -> bool:
         """Say once when the node's outputs are matched; return whether they are."""
@@ -279,9 +261,32 @@ class Monitor(Node):
 
     def _show(self, computations: List[Tuple[Statuses, Optional[Series]]]) -> None:
         for statuses, series in computations:
-            for line in self.view.lines(statuses, series):
-                self._print(line)
-            self.last_output = time.monotonic()
+            lines = self.view.lines(statuses, series)
+            if not self.fleet.active:       # else the tower's picture says it per aircraft
+                self._show_lines(lines)
+
+    def _show_lines(self, lines: List[str]) -> None:
+        for line in lines:
+            self._print(line)
+        self.last_output = time.monotonic()
+
+    def _on_aircraft(self, msg: DiagnosticArray) -> None:
+        self._parsed('aircraft_status', aircraft_statuses, self.fleet.on_status, msg)
+
+    def _on_aircraft_risk(self, msg: JointTrajectory) -> None:
+        self._parsed('aircraft_risk', aircraft_risk, self.fleet.on_risk, msg)
+
+    def _on_hold(self, msg: DiagnosticArray) -> None:
+        self._parsed('hold_advice', hold_statuses, self.fleet.on_hold, msg)
+
+    def _parsed(self, topic: str, parse, show, msg) -> None:
+        try:
+            lines = show(parse(msg))
+        except ValueError as exc:
+            self._print(f'bad {topic}: {exc}')
+            return
+        if self.fleet.active:
+            self._show_lines(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:

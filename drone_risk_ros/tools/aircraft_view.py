@@ -49,9 +49,9 @@ def _items(text: str) -> List[str]:
 
 
 def _number(values: Dict[str, str], key: str) -> float:
-    """Return a float value (NaN when missing); ValueError naming the key when malformed."""
+    """Return a float value (NaN: missing or none); ValueError naming the key if malformed."""
     text = values.get(key, '').strip()
-    if not text:
+    if text.lower() in ('', 'none', 'nan'):
         return math.nan
     try:
         return float(text)

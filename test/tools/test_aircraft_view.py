@@ -80,7 +80,7 @@ def test_lists_and_flags_in_either_spelling():
     """'a,b', 'a, b' and '[a, b]' are one list; 'True' is true (the node's repr of a bool)."""
     values = _status('airborne', T0, [], math.nan, math.nan, [], {}, T0)
     values.update(tracks='[drone_a, rid_7]', alert='True', alert_tracks='drone_a, rid_7',
-                  airborne='False', answers='')
+                  airborne='False', answers='', peak='None', peak_t='')
     (status,) = aircraft_statuses(_array('aircraft', {'A': values}, {})).values()
     assert status.tracks == status.alert_tracks == ('drone_a', 'rid_7')
     assert status.alert and not status.airborne and status.answers == {}

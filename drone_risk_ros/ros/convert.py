@@ -318,13 +318,28 @@ def path_pose_count(data: bytes) -> int:
 
 def phases_point_count(data: bytes) -> int:
     """Return the number of points of a serialized MultiDOFJointTrajectory."""
+    return phases_head(data)[1]
+
+
+def phases_head(data: bytes, default_id: str = 'aircraft') -> Tuple[str, int]:
+    """
+    Return (aircraft id, number of points) of a serialized MultiDOFJointTrajectory.
+
+    The id is the first joint name (``default_id`` without joint names), decoded as UTF-8
+    with invalid bytes replaced (U+FFFD, which the id check refuses); ValueError if malformed.
+    """
     body, offset, endian = _cdr_after_header(data)
     names, offset = _cdr_u32(body, offset, endian)
     if names > _MAX_JOINT_NAMES:
         raise ValueError(f'{names} joint names')
-    for _ in range(names):
+    aircraft_id = default_id
+    for k in range(names):
+        start = offset
         offset = _cdr_after_string(body, offset, endian)
-    return _cdr_u32(body, offset, endian)[0]
+        if k == 0:
+            raw = bytes(body[(start + 3 & ~3) + 4:offset])
+            aircraft_id = raw.rstrip(b'\0').decode('utf-8', errors='replace')
+    return aircraft_id, _cdr_u32(body, offset, endian)[0]
 
 
 def sighting_dict(t: float, position: Sequence[float],

@@ -23,7 +23,6 @@ callbacks share with the worker.
 
 import dataclasses
 import gc
-import math
 import sys
 import threading
 import time
@@ -48,36 +47,45 @@ from std_msgs.msg import Bool
 
 from . import convert as ros_convert
 from . import params as node_params
-from .convert import LATCHED_QOS
 from .convert import SIGHTING_QOS
 from .model import build_model
 from .model import Model
 from .model import model_key
+from .outputs import AircraftPublication
+from .outputs import FleetPublication
 from .outputs import Outputs
 from .outputs import Publication
+from .plans import aircraft_of
+from .plans import PHASES_TOPIC
 from .plans import Plan
 from .plans import PLAN_TOPICS
 from .plans import size_refusal
-from ..core import combine
-from ..core import Peak
 from ..core import ScenarioError
 from ..core import warm_up
 from ..share import default_scenario_path, read_scenario_dict
 from ..tracking import diagnostics
-from ..tracking.alerting import alert_tracks
-from ..tracking.alerting import AlertState
+from ..tracking.alerting import AlertUpdate
 from ..tracking.fix_assessment import assess_fixes
 from ..tracking.fix_assessment import Outcome
+from ..tracking.fleet import Aircraft
+from ..tracking.fleet import aircraft_status
+from ..tracking.fleet import alert_text
+from ..tracking.fleet import check_aircraft_id
+from ..tracking.fleet import DEFAULT_AIRCRAFT
+from ..tracking.fleet import Fleet
+from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
 from ..tracking.input_guard import check_sighting
 from ..tracking.input_guard import InputGuard
 from ..tracking.input_guard import REASONS
 from ..tracking.input_guard import Refusal
+from ..tracking.plan_intake import Letter
 from ..tracking.plan_intake import PlanMailbox
 from ..tracking.stamps import seconds_since
 from ..tracking.throttle import Throttle
 from ..tracking.track_table import ANONYMOUS_TRACK
 from ..tracking.track_table import Fix
 from ..tracking.track_table import Job
+from ..tracking.track_table import Track
 from ..tracking.track_table import TrackTable
 
 #: Messages of one kind (a refusal reason, a failure) are logged at most once per this many s.
@@ -142,31 +150,28 @@ class DroneRiskNode(Node):
         self._wake = threading.Condition(self._lock)
         self._values: Dict[str, Any] = values
         self._settings = settings
-        self._plan: Optional[Plan] = None
-        self._model = build_model(self._base, values, settings, None)
-        self._table = TrackTable(settings.max_tracks, settings.track_timeout_ns,
-                                 settings.on_threshold, settings.off_threshold)
+        self._fleet = Fleet(build_model(self._base, values, settings, None),
+                            settings.max_tracks, settings.track_timeout_ns,
+                            settings.on_threshold, settings.off_threshold,
+                            settings.max_aircraft)
         self._guard = InputGuard(settings.limits)
-        self._alert = AlertState(settings.on_threshold, settings.off_threshold)
-        self._peak = Peak(None, None)       # of the combined series
-        self._alert_ids: Tuple[str, ...] = ()
         self._tally = diagnostics.Tally()
         self._latest_id: Optional[str] = None
-        self._redrawn: List[str] = []       # tracks re-planned since the last publication
         self._previous: Optional[diagnostics.Counts] = None
-        self._gone_markers: List[int] = []
-        self._recombine = False
+        self._gone_markers: List[int] = []      # of the default aircraft's tracks
+        self._departed: List[str] = []          # aircraft gone since the last publication
+        self._alert_on = False                  # the overall alert: any aircraft's
         self._stopping = False
         self._candidate: Optional[_PendingChange] = None
         self._version = 0               # changes of parameters or plan in force
-        self._published_at = -math.inf  # time.monotonic() of the last publication
-        self._plans = PlanMailbox()
+        # One plan per aircraft, and the Path of the default one.
+        self._plans = PlanMailbox(MAX_AIRCRAFT_LIMIT + 1)
         self._throttle = Throttle(WARN_THROTTLE_S)
         self._loggers = {k: self.get_logger().get_child(k)
                          for k in REASONS + ('assess_failed', 'callback_failed', 'departure')}
         # Compile the kernels (or load them from numba's cache) before any input can come:
         # the first fix is then answered as fast as the next ones.
-        ready = warm_up(self._model.scenario)
+        ready = warm_up(self._fleet.default.model.scenario)
         self.get_logger().info(f'numerical kernels ready in {ready:.2f} s')
         self._create_interfaces(settings)
         self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
@@ -176,7 +181,7 @@ class DroneRiskNode(Node):
                                              daemon=True)
         self._plan_reader.start()
         self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
-        self._log_departure()
+        self._log_departure(self._fleet.default)
 
     def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
         self._outputs = Outputs(self)
@@ -190,7 +195,7 @@ class DroneRiskNode(Node):
         # Raw: a plan's size is read from its bytes before it is deserialized (see plans).
         for topic, kind in PLAN_TOPICS.items():
             self.create_subscription(kind.msg_type, topic, self._plan_callback(topic),
-                                     LATCHED_QOS, raw=True)
+                                     kind.qos, raw=True)
         # On the steady clock: health is reported even while the ROS clock stands still
         # (use_sim_time and no /clock), which is what it must then report.
         self.create_timer(settings.diagnostics_period, self._guarded('timer', self._on_timer),
@@ -224,15 +229,17 @@ class DroneRiskNode(Node):
             self._loggers[refusal.reason].warning(f'refused {what} ({refusal.reason}): '
                                                   f'{refusal.detail}')
 
-    def _log_departure(self) -> None:
-        model = self._model
-        if model.liftoff_ns is None:
+    def _log_departure(self, aircraft: Aircraft) -> None:
+        model = aircraft.model
+        if model.liftoff_ns is None and not self._fleet.live():
             self._loggers['departure'].warning(
                 'no departure: fixes are kept, and assessed once a flight plan arrives on '
                 'flight_plan or flight_plan_phases, or liftoff_time is set')
-        else:
+        elif model.liftoff_ns is not None:
+            named = ('departure from the' if aircraft is self._fleet.default
+                     else f'aircraft {aircraft.aircraft_id} ({aircraft.kind}) from the')
             self.get_logger().info(
-                f'departure from the {model.departure}: liftoff at '
+                f'{named} {model.departure}: liftoff (or start) at '
                 f'{seconds_since(model.liftoff_ns, 0):.3f} s, horizon '
                 f'{model.scenario.horizon:g} s')
 
@@ -262,19 +269,20 @@ class DroneRiskNode(Node):
         received = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            model = self._model
+            table = self._fleet.default.table       # what is per track is the same in all
             refusal = (refusal
                        or check_sighting(self._guard.limits, frame_id, stamp_ns, now_ns, position,
-                                         covariance, self._table.last_stamp(track_id),
-                                         model.liftoff_ns, model.scenario.horizon)
+                                         covariance, table.last_stamp(track_id))
+                       or self._fleet.beyond_horizon(stamp_ns)
                        or TrackTable.check_id(track_id, reserved_ok)
-                       or self._table.admit(track_id))
+                       or table.admit(track_id))
+            waiting = not self._fleet.live()
             if refusal is None:
-                self._table.accept(track_id, Fix(stamp_ns, position, covariance, received),
-                                   now_ns, waiting=model.liftoff_ns is None)
+                self._fleet.accept(track_id, Fix(stamp_ns, position, covariance, received),
+                                   now_ns)
                 self._wake.notify()
             self._guard.fix(refusal)
-        if refusal is None and model.liftoff_ns is None and self._throttle.ready('kept'):
+        if refusal is None and waiting and self._throttle.ready('kept'):
             self._loggers['departure'].warning(f'kept the fix of track {track_id!r}: no '
                                                'departure to assess it against yet')
         return refusal
@@ -285,8 +293,8 @@ class DroneRiskNode(Node):
         """Check a plan's size from its bytes and leave it to the plan thread (cheap)."""
         def callback(data: bytes) -> None:
             refusal = size_refusal(topic, data)
-            if refusal is None:
-                refusal = self._plans.put(topic, data)     # a plan it replaces, unread
+            if refusal is None:     # or that of a plan it replaces, unread
+                refusal = self._plans.put(topic, aircraft_of(topic, data), data)
             if refusal is not None:
                 self._count_plan(refusal)
         return self._guarded('flight plan', callback)
@@ -298,78 +306,118 @@ class DroneRiskNode(Node):
             self._refused('flight plan', refusal)
 
     def _read_plans(self) -> None:
-        """Run the plan thread: read, check and take the plans, the newest of each topic."""
+        """Run the plan thread: read, check and take the plans, the newest of each aircraft."""
         while True:
-            item = self._plans.take()
-            if item is None:
+            letter = self._plans.take()
+            if letter is None:
                 return
             try:
-                refusal = self._read_plan(*item)
+                refusal = self._read_plan(letter)
             except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
                 if self._stopping:
                     return
                 refusal = Refusal('plan_internal_error', repr(exc))
                 self.report_failure('flight plan', exc)
-            self._count_plan(refusal)
+            if letter.counted:
+                self._count_plan(refusal)
+            elif refusal is not None:
+                self._refused(f'the plan in force of {letter.aircraft_id!r} (it leaves)',
+                              refusal)
+                self._take_plan(letter.aircraft_id, None, '')
 
-    def _read_plan(self, topic: str, data: bytes) -> Optional[Refusal]:
+    def _read_plan(self, letter: Letter) -> Optional[Refusal]:
         """Deserialize, convert, check and take a plan; return its refusal or None."""
+        topic, aircraft_id, data = letter.topic, letter.aircraft_id, letter.data
+        refusal = check_aircraft_id(aircraft_id)
         with self._lock:
-            in_force, values, settings, model = (self._plan, self._values, self._settings,
-                                                 self._model)
+            aircraft = self._fleet.get(aircraft_id)
+            values, settings = self._values, self._settings
+            refusal = refusal or self._fleet.admit(aircraft_id)
+        in_force = aircraft.plan if aircraft is not None else None
         if (in_force is not None and in_force.raw == data
-                and model.key == model_key(values, settings, in_force)):
+                and aircraft.model.key == model_key(values, settings, in_force)):
             return None        # the plan in force, again: nothing changes, nothing to do
         try:
             msg = deserialize_message(data, PLAN_TOPICS[topic].msg_type)
         except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
             return Refusal('plan_malformed', repr(exc))
+        if PLAN_TOPICS[topic].empty(msg):
+            return self._take_plan(aircraft_id, None, settings.frame_id)   # it leaves
+        if refusal is not None:
+            return refusal
         refusal, plan = PLAN_TOPICS[topic].convert(msg, settings.limits)
         if plan is None:
             return refusal
-        return self._take_plan(dataclasses.replace(plan, raw=data), settings.frame_id)
+        return self._take_plan(aircraft_id, dataclasses.replace(plan, raw=data),
+                               settings.frame_id)
 
-    def _take_plan(self, plan: Plan, frame_id: str) -> Optional[Refusal]:
-        """Put a checked plan in force, unless the core refuses it with the parameters."""
+    def _take_plan(self, aircraft_id: str, plan: Optional[Plan], frame_id: str
+                   ) -> Optional[Refusal]:
+        """
+        Put a checked plan of an aircraft in force, unless the core refuses it.
+
+        No plan: the aircraft leaves (the default one falls back on the parameters').
+        """
         while True:
             with self._lock:
                 values, settings, version = self._values, self._settings, self._version
-            if settings.frame_id != frame_id:
+                aircraft = self._fleet.get(aircraft_id)
+            if plan is not None and settings.frame_id != frame_id:
                 return Refusal('plan_wrong_frame', f'frame_id changed to '
                                                    f'{settings.frame_id!r} while it was read')
+            if plan is None and aircraft_id != DEFAULT_AIRCRAFT:
+                with self._lock:
+                    self._version += 1
+                    self._depart(aircraft_id)
+                return None
             key = model_key(values, settings, plan)
             try:
-                model = (self._model if key == self._model.key
+                model = (aircraft.model if aircraft is not None and key == aircraft.model.key
                          else build_model(self._base, values, settings, plan, key))
             except ScenarioError as exc:
                 return Refusal('plan_rejected', str(exc))
             with self._lock:
                 if version != self._version:
                     continue       # the parameters changed meanwhile: build it again
+                refusal = self._fleet.admit(aircraft_id) if plan is not None else None
+                if refusal is not None:
+                    return refusal
                 self._version += 1
-                self._plan = plan
-                changed = self._new_generation(model)
+                aircraft = self._fleet.get(aircraft_id)
+                if aircraft is None:
+                    aircraft = self._fleet.add(aircraft_id, model, plan)
+                    self._wake.notify()
+                    changed = True
+                else:
+                    aircraft.plan = plan
+                    changed = self._new_generation(aircraft, model)
             if changed:
-                self._log_departure()
+                self._log_departure(aircraft)
             return None
 
-    def _new_generation(self, model: Model) -> bool:
+    def _depart(self, aircraft_id: str) -> None:
+        """Remove an aircraft but the default one, and its risk. Call with the lock held."""
+        if self._fleet.remove(aircraft_id) is not None:
+            self._departed.append(aircraft_id)
+            self._wake.notify()
+
+    def _new_generation(self, aircraft: Aircraft, model: Model) -> bool:
         """
-        Use a new model: every track is assessed again. Call with the lock held.
+        Give an aircraft a new model: every track is assessed again. Call with the lock held.
 
         A model built from what the one in force was built from changes nothing (False).
         Each track keeps its result, superseded, until its new one exists (see track_table);
         without a departure there is nothing to compute them on: they go, and the outputs
         are published again, empty.
         """
-        if model.key == self._model.key:
+        if model.key == aircraft.model.key:
             return False
-        published = bool(self._table.assessed())
-        self._model = model
-        self._table.invalidate(model.grid, keep=model.liftoff_ns is not None)
+        published = bool(aircraft.table.assessed())
+        aircraft.model = model
+        aircraft.table.invalidate(model.grid, keep=model.liftoff_ns is not None)
         if model.liftoff_ns is None:
-            self._table.mark_waiting()
-            self._recombine = published
+            aircraft.table.mark_waiting()
+            aircraft.recombine = published
         self._wake.notify()
         return True
 
@@ -389,7 +437,8 @@ class DroneRiskNode(Node):
                 return SetParametersResult(successful=False, reason=reason)
             plan = self._kept_plan(mine, settings)
             key = model_key(values, settings, plan)
-            model = (self._model if key == self._model.key
+            in_force = self._fleet.default.model
+            model = (in_force if key == in_force.key
                      else build_model(self._base, values, settings, plan, key))
         except ScenarioError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
@@ -406,7 +455,7 @@ class DroneRiskNode(Node):
             return None      # its coordinates mean nothing in the new frame
         if 'liftoff_time' in changes and settings.liftoff_ns is not None:
             return None      # set liftoff_time: fly the scenario's plan from then on
-        return self._plan
+        return self._fleet.default.plan
 
     def _apply_parameters(self, params: Sequence[Parameter]) -> None:
         """Take a validated change into use; assess every track again if the model changed."""
@@ -418,24 +467,42 @@ class DroneRiskNode(Node):
         if version != self._version:
             model = self._rebuilt(values, settings, mine, model)
         with self._lock:
-            published = bool(self._table.assessed())
-            if settings.frame_id != self._settings.frame_id:
+            default = self._fleet.default
+            published = bool(default.table.assessed())
+            new_frame = settings.frame_id != self._settings.frame_id
+            if new_frame:
                 # Fixes and plans of the old frame mean nothing in the new one.
-                self._gone_markers += [t.serial for t in self._table.clear()]
+                self._gone_markers += [t.serial for t in default.table.clear()]
             self._version += 1
-            self._plan = self._kept_plan(mine, settings)
+            default.plan = self._kept_plan(mine, settings)
             self._values, self._settings = values, settings
             self._guard.limits = settings.limits
-            self._alert.set_thresholds(settings.on_threshold, settings.off_threshold)
-            self._table.set_thresholds(settings.on_threshold, settings.off_threshold)
-            self._table.max_tracks = settings.max_tracks
-            self._table.timeout_ns = settings.track_timeout_ns
-            if not self._new_generation(model) or not self._table.assessed():
+            self._fleet.set_limits(settings.max_tracks, settings.track_timeout_ns,
+                                   settings.on_threshold, settings.off_threshold,
+                                   settings.max_aircraft)
+            if not self._new_generation(default, model) or not default.table.assessed():
                 # Publish again: the alerts under new thresholds, or no tracks left.
-                self._recombine = self._recombine or published
+                default.recombine = default.recombine or published
                 self._wake.notify()
+            self._replan_others(new_frame)
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
+
+    def _replan_others(self, new_frame: bool) -> None:
+        """
+        After a parameter change, the aircraft but the default one. Call with the lock held.
+
+        In a new frame they leave; else their plans are read again, on the plan thread,
+        with the new parameters (an identical model changes nothing), and the outputs are
+        published again (alerts under new thresholds).
+        """
+        for aircraft in list(self._fleet)[1:]:
+            if new_frame:
+                self._depart(aircraft.aircraft_id)
+                continue
+            self._plans.reread(PHASES_TOPIC, aircraft.aircraft_id, aircraft.plan.raw)
+            aircraft.recombine = aircraft.recombine or bool(aircraft.table.assessed())
+        self._wake.notify()
 
     def _rebuilt(self, values: Dict[str, Any], settings: node_params.NodeSettings,
                  mine: Dict[str, Any], checked: Model) -> Model:
@@ -455,20 +522,24 @@ class DroneRiskNode(Node):
         """Run the worker thread: compute the queued fixes a batch at a time, then publish."""
         while True:
             with self._wake:
-                jobs, model = self._next_jobs()
-            if model is None:
+                item = self._next_jobs()
+            if item is None:
                 return
+            aircraft, jobs, model = item
             try:
+                if aircraft is None:
+                    self._publish_departures()
+                    continue
                 if jobs:
-                    self._compute(jobs, model)
-                if not self._quiet(jobs):
-                    self._publish(model)
+                    self._compute(aircraft, jobs, model)
+                if not self._quiet(aircraft, jobs):
+                    self._publish(aircraft, model)
             except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
                 if self._stopping or not self.context.ok():
                     return
                 self.report_failure('worker', exc)
 
-    def _compute(self, jobs: List[Job], model: Model) -> None:
+    def _compute(self, aircraft: Aircraft, jobs: List[Job], model: Model) -> None:
         """
         Assess the jobs and store their results, publishing before a track's next result.
 
@@ -480,12 +551,12 @@ class DroneRiskNode(Node):
         unpublished: Set[str] = set()
         for job, outcome in zip(jobs, outcomes):
             if job.track_id in unpublished:
-                self._publish(model)
+                self._publish(aircraft, model)
                 unpublished.clear()
-            self._finish(job, outcome, (done - job.fix.received) * 1e3)
+            self._finish(aircraft, job, outcome, (done - job.fix.received) * 1e3)
             unpublished.add(job.track_id)
 
-    def _quiet(self, jobs: List[Job]) -> bool:
+    def _quiet(self, aircraft: Aircraft, jobs: List[Job]) -> bool:
         """
         Whether to skip publishing after a computation: one of a re-plan, not its last.
 
@@ -495,35 +566,44 @@ class DroneRiskNode(Node):
         if not jobs or not all(j.replan for j in jobs):
             return False
         with self._lock:
-            return (self._table.replanning() > 0
-                    and time.monotonic() - self._published_at < REPLAN_PUBLISH_PERIOD)
+            return (aircraft.table.replanning() > 0
+                    and time.monotonic() - aircraft.published_at < REPLAN_PUBLISH_PERIOD)
 
-    def _next_jobs(self) -> Tuple[List[Job], Optional[Model]]:
-        """Wait for fixes to compute or outputs to refresh; ([], None): stop."""
+    def _next_jobs(self) -> Optional[Tuple[Optional[Aircraft], List[Job], Optional[Model]]]:
+        """
+        Wait for fixes to compute or outputs to refresh; None: stop.
+
+        (aircraft, jobs, its model): compute (no jobs: publish again); (None, [], None):
+        publish that aircraft left.
+        """
         while not self._stopping:
-            if self._model.liftoff_ns is not None:
-                jobs = self._table.take(time.perf_counter())
-                if jobs:
-                    return jobs, self._model
-            if self._recombine:
-                self._recombine = False
-                return [], self._model
+            taken = self._fleet.take(time.perf_counter())
+            if taken is not None:
+                return taken[0], taken[1], taken[0].model
+            aircraft = self._fleet.to_recombine()
+            if aircraft is not None:
+                return aircraft, [], aircraft.model
+            if self._departed:
+                return None, [], None
             self._wake.wait()
-        return [], None
+        return None
 
     def _assess(self, jobs: List[Job], model: Model) -> List[Outcome]:
         """Assess the jobs' fixes in one call (see fix_assessment)."""
         return assess_fixes(model.assessor, model.liftoff_ns, [j.fix for j in jobs],
                             lambda k, t, exc: self._assess_error(jobs[k].track_id, t, exc))
 
-    def _finish(self, job: Job, outcome: Outcome, compute_ms: float) -> None:
-        """Store what a job gave in its track."""
+    def _finish(self, aircraft: Aircraft, job: Job, outcome: Outcome,
+                compute_ms: float) -> None:
+        """Store what a job gave in its track (the node's health counts the default's)."""
         with self._lock:
-            track = self._table.finish(job, *outcome, compute_ms)
+            track = aircraft.table.finish(job, *outcome, compute_ms)
+            if aircraft is not self._fleet.default:
+                return
             if track is not None and outcome.result is not None:
                 self._tally.computed += 1
                 self._latest_id = track.track_id
-                self._redrawn.append(track.track_id)
+                aircraft.redrawn.append(track.track_id)
             elif track is not None:
                 self._gone_markers.append(track.serial)
 
@@ -547,68 +627,100 @@ class DroneRiskNode(Node):
 
     # --- outputs ---------------------------------------------------------------------------
 
-    def _publish(self, model: Model) -> None:
-        """Publish the combination of the assessed tracks, their series and statuses."""
+    def _publish(self, aircraft: Aircraft, model: Model) -> None:
+        """Publish an aircraft's combination, series and statuses (the default's: all)."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            if model is not self._model or self._table.held():
+            if (model is not aircraft.model or aircraft.table.held()
+                    or self._fleet.get(aircraft.aircraft_id) is not aircraft):
                 # Superseded: the new generation's jobs publish. Held: a track's result
                 # cannot join the new grid's until it is re-planned (see track_table).
+                # Gone: its departure is published.
                 return
-            out = self._output(now_ns)
-            self._published_at = time.monotonic()
-        self._outputs.publish(out, model.scenario, model.liftoff_ns, now_ns)
-        if out.alert.changed:
-            self.get_logger().warning(
-                f'alert {"ON" if out.alert.active else "off"}: combined peak {out.peak.value:.3g}'
-                + (f' at t = {out.peak.t:.1f} s; track(s) {", ".join(self._alert_ids)}'
-                   if out.alert.active else ''))
+            aircraft.table.mark_published()
+            assessed, combined, _ = aircraft.combine()
+            aircraft.published_at = time.monotonic()
+            fleet = self._fleet_output(now_ns, AircraftPublication(
+                aircraft.aircraft_id, model.liftoff_ns or 0,
+                tuple(t.track_id for t in assessed), combined))
+            out = (self._output(now_ns, assessed, combined, fleet.alert)
+                   if aircraft is self._fleet.default else None)
+        if out is not None:
+            self._outputs.publish(out, model.scenario, model.liftoff_ns, now_ns)
+        self._outputs.publish_fleet(fleet, now_ns, alert=out is None)
+        self._log_alert(fleet)
 
-    def _output(self, now_ns: int) -> Publication:
-        """Combine the assessed tracks and take what the publication needs. Lock held."""
-        assessed = self._table.assessed()
-        self._table.mark_published()
-        combined = combine([t.result for t in assessed]) if assessed else None
-        peak = combined.peak if combined is not None else Peak(None, None)
-        alert = self._alert.update(peak.value)
-        self._alert_ids = tuple(alert_tracks(alert.active, [
-            (t.track_id, t.alert.active, t.result.peak.value) for t in assessed]))
-        self._peak = peak
-        redrawn, self._redrawn = dict.fromkeys(self._redrawn), []
-        drawn = tuple((t.serial, t.result.courses) for t in map(self._table.get, redrawn)
+    def _publish_departures(self) -> None:
+        """Publish that aircraft left: their empty risk, the others' status, the alert."""
+        now_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            fleet = self._fleet_output(now_ns)
+        self._outputs.publish_fleet(fleet, now_ns, alert=True)
+        self._log_alert(fleet)
+
+    def _fleet_output(self, now_ns: int, risk: Optional[AircraftPublication] = None
+                      ) -> FleetPublication:
+        """Take the overall alert, the aircraft's statuses and departures. Lock held."""
+        was, self._alert_on = self._alert_on, any(a.alert.active for a in self._fleet.live())
+        departed, self._departed = tuple(self._departed), []
+        return FleetPublication(
+            AlertUpdate(self._alert_on, self._alert_on != was), (risk,) if risk else (),
+            departed, tuple((a.aircraft_id,) + aircraft_status(a, now_ns)
+                            for a in self._fleet.live()),
+            self._settings.frame_id, alert_text(self._fleet.live(), self._alert_on))
+
+    def _log_alert(self, fleet: FleetPublication) -> None:
+        if fleet.alert.changed:
+            self.get_logger().warning(fleet.alert_text)
+
+    def _output(self, now_ns: int, assessed: List[Track], combined: Any,
+                alert: AlertUpdate) -> Publication:
+        """Take what the default aircraft's publication needs. Lock held."""
+        default = self._fleet.default
+        redrawn, default.redrawn = dict.fromkeys(default.redrawn), []
+        drawn = tuple((t.serial, t.result.courses) for t in map(default.table.get, redrawn)
                       if t is not None and t.result is not None)
         gone, self._gone_markers = tuple(self._gone_markers), []
         return Publication(
-            alert, peak, self._report(now_ns), tuple(t.track_id for t in assessed), combined,
-            max((t.result_fix.stamp_ns for t in assessed), default=None), drawn, gone,
-            self._settings.frame_id, self._settings.limits.stale_after,
+            alert, default.peak, self._report(now_ns), tuple(t.track_id for t in assessed),
+            combined, max((t.result_fix.stamp_ns for t in assessed), default=None), drawn,
+            gone, self._settings.frame_id, self._settings.limits.stale_after,
             self._settings.geodetic)
 
     def _on_timer(self) -> None:
-        """Drop timed-out tracks, publish /diagnostics."""
+        """Drop timed-out tracks and ended aircraft, publish /diagnostics."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            gone = self._table.expire(now_ns) if now_ns > 0 else []
-            if any(t.result is not None for t in gone):
-                self._recombine = True      # their risk leaves the published combination
-                self._wake.notify()
+            expired = self._fleet.expire(now_ns) if now_ns > 0 else []
+            for aircraft, gone in expired:
+                if any(t.result is not None for t in gone):
+                    aircraft.recombine = True   # their risk leaves the published combination
+                    self._wake.notify()
+            gone = expired[0][1] if expired else []
             self._gone_markers += [t.serial for t in gone]
+            ended = self._fleet.ended(now_ns) if now_ns > 0 else []
+            for aircraft in ended:
+                self._depart(aircraft.aircraft_id)
             report = dataclasses.replace(self._report(now_ns), clock_missing=now_ns == 0)
             previous, self._previous = self._previous, report.counts
         for track in gone:
             self.get_logger().info(f'track {track.track_id!r} timed out (or the clock went back): '
                                    'dropped')
+        for aircraft in ended:
+            self.get_logger().info(f'aircraft {aircraft.aircraft_id!r}: its plan ended (start '
+                                   '+ horizon passed): it leaves')
         self._outputs.health(report, previous, now_ns)
 
     def _report(self, now_ns: int) -> diagnostics.NodeReport:
-        """Collect the state for the diagnostics functions. Call with the lock held."""
-        model = self._model
+        """Collect the default aircraft's state for the diagnostics. Call with the lock held."""
+        default = self._fleet.default
+        model = default.model
         departure = diagnostics.Departure(model.departure, model.liftoff_ns,
                                           model.scenario.horizon,
                                           model.scenario.planning.max_trajectories,
                                           self._settings.geodetic)
-        return diagnostics.node_report(departure, self._table, self._guard, self._tally,
-                                       self._alert.active, self._alert_ids, self._peak,
+        return diagnostics.node_report(departure, default.table, self._guard, self._tally,
+                                       default.alert.active, default.alert_ids, default.peak,
                                        self._latest_id, self._settings.limits.stale_after,
                                        now_ns)
 

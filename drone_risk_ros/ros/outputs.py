@@ -9,7 +9,7 @@ listening (a few ms each).
 
 import dataclasses
 import math
-from typing import Any, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -49,6 +49,28 @@ class Publication:
     geodetic: Any                  # tracking.geodetic's frame of the node's origin
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class AircraftPublication:
+    """One aircraft's risk (``aircraft_risk``): its tracks and the core's combination."""
+
+    aircraft_id: str
+    start_ns: int
+    ids: Tuple[str, ...]
+    combined: Any                  # core CombinedRisk, or None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FleetPublication:
+    """What every publication says of the aircraft, taken under the lock."""
+
+    alert: Any                     # alerting.AlertUpdate of the overall alert
+    risks: Tuple[AircraftPublication, ...]
+    departed: Tuple[str, ...]      # aircraft gone: an aircraft_risk without points each
+    statuses: Tuple[Tuple[str, int, str, Dict[str, str]], ...]   # id, level, message, values
+    frame_id: str
+    alert_text: str
+
+
 class Outputs:
     """The node's publishers; :meth:`publish` sends one publication, :meth:`health` one report."""
 
@@ -62,6 +84,8 @@ class Outputs:
         self.alert = _publisher(node, Bool, 'alert', LATCHED_QOS)
         self._diagnostics = _publisher(node, DiagnosticArray, '/diagnostics')
         self._markers = _publisher(node, MarkerArray, 'markers')
+        self._aircraft_risk = _publisher(node, JointTrajectory, 'aircraft_risk')
+        self._aircraft_status = _publisher(node, DiagnosticArray, 'aircraft_status')
         self._risk_messages = convert.TrackRiskMessages()   # the publishing thread only
 
     def publish(self, out: Publication, scenario: Scenario, liftoff_ns: Optional[int],
@@ -88,6 +112,33 @@ class Outputs:
         self._status.publish(convert.diagnostic_array(now_ns, statuses))
         if self._markers.get_subscription_count():
             self._publish_markers(scenario, out, now_ns)
+
+    def publish_fleet(self, out: FleetPublication, now_ns: int, alert: bool) -> None:
+        """Publish (``alert``: the overall alert,) the aircraft's risk and their statuses."""
+        if alert:
+            self.alert.publish(Bool(data=out.alert.active))
+        if self._aircraft_risk.get_subscription_count():
+            for risk in out.risks:
+                self._aircraft_risk.publish(self._aircraft_risk_msg(out.frame_id, risk))
+            for aircraft_id in out.departed:
+                self._aircraft_risk.publish(self._aircraft_risk_msg(
+                    out.frame_id, AircraftPublication(aircraft_id, 0, (), None)))
+        self._aircraft_status.publish(convert.diagnostic_array(now_ns, [
+            convert.diagnostic_status(f'{self._name}: aircraft {aircraft_id}', aircraft_id,
+                                      level, message, values)
+            for aircraft_id, level, message, values in out.statuses]))
+
+    def _aircraft_risk_msg(self, frame_id: str, risk: AircraftPublication) -> JointTrajectory:
+        """Joint 0 the aircraft's combined risk, then its tracks' (as track_risk)."""
+        combined = risk.combined
+        if combined is None:
+            t, rows = np.empty(0), np.empty((1, 0))
+        else:
+            t = combined.t
+            rows = np.vstack([np.reshape(combined.probability, (1, -1)),
+                              np.reshape(combined.each, (len(risk.ids), -1))])
+        return self._risk_messages.build(frame_id, risk.start_ns,
+                                         (risk.aircraft_id,) + risk.ids, t, rows)
 
     def _publish_markers(self, scenario: Scenario, out: Publication, now_ns: int) -> None:
         plan = scenario.aircraft.flight_plan

@@ -47,6 +47,7 @@ from ..core import Scenario
 from ..core import vector
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
+from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
 from ..tracking.geodetic import check_origin
 from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
 from ..tracking.geodetic import geodetic_input
@@ -170,6 +171,10 @@ NODE_SPECS: Tuple[Spec, ...] = (
          'this long (s, node clock)', 0.1, 86400.0, default=30.0),
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
          'this many are live', 1, 1000, default=32),
+    Spec('max_aircraft', INTEGER, 'most live aircraft (flight plans of distinct ids); plans '
+         'of new aircraft ids are refused while this many are live', 1, MAX_AIRCRAFT_LIMIT,
+         default=8, why='the plan subscription keeps one plan per aircraft for a node that '
+                        f'starts late, {MAX_AIRCRAFT_LIMIT} at most'),
     Spec('alert.on_threshold', DOUBLE, 'an alert (of the combined risk, and of each track) '
          'switches on when its peak probability reaches this', 0.0, 1.0,
          default=ALERT_THRESHOLD),
@@ -359,6 +364,7 @@ class NodeSettings:
     liftoff_ns: Optional[int]        # None: no liftoff time, wait for a flight plan message
     track_timeout_ns: int
     max_tracks: int
+    max_aircraft: int
     on_threshold: float
     off_threshold: float
     limits: GuardLimits
@@ -390,6 +396,7 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         liftoff_ns=seconds_to_ns(liftoff) if liftoff >= 0.0 else None,
                         track_timeout_ns=seconds_to_ns(float(values['track_timeout'])),
                         max_tracks=int(values['max_tracks']),
+                        max_aircraft=int(values['max_aircraft']),
                         on_threshold=on, off_threshold=off, limits=limits,
                         diagnostics_period=float(values['diagnostics_period']),
                         geodetic=geodetic_input(frame_id, values['origin'],

@@ -11,9 +11,16 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from nav_msgs.msg import Path
 import numpy as np
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import HistoryPolicy
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from . import convert
+from .convert import LATCHED_QOS
+from ..tracking.fleet import DEFAULT_AIRCRAFT
+from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
 from ..tracking.input_guard import check_flight_plan
 from ..tracking.input_guard import check_phases
 from ..tracking.input_guard import check_plan_size
@@ -65,23 +72,41 @@ def _from_phases(msg: MultiDOFJointTrajectory, limits: GuardLimits) -> Converted
 
 @dataclasses.dataclass(frozen=True)
 class PlanTopic:
-    """A plan topic: its message type, the size check of its raw bytes, its conversion."""
+    """A plan topic: message type, size check and aircraft id of its raw bytes, conversion."""
 
     msg_type: Any
     size: Callable[[bytes], Optional[Refusal]]
     convert: Callable[[Any, GuardLimits], Converted]
+    qos: Any                        # of its subscription
+    aircraft: Callable[[bytes], str] = lambda data: DEFAULT_AIRCRAFT
+    empty: Callable[[Any], bool] = lambda msg: False    # a message that removes its aircraft
+
+
+#: The plan of phases subscription: one plan per aircraft kept for a node that starts late
+#: (a publisher must keep as many: TRANSIENT_LOCAL with a depth of its number of aircraft).
+PHASES_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=MAX_AIRCRAFT_LIMIT,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 #: The plan topics. Their size is read from the raw bytes before anything is deserialized
 #: (a Path of 100,000 poses takes seconds to turn into Python objects).
 PLAN_TOPICS: Dict[str, PlanTopic] = {
     'flight_plan': PlanTopic(
-        Path, lambda data: check_plan_size(convert.path_pose_count(data)), _from_path),
+        Path, lambda data: check_plan_size(convert.path_pose_count(data)), _from_path,
+        LATCHED_QOS),
     'flight_plan_phases': PlanTopic(
         MultiDOFJointTrajectory,
         lambda data: check_plan_size(convert.phases_point_count(data), end_points=1),
-        _from_phases),
+        _from_phases, PHASES_QOS, lambda data: convert.phases_head(data, DEFAULT_AIRCRAFT)[0],
+        lambda msg: not msg.points),
 }
+PHASES_TOPIC = 'flight_plan_phases'
+
+
+def aircraft_of(topic: str, data: bytes) -> str:
+    """Return the aircraft id of a plan's raw message whose size passed (see size_refusal)."""
+    return PLAN_TOPICS[topic].aircraft(data)
 
 
 def size_refusal(topic: str, data: bytes) -> Optional[Refusal]:

@@ -55,7 +55,9 @@ PLAN_REASONS: Tuple[str, ...] = (
     'plan_non_monotonic',       # stamps or times do not increase strictly
     'plan_discontinuous',       # phases: a phase does not end where the next point starts
     'plan_rejected',            # the core refused the plan with the parameters (reason logged)
-    'plan_superseded',          # a newer plan of its topic came before it was read
+    'plan_superseded',          # a newer plan of its topic and aircraft came before it was read
+    'plan_bad_aircraft_id',     # phases: the first joint name is empty, too long or not UTF-8
+    'too_many_aircraft',        # a new aircraft id while max_aircraft aircraft are live
     'plan_internal_error',      # the node failed on it (a bug; logged)
 )
 

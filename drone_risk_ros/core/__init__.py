@@ -30,7 +30,7 @@ from .series.combined_risk import combine, CombinedRisk
 from .series.monte_carlo import monte_carlo, MonteCarloResult
 from .series.out_of_reach import out_of_reach
 from .series.peak import Peak
-from .series.peaks import OUT_OF_REACH, Peaks, sighting_peaks
+from .series.peaks import combined_peaks, OUT_OF_REACH, Peaks, sighting_peaks
 from .startup import warm_up
 from .vehicles.flight_plan import FlightPlan, Phase
 from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
@@ -38,7 +38,8 @@ from .vehicles.trajectory import constant_velocity, PiecewiseTrajectory
 __all__ = [
     'Airport', 'ALERT_THRESHOLD', 'assess', 'assess_sighting', 'Assessment', 'Assessor', 'Bounds',
     'build_scenario', 'check_map_work', 'check_uncertainty_values', 'check_work', 'CHOICES',
-    'CLOSEST_APPROACH', 'COLLISION_COURSE', 'CollisionZone', 'combine', 'CombinedRisk',
+    'CLOSEST_APPROACH', 'COLLISION_COURSE', 'CollisionZone', 'combine', 'combined_peaks',
+    'CombinedRisk',
     'constant_velocity', 'Courses', 'covariance', 'ENVELOPE', 'FlightPlan', 'GIVEN',
     'KnownTrajectory', 'load_scenario', 'MAGNITUDE_LIMIT', 'MapGrid', 'MAX_COURSE_SAMPLES',
     'MAX_LIST_ITEMS', 'MAX_MAP_ASSESSMENTS', 'MAX_MAP_CELLS', 'MAX_MC_SAMPLES', 'MAX_SAMPLES',

@@ -1,5 +1,5 @@
 """
-Many sightings against one flight plan: each one's peak probability, its time and mode.
+Many sightings against one flight plan: each one's peak, or each group's combined peak.
 
 What a restricted-area map asks of every cell: the peak of the update of one sighting there
 (what ``assess`` gives for a scenario with that one sighting), from an :class:`Assessor`
@@ -7,18 +7,25 @@ that shares the flight plan's precomputation with every call.  Sightings proved 
 reach (:mod:`.out_of_reach`) are not planned: their series is 0 throughout, their peak 0 at
 their first output time, as ``assess`` gives it, and their mode :data:`OUT_OF_REACH`.  The
 others are planned and evaluated together, in batches of ``batch`` sightings.
+
+What a departure's hold advice asks (:func:`combined_peaks`): groups of sightings, one per
+drone (the drones' fixes as seen for one liftoff delay), and the peak of each group's
+:func:`.combine`; the groups' sightings are planned together in the same batches.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from .assessment import Assessor
+from .combined_risk import combine
 from .out_of_reach import out_of_reach
-from ..scenario.time_grid import sample_range
+from .peak import Peak
+from ..scenario.model import Sighting
+from ..scenario.time_grid import sample_range, sample_times
 
 OUT_OF_REACH = 'out_of_reach'
 BATCH = 64      # sightings planned and evaluated together (bounds the series held at once)
@@ -55,3 +62,59 @@ def sighting_peaks(assessor: Assessor, sightings: Sequence, batch: int = BATCH) 
             peak = update.peak
             probability[i], t[i], modes[i] = peak.value, peak.time_or_nan, update.mode
     return Peaks(probability, t, tuple(modes))
+
+
+class _ZeroSeries(NamedTuple):
+    """The series of a sighting proved out of reach: 0 at every output time (as combined)."""
+
+    t: np.ndarray
+    probability: np.ndarray
+    first_sample: int
+
+
+def combined_peaks(assessor: Assessor, groups: Sequence[Sequence[Sighting]],
+                   batch: int = BATCH) -> list[Peak]:
+    """
+    Return per group the peak of :func:`.combine` of its sightings' updates.
+
+    Each group is the sightings of independent drones, each update what ``assess`` gives
+    for that one sighting; ``Peak(None, None)`` for a group whose combination has no sample
+    (a sighting after the last output time). Sightings proved out of reach count as their
+    exact series, 0 throughout; the others are planned and evaluated together, whole groups
+    at a time, about ``batch`` sightings a batch. Raises ValueError for an empty group,
+    and whatever :meth:`Assessor.updates` raises.
+    """
+    if any(not group for group in groups):
+        raise ValueError('a group without sightings has no combination')
+    flat = [s for group in groups for s in group]
+    far = out_of_reach(assessor.scenario, assessor.aircraft, flat)
+    peaks: list[Peak] = []
+    start = offset = 0
+    while start < len(groups):
+        stop, size = start, 0
+        while stop < len(groups) and (size == 0 or size + len(groups[stop]) <= batch):
+            size += len(groups[stop])
+            stop += 1
+        peaks += _batch_peaks(assessor, groups[start:stop], far[offset:offset + size])
+        start, offset = stop, offset + size
+    return peaks
+
+
+def _batch_peaks(assessor: Assessor, groups: Sequence[Sequence[Sighting]],
+                 far: np.ndarray) -> list[Peak]:
+    """Return :func:`combined_peaks` of some groups, ``far`` their flat out-of-reach flags."""
+    flat = [s for group in groups for s in group]
+    near = np.flatnonzero(~far)
+    series: list = [None] * len(flat)
+    for i, update in zip(near, assessor.updates([flat[i] for i in near])):
+        series[i] = update
+    scenario = assessor.scenario
+    for i in np.flatnonzero(far):
+        first, last = sample_range(flat[i].t, scenario.time_step, scenario.horizon)
+        t = sample_times(first, last, scenario.time_step)
+        series[i] = _ZeroSeries(t, np.zeros(len(t)), first)
+    peaks, k = [], 0
+    for group in groups:
+        peaks.append(combine(series[k:k + len(group)]).peak)
+        k += len(group)
+    return peaks

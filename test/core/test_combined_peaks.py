@@ -29,17 +29,17 @@ def scenario():
 
 def test_groups_batched_equal_each_combined_alone(scenario):
     far = (-30000.0, -30000.0, 50.0)
-    groups = [[sighting(-20.0, (1800.0, 1500.0, 500.0)),
+    groups = [[sighting(-60.0, far)],
+              [sighting(-20.0, (1800.0, 1500.0, 500.0)),
                sighting(-15.5, (3000.0, 3000.0, 100.0))],
               [sighting(2.0, (1800.0, 1500.0, 500.0)), sighting(-40.0, far)],
-              [sighting(-60.0, far)],
               [sighting(5.0, (500.0, 500.0, 30.0)), sighting(7.3, (2100.0, 2180.0, 110.0)),
                sighting(-3.0, (4000.0, 0.0, 60.0))]]
     flat = [s for g in groups for s in g]
     far_flags = out_of_reach(scenario, Assessor(scenario).aircraft, flat)
-    assert far_flags.tolist() == [False, False, False, True, True, False, False, True]
+    assert far_flags.tolist() == [True, False, False, False, True, False, False, True]
     want = [alone(scenario, g) for g in groups]
-    assert want[0].probability > 0.1 and want[2] == Peak(-60.0, 0.0)
+    assert want[0] == Peak(-60.0, 0.0) and want[1].probability > 0.1
     for batch in (1, 3, 64):    # groups stay whole: a batch smaller than a group is one group
         assert combined_peaks(Assessor(scenario), groups, batch=batch) == want
 

@@ -18,7 +18,7 @@ def sighting(t, position):
 
 
 def alone(scenario, group):
-    """The group's combined peak from updates each computed by an Assessor of its own."""
+    """Return the group's combined peak from updates each of an Assessor of its own."""
     return combine([Assessor(scenario).update(s) for s in group]).peak
 
 

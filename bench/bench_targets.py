@@ -2,8 +2,9 @@
 The speed targets beside what the other benchmarks of this run measured.
 
 ``make bench`` runs this last: it reads the figures that bench_assess.py,
-bench_disc_probability.py, bench_node_latency.py and bench_map.py left in bench/results/ and
-prints one table, every target with its measurement and verdict, the machine and the date.
+bench_disc_probability.py, bench_node_latency.py, bench_map.py and bench_hold.py left in
+bench/results/ and prints one table, every target with its measurement and verdict, the
+machine and the date.
 
     python bench/bench_targets.py [--record docs/benchmarks.md]
 
@@ -100,9 +101,21 @@ def map_rows(data: Optional[dict]) -> list[Row]:
              rate >= data['target_speedup'] * per_cell)]
 
 
+def hold_rows(data: Optional[dict]) -> list[Row]:
+    """Return the row of the hold advice against separate assessments (bench_hold.py)."""
+    if data is None:
+        return [('hold advice', 'not measured: bench/bench_hold.py not run', None)]
+    batched, shared, separate = data['median_s']
+    return [(f'hold advice, {data["sightings"]} sightings ({data["delays"]} delays) batched, '
+             'against one assess each (no target)',
+             f'{1e3 * batched:.0f} ms batched, {1e3 * shared:.0f} ms one update each on the '
+             f'shared plan, {1e3 * separate:.0f} ms one assess each ({separate / batched:.2f}x)',
+             None)]
+
+
 SOURCES: dict[str, Callable[[Optional[dict]], list[Row]]] = {
     'assess': assess_rows, 'disc_probability': disc_rows, 'node_latency': node_rows,
-    'bench_map': map_rows}
+    'bench_map': map_rows, 'hold': hold_rows}
 
 
 def table(info: dict[str, Any]) -> str:

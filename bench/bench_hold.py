@@ -152,7 +152,12 @@ def report(m, runs, delays, n, far, med, cpu, advice, diff) -> str:
         f'The combined peaks of (a) against (b) and (c): largest difference {diff:.1e}. '
         f'Advised delay at the off threshold {OFF_THRESHOLD:g}: '
         f'{"none within max_delay" if advice.advised is None else f"{advice.advised:g} s"}; '
-        f'the peaks by delay: {peaks}.',
+        f'the peaks by delay: {peaks}.', '',
+        'What the ways differ in: (b) - (a) is what the batch saves (the probabilities of a '
+        "batch's courses evaluated in shared blocks, the sightings proved out of reach not "
+        "planned); (c) - (b) is the plan's precomputation (the CA's grid) made again for "
+        'every sighting. The rest is the same in all three: each delay gives each fix another '
+        'sighting time, so its courses are planned and evaluated anew.',
     ])
 
 

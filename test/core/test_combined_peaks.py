@@ -42,6 +42,7 @@ def test_groups_batched_equal_each_combined_alone(scenario):
     assert want[0] == Peak(-60.0, 0.0) and want[1].probability > 0.1
     for batch in (1, 3, 64):    # groups stay whole: a batch smaller than a group is one group
         assert combined_peaks(Assessor(scenario), groups, batch=batch) == want
+    assert combined_peaks(Assessor(scenario), groups, batch_samples=1000) == want
 
 
 def test_a_group_without_samples_has_no_peak(scenario):

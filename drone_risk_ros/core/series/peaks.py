@@ -24,11 +24,15 @@ from .assessment import Assessor
 from .combined_risk import combine
 from .out_of_reach import out_of_reach
 from .peak import Peak
+from ..scenario.limits import MAX_SAMPLES
 from ..scenario.model import Sighting
 from ..scenario.time_grid import sample_range, sample_times
 
 OUT_OF_REACH = 'out_of_reach'
 BATCH = 64      # sightings planned and evaluated together (bounds the series held at once)
+#: combined_peaks: the most output samples of one batch's series, as many as one update may
+#: have (a sighting long before liftoff has many, its samples on the ground included).
+BATCH_SAMPLES = MAX_SAMPLES
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,7 +77,7 @@ class _ZeroSeries(NamedTuple):
 
 
 def combined_peaks(assessor: Assessor, groups: Sequence[Sequence[Sighting]],
-                   batch: int = BATCH) -> list[Peak]:
+                   batch: int = BATCH, batch_samples: int = BATCH_SAMPLES) -> list[Peak]:
     """
     Return per group the peak of :func:`.combine` of its sightings' updates.
 
@@ -81,19 +85,25 @@ def combined_peaks(assessor: Assessor, groups: Sequence[Sequence[Sighting]],
     for that one sighting; ``Peak(None, None)`` for a group whose combination has no sample
     (a sighting after the last output time). Sightings proved out of reach count as their
     exact series, 0 throughout; the others are planned and evaluated together, whole groups
-    at a time, about ``batch`` sightings a batch. Raises ValueError for an empty group,
-    and whatever :meth:`Assessor.updates` raises.
+    at a time, at most ``batch`` sightings and ``batch_samples`` output samples a batch
+    (or one group). Raises ValueError for an empty group, and whatever
+    :meth:`Assessor.updates` raises.
     """
     if any(not group for group in groups):
         raise ValueError('a group without sightings has no combination')
+    scenario = assessor.scenario
     flat = [s for group in groups for s in group]
-    far = out_of_reach(assessor.scenario, assessor.aircraft, flat)
+    far = out_of_reach(scenario, assessor.aircraft, flat)
+    samples = [sum(max(last - first + 1, 0) for first, last in (
+        sample_range(s.t, scenario.time_step, scenario.horizon) for s in group))
+        for group in groups]
     peaks: list[Peak] = []
     start = offset = 0
     while start < len(groups):
-        stop, size = start, 0
-        while stop < len(groups) and (size == 0 or size + len(groups[stop]) <= batch):
-            size += len(groups[stop])
+        stop, size, held = start, 0, 0
+        while stop < len(groups) and (size == 0 or (size + len(groups[stop]) <= batch and
+                                                    held + samples[stop] <= batch_samples)):
+            size, held = size + len(groups[stop]), held + samples[stop]
             stop += 1
         peaks += _batch_peaks(assessor, groups[start:stop], far[offset:offset + size])
         start, offset = stop, offset + size

@@ -204,11 +204,17 @@ def _risk_text(status: AircraftStatus, risk: Optional[AircraftRisk], width: int)
 def aircraft_line(status: AircraftStatus, risk: Optional[AircraftRisk] = None,
                   width: int = 40) -> str:
     """One console line for an aircraft: its kind, combined peak, alert and tracks' peaks."""
-    if status.airborne or not math.isfinite(status.newest_fix):
-        state = status.kind if status.kind == 'airborne' else 'departed'
-    else:
+    if status.kind != 'departure':
+        state = status.kind
+    elif status.airborne:
+        state = 'departed'
+    elif math.isfinite(status.newest_fix):
         state = f'departure, liftoff {status.start - status.newest_fix:.1f} s after the newest fix'
+    else:
+        state = 'departure, not yet airborne'
     flag = 'ALERT' if status.alert else 'ok   '
+    if not status.tracks:
+        return f'{status.aircraft_id}  {state}  no track assessed  {flag}'
     head = (f'{status.aircraft_id}  {state}  {len(status.tracks)} track(s)  '
             f'{_peak_text(status.peak, status.peak_t)}  {flag}')
     return head + _risk_text(status, risk, width)
@@ -241,6 +247,10 @@ class FleetView:
     ``active`` turns true once an aircraft other than the default one, or a hold advice,
     is seen (before that, the one-aircraft view says everything). ``answered`` maps
     (aircraft id, track id) to the stamp (ns) of the latest fix answered for that pair.
+
+    The node publishes an aircraft's risk before its status, but the two topics are separate
+    streams: a status whose risk has not come yet waits for it, and is printed without its
+    series when the aircraft's next status comes first.
     """
 
     def __init__(self, width: int = 40) -> None:
@@ -251,11 +261,16 @@ class FleetView:
         self._status: Dict[str, AircraftStatus] = {}
         self._risk: Dict[str, AircraftRisk] = {}
         self._hold: Dict[str, str] = {}
+        self._waiting: Dict[str, AircraftStatus] = {}
 
     def on_risk(self, risk: AircraftRisk) -> List[str]:
-        """Keep an aircraft's risk for the line of its status (printed with it)."""
+        """Keep an aircraft's risk; return the line of its status if that waited for it."""
         self._risk[risk.aircraft_id] = risk
-        return []
+        waiting = self._waiting.get(risk.aircraft_id)
+        if waiting is None or not _same_computation(waiting, risk):
+            return []
+        del self._waiting[risk.aircraft_id]
+        return [aircraft_line(waiting, risk, self.width)]
 
     def on_status(self, statuses: Dict[str, AircraftStatus]) -> List[str]:
         """Return the lines of one aircraft_status: alert changes, aircraft that changed."""
@@ -264,6 +279,7 @@ class FleetView:
         out = []
         for aircraft_id in sorted(set(self._status) - set(statuses)):
             del self._status[aircraft_id]
+            out += self._flush(aircraft_id)
             out.append(f'{aircraft_id}  gone (its plan ended or was withdrawn)')
         for aircraft_id, status in sorted(statuses.items()):
             out += self._aircraft_lines(status)
@@ -281,10 +297,18 @@ class FleetView:
         changed = before is None or (before.answers, before.airborne) != (
             status.answers, status.airborne)
         if changed:
+            out += self._flush(status.aircraft_id)
             risk = self._risk.get(status.aircraft_id)
-            same = risk is not None and _same_computation(status, risk)
-            out.append(aircraft_line(status, risk if same else None, self.width))
+            if not status.tracks or (risk is not None and _same_computation(status, risk)):
+                out.append(aircraft_line(status, risk, self.width))
+            else:
+                self._waiting[status.aircraft_id] = status
         return out
+
+    def _flush(self, aircraft_id: str) -> List[str]:
+        """Return the line of a status that waited for its risk in vain (without it)."""
+        waiting = self._waiting.pop(aircraft_id, None)
+        return [] if waiting is None else [aircraft_line(waiting, None, self.width)]
 
     def on_hold(self, holds: Dict[str, HoldStatus]) -> List[str]:
         """Return the lines of one hold_advice: each departure whose advice changed."""

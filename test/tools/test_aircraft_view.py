@@ -161,8 +161,12 @@ def test_view_of_two_aircraft_and_a_hold():
     assert lines[1].startswith(f'ARR1  airborne  2 track(s)  peak {peak:9.3e} at {at:6.2f} s'
                                '  ALERT  |')
     assert lines[1].endswith('|  0..125 s  (drone_a 6.00e-01, rid_7 0.00e+00)')
-    assert lines[2].startswith('DEP1  departure, liftoff 30.0 s after the newest fix  '
-                               '2 track(s)  peak 0.000e+00 at -30.00 s  ok')
+    assert len(lines) == 2                       # DEP1's waits for its risk ...
+    t_dep = np.round(np.arange(-30.0, 99.95, 0.1), 10)
+    (line,) = view.on_risk(aircraft_risk(_risk('DEP1', DEP_START, ['drone_a', 'rid_7'], t_dep,
+                                               np.zeros((2, t_dep.size)))))
+    assert line.startswith('DEP1  departure, liftoff 30.0 s after the newest fix  '
+                           '2 track(s)  peak 0.000e+00 at -30.00 s  ok     |')   # ... drawn
     assert view.answered == {(a, k): v for a in ('ARR1', 'DEP1') for k, v in answers.items()}
     # The same answers again print nothing; ARR1 gone is said.
     again = _array('aircraft', {'DEP1': _status('departure', DEP_START, ['drone_a', 'rid_7'],
@@ -205,7 +209,11 @@ def test_risk_of_another_computation_is_not_drawn():
     view.on_risk(aircraft_risk(_risk('ARR1', T0, ['drone_a'], t, np.array([[0.1, 0.2]]))))
     statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_a'], 0.3, 10.1,
                                                    ['drone_a'], {'drone_a': T0}, T0)}, {})
-    (_, line) = view.on_status(aircraft_statuses(statuses))
+    assert view.on_status(aircraft_statuses(statuses)) == ['*** ARR1 alert ON (drone_a)']
+    # Its risk never comes: the aircraft's next status prints it without a series.
+    statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_a'], 0.3, 10.1,
+                                                   ['drone_a'], {'drone_a': T0 + NS}, T0)}, {})
+    (line,) = view.on_status(aircraft_statuses(statuses))
     assert line.endswith('ALERT') and '|' not in line
 
 

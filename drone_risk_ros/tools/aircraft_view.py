@@ -11,9 +11,10 @@ a node of its own, so that it can be tested on constructed messages:
 - ``hold_advice`` (diagnostic_msgs/DiagnosticArray, latched): one status per departure not yet
   airborne, the advised delay and the combined peak at every delay of the sweep.
 
-:class:`FleetView` turns them into lines: per aircraft whose answer or alert changed, its
-combined peak, alert and each track's peak against it (from the aircraft_risk message of the
-same computation, when it has come), and per departure its hold advice when that changes.
+:class:`FleetView` turns them into lines: per aircraft whose tracks, combined peak, alert or
+airborne state changed, its combined peak, alert and each track's peak against it (from the
+aircraft_risk message of the same computation), and per departure its hold advice when that
+changes.
 """
 
 from dataclasses import dataclass
@@ -234,6 +235,12 @@ def hold_line(hold: HoldStatus) -> str:
             f'below {hold.off_threshold:g} ({peak:.3e})')
 
 
+def _shown(status: AircraftStatus) -> Tuple[object, ...]:
+    """Return what an aircraft's line shows (a new fix that changes none of it: no line)."""
+    peak = tuple(None if math.isnan(x) else x for x in (status.peak, status.peak_t))
+    return (status.tracks, peak, status.alert, status.airborne)
+
+
 def _same_computation(status: AircraftStatus, risk: AircraftRisk) -> bool:
     peak, at = risk.peak()
     return (status.tracks == risk.tracks and math.isclose(peak, status.peak, rel_tol=1e-9)
@@ -294,9 +301,7 @@ class FleetView:
         if status.alert != (before.alert if before else False):
             out.append(f'*** {status.aircraft_id} alert ON ({", ".join(status.alert_tracks)})'
                        if status.alert else f'*** {status.aircraft_id} alert off')
-        changed = before is None or (before.answers, before.airborne) != (
-            status.answers, status.airborne)
-        if changed:
+        if before is None or _shown(before) != _shown(status):
             out += self._flush(status.aircraft_id)
             risk = self._risk.get(status.aircraft_id)
             if not status.tracks or (risk is not None and _same_computation(status, risk)):

@@ -210,11 +210,13 @@ def test_risk_of_another_computation_is_not_drawn():
     statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_a'], 0.3, 10.1,
                                                    ['drone_a'], {'drone_a': T0}, T0)}, {})
     assert view.on_status(aircraft_statuses(statuses)) == ['*** ARR1 alert ON (drone_a)']
-    # Its risk never comes: the aircraft's next status prints it without a series.
-    statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_a'], 0.3, 10.1,
+    # Its risk never comes: the aircraft's next status prints it without a series, and
+    # itself with the series of its own computation.
+    statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_a'], 0.2, 10.1,
                                                    ['drone_a'], {'drone_a': T0 + NS}, T0)}, {})
-    (line,) = view.on_status(aircraft_statuses(statuses))
-    assert line.endswith('ALERT') and '|' not in line
+    (first, second) = view.on_status(aircraft_statuses(statuses))
+    assert first.endswith('peak 3.000e-01 at  10.10 s  ALERT') and '|' not in first
+    assert 'peak 2.000e-01 at  10.10 s  ALERT  |' in second
 
 
 def test_pending_until_every_aircraft_answers_the_last_fixes():
@@ -225,3 +227,23 @@ def test_pending_until_every_aircraft_answers_the_last_fixes():
     view.on_status(aircraft_statuses(_array('aircraft', statuses, {})))
     assert view.pending(expected, ['ARR1']) == []
     assert view.pending(expected, ['ARR1', 'DEP1']) == ['rid_7']
+
+
+def test_a_fix_that_changes_nothing_shown_prints_no_line():
+    view = FleetView(width=10)
+    for k, answers in enumerate(({'drone_c': T0}, {'drone_c': T0 + NS})):
+        statuses = _array('aircraft', {'ARR1': _status('airborne', T0, ['drone_c'], 0.0, 0.0,
+                                                       [], answers, T0 + k * NS)}, {})
+        t = np.array([float(k), k + 0.1])
+        view.on_risk(aircraft_risk(_risk('ARR1', T0, ['drone_c'], t, np.zeros((1, 2)))))
+        lines = view.on_status(aircraft_statuses(statuses))
+        assert len(lines) == (1 if k == 0 else 0)
+    assert view.answered == {('ARR1', 'drone_c'): T0 + NS}
+    # No track yet (no peak): printed once, not again.
+    values = _status('departure', DEP_START, [], math.nan, math.nan, [], {}, 0, airborne=False)
+    values.update(newest_fix='', peak='None', peak_t='')     # as the node writes no answer
+    empty = _array('aircraft', {'DEP1': values}, {})
+    assert view.on_status(aircraft_statuses(empty)) == [
+        'ARR1  gone (its plan ended or was withdrawn)',
+        'DEP1  departure, not yet airborne  no track assessed  ok   ']
+    assert view.on_status(aircraft_statuses(empty)) == []

@@ -23,6 +23,7 @@ callbacks share with the worker.
 
 import dataclasses
 import gc
+import os
 import sys
 import threading
 import time
@@ -74,6 +75,12 @@ from ..tracking.fleet import check_aircraft_id
 from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.fleet import Fleet
 from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
+from ..tracking.hold_advice import advise_hold
+from ..tracking.hold_advice import hold_delays
+from ..tracking.hold_schedule import hold_status
+from ..tracking.hold_schedule import HoldJob
+from ..tracking.hold_schedule import HoldSchedule
+from ..tracking.hold_schedule import waiting_departures
 from ..tracking.input_guard import check_sighting
 from ..tracking.input_guard import InputGuard
 from ..tracking.input_guard import REASONS
@@ -94,6 +101,8 @@ WARN_THROTTLE_S = 2.0
 #: outputs are published at most this often (s): each publication costs in the number of
 #: tracks, and one per computation made a re-plan's cost grow as N^2.
 REPLAN_PUBLISH_PERIOD = 0.1
+#: The hold thread's niceness above the node's (Linux: per thread): the worker comes first.
+HOLD_NICENESS = 10
 
 
 # A fix as (frame_id, stamp_ns, track id, position, covariance), and whether the track id may
@@ -148,6 +157,8 @@ class DroneRiskNode(Node):
 
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
+        self._hold_wake = threading.Condition(self._lock)
+        self._hold = HoldSchedule(settings.hold_period)
         self._values: Dict[str, Any] = values
         self._settings = settings
         self._fleet = Fleet(build_model(self._base, values, settings, None),
@@ -180,6 +191,9 @@ class DroneRiskNode(Node):
         self._plan_reader = threading.Thread(target=self._read_plans, name='drone_risk_plans',
                                              daemon=True)
         self._plan_reader.start()
+        self._holder = threading.Thread(target=self._advise_holds, name='drone_risk_hold',
+                                        daemon=True)
+        self._holder.start()
         self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
         self._log_departure(self._fleet.default)
 
@@ -280,7 +294,7 @@ class DroneRiskNode(Node):
             if refusal is None:
                 self._fleet.accept(track_id, Fix(stamp_ns, position, covariance, received),
                                    now_ns)
-                self._wake.notify()
+                self._notify()
             self._guard.fix(refusal)
         if refusal is None and waiting and self._throttle.ready('kept'):
             self._loggers['departure'].warning(f'kept the fix of track {track_id!r}: no '
@@ -386,7 +400,7 @@ class DroneRiskNode(Node):
                 aircraft = self._fleet.get(aircraft_id)
                 if aircraft is None:
                     aircraft = self._fleet.add(aircraft_id, model, plan)
-                    self._wake.notify()
+                    self._notify()
                     changed = True
                 else:
                     aircraft.plan = plan
@@ -399,7 +413,7 @@ class DroneRiskNode(Node):
         """Remove an aircraft but the default one, and its risk. Call with the lock held."""
         if self._fleet.remove(aircraft_id) is not None:
             self._departed.append(aircraft_id)
-            self._wake.notify()
+            self._notify()
 
     def _new_generation(self, aircraft: Aircraft, model: Model) -> bool:
         """
@@ -418,7 +432,7 @@ class DroneRiskNode(Node):
         if model.liftoff_ns is None:
             aircraft.table.mark_waiting()
             aircraft.recombine = published
-        self._wake.notify()
+        self._notify()
         return True
 
     # --- parameters ------------------------------------------------------------------------
@@ -477,13 +491,14 @@ class DroneRiskNode(Node):
             default.plan = self._kept_plan(mine, settings)
             self._values, self._settings = values, settings
             self._guard.limits = settings.limits
+            self._hold.period = settings.hold_period
             self._fleet.set_limits(settings.max_tracks, settings.track_timeout_ns,
                                    settings.on_threshold, settings.off_threshold,
                                    settings.max_aircraft)
             if not self._new_generation(default, model) or not default.table.assessed():
                 # Publish again: the alerts under new thresholds, or no tracks left.
                 default.recombine = default.recombine or published
-                self._wake.notify()
+                self._notify()
             self._replan_others(new_frame)
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
@@ -502,7 +517,7 @@ class DroneRiskNode(Node):
                 continue
             self._plans.reread(PHASES_TOPIC, aircraft.aircraft_id, aircraft.plan.raw)
             aircraft.recombine = aircraft.recombine or bool(aircraft.table.assessed())
-        self._wake.notify()
+        self._notify()
 
     def _rebuilt(self, values: Dict[str, Any], settings: node_params.NodeSettings,
                  mine: Dict[str, Any], checked: Model) -> Model:
@@ -517,6 +532,12 @@ class DroneRiskNode(Node):
             return checked
 
     # --- computing -------------------------------------------------------------------------
+
+    def _notify(self) -> None:
+        """Wake the worker, and note a change for the hold advice. Call with the lock held."""
+        self._wake.notify()
+        self._hold.touch()
+        self._hold_wake.notify()
 
     def _work(self) -> None:
         """Run the worker thread: compute the queued fixes a batch at a time, then publish."""
@@ -618,12 +639,65 @@ class DroneRiskNode(Node):
         """Stop the worker thread (after its current computation), then destroy the node."""
         with self._wake:
             self._stopping = True
-            self._wake.notify()
+            self._notify()
         self._plans.close()
-        for thread in (self._worker, self._plan_reader):
+        for thread in (self._worker, self._plan_reader, self._holder):
             if thread.is_alive() and thread is not threading.current_thread():
                 thread.join(timeout=10.0)
         super().destroy_node()
+
+    # --- hold advice -----------------------------------------------------------------------
+
+    def _advise_holds(self) -> None:
+        """
+        Run the hold thread: the departures' advice, recomputed as HoldSchedule says.
+
+        Its own thread, at a lower priority than the worker: the core's kernels release the
+        GIL, so the advice runs on another core and never delays the answer to a fix.
+        """
+        try:
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), HOLD_NICENESS)
+        except (AttributeError, OSError):      # not Linux: the same priority then
+            pass
+        while True:
+            with self._hold_wake:
+                due = self._next_holds()
+            if due is None:
+                return
+            try:
+                self._publish_holds(*due)
+            except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
+                if self._stopping or not self.context.ok():
+                    return
+                self.report_failure('hold advice', exc)
+
+    def _next_holds(self) -> Optional[Tuple[int, List[HoldJob], node_params.NodeSettings]]:
+        """Wait until the advice is due; return (now, what to compute, settings); None: stop."""
+        while not self._stopping:
+            now_ns = self.get_clock().now().nanoseconds
+            departures = waiting_departures(self._fleet, now_ns) if now_ns > 0 else []
+            ids = [a.aircraft_id for a in departures]
+            wait = self._hold.wait_time(ids)
+            if wait == 0.0 and self._hold.start(ids):
+                return now_ns, [(a.aircraft_id, a.model, a.start_ns,
+                                 [(t.track_id, t.fix) for t in a.table]) for a in departures], \
+                    self._settings
+            elif wait > 0.0:    # polled: a departure lifts off as the clock runs
+                self._hold_wake.wait(min(wait, self._hold.period))
+        return None
+
+    def _publish_holds(self, now_ns: int, jobs: List[HoldJob],
+                       settings: node_params.NodeSettings) -> None:
+        """Compute each departure's advice and publish them all (none: an empty array)."""
+        delays = hold_delays(settings.hold_max_delay, settings.hold_step)
+        statuses = []
+        for aircraft_id, model, liftoff_ns, fixes in jobs:
+            advice = advise_hold(model.assessor, liftoff_ns, fixes, delays,
+                                 settings.off_threshold)
+            statuses.append((aircraft_id,) + hold_status(
+                advice, settings.hold_max_delay, settings.hold_step, settings.off_threshold,
+                now_ns))
+        self._outputs.publish_holds(statuses, now_ns)
 
     # --- outputs ---------------------------------------------------------------------------
 
@@ -695,7 +769,7 @@ class DroneRiskNode(Node):
             for aircraft, gone in expired:
                 if any(t.result is not None for t in gone):
                     aircraft.recombine = True   # their risk leaves the published combination
-                    self._wake.notify()
+                    self._notify()
             gone = expired[0][1] if expired else []
             self._gone_markers += [t.serial for t in gone]
             ended = self._fleet.ended(now_ns) if now_ns > 0 else []

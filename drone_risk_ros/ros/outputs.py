@@ -9,7 +9,7 @@ listening (a few ms each).
 
 import dataclasses
 import math
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -86,6 +86,7 @@ class Outputs:
         self._markers = _publisher(node, MarkerArray, 'markers')
         self._aircraft_risk = _publisher(node, JointTrajectory, 'aircraft_risk')
         self._aircraft_status = _publisher(node, DiagnosticArray, 'aircraft_status')
+        self._holds = _publisher(node, DiagnosticArray, 'hold_advice', LATCHED_QOS)
         self._risk_messages = convert.TrackRiskMessages()   # the publishing thread only
 
     def publish(self, out: Publication, scenario: Scenario, liftoff_ns: Optional[int],
@@ -127,6 +128,14 @@ class Outputs:
             convert.diagnostic_status(f'{self._name}: aircraft {aircraft_id}', aircraft_id,
                                       level, message, values)
             for aircraft_id, level, message, values in out.statuses]))
+
+    def publish_holds(self, statuses: Sequence[Tuple[str, int, str, Dict[str, str]]],
+                      now_ns: int) -> None:
+        """Publish the hold advice: one status per departure not yet airborne."""
+        self._holds.publish(convert.diagnostic_array(now_ns, [
+            convert.diagnostic_status(f'{self._name}: hold {aircraft_id}', aircraft_id, level,
+                                      message, values)
+            for aircraft_id, level, message, values in statuses]))
 
     def _aircraft_risk_msg(self, frame_id: str, risk: AircraftPublication) -> JointTrajectory:
         """Joint 0 the aircraft's combined risk, then its tracks' (as track_risk)."""

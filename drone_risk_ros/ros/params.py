@@ -52,6 +52,14 @@ from ..tracking.geodetic import check_origin
 from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
 from ..tracking.geodetic import geodetic_input
 from ..tracking.geodetic import GeodeticInput
+from ..tracking.hold_advice import check_hold
+from ..tracking.hold_advice import DEFAULT_MAX_DELAY
+from ..tracking.hold_advice import DEFAULT_PERIOD
+from ..tracking.hold_advice import DEFAULT_STEP
+from ..tracking.hold_advice import MAX_HOLD_DELAY
+from ..tracking.hold_advice import MAX_HOLD_PERIOD
+from ..tracking.hold_advice import MAX_HOLD_STEPS
+from ..tracking.hold_advice import MIN_HOLD_PERIOD
 from ..tracking.input_guard import GuardLimits
 from ..tracking.stamps import seconds_to_ns
 
@@ -191,6 +199,15 @@ NODE_SPECS: Tuple[Spec, ...] = (
          default=None, read_only=True, constraints='unset, or 3 numbers'),
     Spec('input.max_origin_distance', DOUBLE, 'refuse WGS84 fixes farther than this from the '
          'origin, horizontally (m)', 1.0, 1e7, default=DEFAULT_MAX_DISTANCE),
+    Spec('hold.max_delay', DOUBLE, 'hold advice: the longest liftoff delay assessed (s)', 0.0,
+         MAX_HOLD_DELAY, default=DEFAULT_MAX_DELAY),
+    Spec('hold.step', DOUBLE, 'hold advice: the step of the liftoff delays 0, step, ... '
+         '<= hold.max_delay (s)', default=DEFAULT_STEP,
+         constraints=f'> 0 and <= {MAX_HOLD_DELAY:g}; at most {MAX_HOLD_STEPS} steps up to '
+                     'hold.max_delay'),
+    Spec('hold.period', DOUBLE, 'hold advice: recomputed after fixes, plans or parameters '
+         'changed, at most this often (s)', MIN_HOLD_PERIOD, MAX_HOLD_PERIOD,
+         default=DEFAULT_PERIOD),
     Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
          '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
 )
@@ -370,6 +387,9 @@ class NodeSettings:
     limits: GuardLimits
     diagnostics_period: float
     geodetic: GeodeticInput
+    hold_max_delay: float = DEFAULT_MAX_DELAY
+    hold_step: float = DEFAULT_STEP
+    hold_period: float = DEFAULT_PERIOD
 
 
 def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
@@ -382,6 +402,10 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
     if reason is not None:
         return None, reason
     reason = check_origin(values['origin'])
+    if reason is not None:
+        return None, reason
+    hold = [float(values[f'hold.{k}']) for k in ('max_delay', 'step', 'period')]
+    reason = check_hold(*hold)       # its reason first: the rule is the hold advice's
     if reason is not None:
         return None, reason
     for spec in NODE_SPECS:
@@ -400,7 +424,8 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         on_threshold=on, off_threshold=off, limits=limits,
                         diagnostics_period=float(values['diagnostics_period']),
                         geodetic=geodetic_input(frame_id, values['origin'],
-                                                values['input.max_origin_distance'])), None
+                                                values['input.max_origin_distance']),
+                        hold_max_delay=hold[0], hold_step=hold[1], hold_period=hold[2]), None
 
 
 def _range_reason(spec: Spec, value: Any) -> Optional[str]:

@@ -1,0 +1,95 @@
+"""
+When the node recomputes the departures' hold advice, and what its ``hold_advice`` says.
+
+Pure Python, no rclpy. The advice (:mod:`.hold_advice`) of each departure not yet airborne
+is recomputed on a thread of its own, after fixes, plans or parameters changed (or a
+departure lifted off or came), at most once per ``hold.period``: :class:`HoldSchedule`
+keeps that state under the node's lock. :func:`hold_status` is one departure's status.
+"""
+
+import math
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from .fleet import Aircraft
+from .fleet import DEPARTURE
+from .hold_advice import HoldAdvice
+from .stamps import stamp_text
+from .track_table import Fix
+
+#: What one advice is computed from: aircraft id, its model, its liftoff, the fixes.
+HoldJob = Tuple[str, Any, int, List[Tuple[str, Fix]]]
+
+
+def waiting_departures(aircraft: Sequence[Aircraft], now_ns: int) -> List[Aircraft]:
+    """Return the live departures not yet airborne (node clock before liftoff)."""
+    return [a for a in aircraft if a.live and a.kind == DEPARTURE and now_ns < a.start_ns]
+
+
+class HoldSchedule:
+    """Whether the advice is due: something changed, and a period passed since the last."""
+
+    def __init__(self, period: float) -> None:
+        """Start due (nothing computed yet)."""
+        self.period = period
+        self.changed = True
+        self._last = -math.inf          # time.monotonic() of the latest computation
+        self._departures: Optional[Tuple[str, ...]] = None   # of the latest computation
+
+    def touch(self) -> None:
+        """Note that fixes, plans or parameters changed."""
+        self.changed = True
+
+    def wait_time(self, departures: Sequence[str], now: Optional[float] = None) -> float:
+        """
+        Return how long to wait before computing (0: now; inf: until something changes).
+
+        The set of departures changing (one lifted off, one came) is a change too.
+        """
+        now = time.monotonic() if now is None else now
+        if not self.changed and tuple(departures) == self._departures:
+            return math.inf
+        return max(0.0, self._last + self.period - now)
+
+    def start(self, departures: Sequence[str], now: Optional[float] = None) -> bool:
+        """
+        Note a computation that starts now, for these departures; return whether to make it.
+
+        Without departures, now and at the latest computation, there is nothing new to say.
+        """
+        before, self._departures = self._departures, tuple(departures)
+        self.changed = False
+        if not departures and before == ():
+            return False
+        self._last = time.monotonic() if now is None else now
+        return True
+
+
+def _list(values: Sequence[float]) -> str:
+    return ','.join(repr(float(v)) for v in values)
+
+
+def hold_status(advice: HoldAdvice, max_delay: float, step: float, off_threshold: float,
+                computed_at_ns: int) -> Tuple[int, str, Dict[str, str]]:
+    """Return (level, message, key-values) of one departure's advice (``hold_advice``)."""
+    if advice.advised is None:
+        level, advised = 2, 'none within max_delay'
+        message = f'no delay up to {max_delay:g} s brings the peak below {off_threshold:g}'
+    else:
+        level, advised = (1 if advice.advised > 0 else 0), repr(float(advice.advised))
+        message = (f'hold {advice.advised:g} s: combined peak '
+                   f'{advice.peaks[list(advice.delays).index(advice.advised)]:.3g} < '
+                   f'{off_threshold:g}')
+    unassessed = [r for r in advice.reasons if r]
+    if unassessed:
+        message += f'; {len(unassessed)} delay(s) not assessed ({unassessed[0]})'
+    return level, message, {
+        'advised_delay': advised,
+        'max_delay': repr(float(max_delay)),
+        'step': repr(float(step)),
+        'off_threshold': repr(float(off_threshold)),
+        'delays': _list(advice.delays),
+        'peaks': _list(advice.peaks),
+        'fixes': ','.join(f'{t}@{stamp_text(s)}' for t, s in advice.fixes),
+        'computed_at': stamp_text(computed_at_ns),
+    }

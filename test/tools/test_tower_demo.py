@@ -267,16 +267,32 @@ def test_arrival_alert_and_the_monitor_view(run):
 
 
 def test_departure_hold_advice(run, make_bags):
+    """
+    None within max_delay while rid_7 is near, none needed before liftoff, gone after it.
+
+    At no delay the advice's combined peak is DEP1's own (its aircraft_status of the same
+    fixes): the advice and the risk say the same thing of the liftoff as planned.
+    """
     received, _ = run
     holds = [h['DEP1'] for h in _parsed(received, 'hold_advice', hold_statuses) if 'DEP1' in h]
-    assert holds, 'no hold advice for DEP1'
+    resting = [h for h in holds if h.fixes]           # the first may come before any fix
+    assert resting, 'no hold advice on fixes for DEP1'
     liftoff = make_bags.LIFTOFF_NS + 40 * NS
-    first, last = holds[0], holds[-1]
-    assert first.advised is None and first.level == 2           # rid_7 near: no delay helps
+    first, last = resting[0], resting[-1]
     assert 'rid_7' in first.fixes
-    assert last.advised == 0.0 and last.level == 0              # the drones gone
+    assert first.advised is None and first.level == 2           # rid_7 near: no delay helps
+    assert last.advised == 0.0 and last.level == 0              # the drones gone ...
     assert max(last.fixes.values()) < liftoff                   # ... before liftoff
     np.testing.assert_array_equal(first.delays, np.arange(0.0, first.max_delay + 1e-9, 10.0))
+    statuses = [a['DEP1'] for a in _parsed(received, 'aircraft_status', aircraft_statuses)
+                if 'DEP1' in a]
+    compared = 0
+    for hold in resting:
+        same = [s for s in statuses if s.answers == hold.fixes]
+        if same:
+            assert hold.peaks[0] == pytest.approx(same[0].peak, rel=0, abs=1e-12)
+            compared += 1
+    assert compared >= len(resting) // 2, f'{compared} of {len(resting)} advices compared'
     # Airborne: no advice is left for it.
     final = _parsed(received, 'hold_advice', hold_statuses)[-1]
     assert 'DEP1' not in final

@@ -13,8 +13,8 @@ a node of its own, so that it can be tested on constructed messages:
 
 :class:`FleetView` turns them into lines: per aircraft whose tracks, combined peak, alert or
 airborne state changed, its combined peak, alert and each track's peak against it (from the
-aircraft_risk message of the same computation), and per departure its hold advice when that
-changes.
+aircraft_risk message of the same computation), and per departure its hold advice when the
+advised delay changes.
 """
 
 from dataclasses import dataclass
@@ -224,9 +224,10 @@ def aircraft_line(status: AircraftStatus, risk: Optional[AircraftRisk] = None,
 def hold_line(hold: HoldStatus) -> str:
     """One console line for a departure's hold advice."""
     if hold.advised is None:
-        top = float(np.min(hold.peaks)) if hold.peaks.size else math.nan
+        ends = ((f'peak {hold.peaks[0]:.3e} at no delay, {hold.peaks[-1]:.3e} at '
+                 f'{hold.delays[-1]:g} s') if hold.peaks.size else 'no peaks')
         return (f'{hold.aircraft_id}  HOLD: no delay up to {hold.max_delay:g} s brings the '
-                f'peak below {hold.off_threshold:g} (lowest {top:.3e})')
+                f'peak below {hold.off_threshold:g} ({ends})')
     k = int(np.searchsorted(hold.delays, hold.advised))
     peak = float(hold.peaks[k]) if k < hold.peaks.size else math.nan
     if hold.advised == 0:
@@ -267,7 +268,7 @@ class FleetView:
         self.answered: Dict[Tuple[str, str], int] = {}
         self._status: Dict[str, AircraftStatus] = {}
         self._risk: Dict[str, AircraftRisk] = {}
-        self._hold: Dict[str, str] = {}
+        self._hold: Dict[str, Tuple[Optional[float], int]] = {}   # advised delay, level
         self._waiting: Dict[str, AircraftStatus] = {}
 
     def on_risk(self, risk: AircraftRisk) -> List[str]:
@@ -316,7 +317,7 @@ class FleetView:
         return [] if waiting is None else [aircraft_line(waiting, None, self.width)]
 
     def on_hold(self, holds: Dict[str, HoldStatus]) -> List[str]:
-        """Return the lines of one hold_advice: each departure whose advice changed."""
+        """Return the lines of one hold_advice: each departure whose advised delay changed."""
         if holds:
             self.active = True
         out = []
@@ -324,10 +325,9 @@ class FleetView:
             del self._hold[aircraft_id]
             out.append(f'{aircraft_id}  no hold advice (airborne, or its plan is gone)')
         for aircraft_id, hold in sorted(holds.items()):
-            line = hold_line(hold)
-            if self._hold.get(aircraft_id) != line:
-                self._hold[aircraft_id] = line
-                out.append(line)
+            if self._hold.get(aircraft_id, ()) != (hold.advised, hold.level):
+                self._hold[aircraft_id] = (hold.advised, hold.level)
+                out.append(hold_line(hold))
         return out
 
     def pending(self, expected: Dict[str, int], aircraft: Sequence[str]) -> List[str]:

@@ -179,8 +179,11 @@ def test_view_of_two_aircraft_and_a_hold():
     held = hold_statuses(_array('hold', {'DEP1': _hold(None, delays, np.full(31, 0.8),
                                                        answers)}, {'DEP1': 2}))
     assert view.on_hold(held) == ['DEP1  HOLD: no delay up to 300 s brings the peak below '
-                                  '0.005 (lowest 8.000e-01)']
+                                  '0.005 (peak 8.000e-01 at no delay, 8.000e-01 at 300 s)']
     assert view.on_hold(held) == []
+    worse = hold_statuses(_array('hold', {'DEP1': _hold(None, delays, np.full(31, 0.9),
+                                                        answers)}, {'DEP1': 2}))
+    assert view.on_hold(worse) == []             # the same advice: no line
     later = np.concatenate(([0.01, 0.006], np.full(29, 0.001)))
     assert view.on_hold(hold_statuses(_array('hold', {'DEP1': _hold(20.0, delays, later,
                                                                     answers)}, {}))) == [

@@ -29,12 +29,10 @@ from .sparkline import sparkline
 from ..ros.convert import duration_to_ns
 from ..ros.convert import stamp_to_ns
 from ..ros.convert import statuses_by_id
+from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.stamps import NS_PER_S
 from ..tracking.stamps import stamp_from_text
 
-#: The aircraft of flight_plan (Path), of the scenario's own plan and of a plan without joint
-#: names (the shared contract): a node with it alone is today's one-aircraft picture.
-DEFAULT_AIRCRAFT = 'aircraft'
 #: What hold_advice says when no delay within max_delay brings the peak below the threshold.
 NO_DELAY = 'none within max_delay'
 #: Diagnostic levels (diagnostic_msgs/DiagnosticStatus).
@@ -161,6 +159,7 @@ class HoldStatus:
     level: int
     advised: Optional[float]     # s; None: none within max_delay
     max_delay: float
+    step: float
     delays: np.ndarray
     peaks: np.ndarray
     off_threshold: float
@@ -179,7 +178,8 @@ def hold_statuses(msg: DiagnosticArray) -> Dict[str, HoldStatus]:
             if delays.shape != peaks.shape:
                 raise ValueError(f'{delays.size} delays but {peaks.size} peaks')
             out[aircraft_id] = HoldStatus(aircraft_id, level, advised,
-                                          _number(values, 'max_delay'), delays, peaks,
+                                          _number(values, 'max_delay'),
+                                          _number(values, 'step'), delays, peaks,
                                           _number(values, 'off_threshold'),
                                           _stamped(values, 'fixes'))
         except ValueError as exc:
@@ -252,9 +252,10 @@ class FleetView:
     """
     What the monitor prints of the per-aircraft outputs (no ROS: testable on its own).
 
-    ``active`` turns true once an aircraft other than the default one, or a hold advice,
-    is seen (before that, the one-aircraft view says everything). ``answered`` maps
-    (aircraft id, track id) to the stamp (ns) of the latest fix answered for that pair.
+    ``active`` turns true once an aircraft other than the default one (DEFAULT_AIRCRAFT: a
+    node with it alone is today's one-aircraft picture), or a hold advice, is seen.
+    ``answered`` maps (aircraft id, track id) to the stamp (ns) of the latest fix answered
+    for that pair.
 
     The node publishes an aircraft's risk before its status, but the two topics are separate
     streams: a status whose risk has not come yet waits for it, and is printed without its

@@ -22,12 +22,12 @@ import sys
 import time
 from typing import Any, Dict, Iterator, List, Optional, Tuple
 
-from .aircraft_view import DEFAULT_AIRCRAFT
 from .arg_types import positive
 from .replay import BagError
 from .replay import message_class
 from .replay import open_bag
 from .. import share
+from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.track_table import ANONYMOUS_TRACK
 
 DEFAULT_BAG = 'two_drones'

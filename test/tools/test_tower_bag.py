@@ -18,6 +18,9 @@ from drone_risk_ros.tools import cli
 from drone_risk_ros.tools.replay import message_class
 from drone_risk_ros.tools.replay import open_bag
 from drone_risk_ros.tracking.geodetic import LocalFrame
+from drone_risk_ros.tracking.hold_advice import DEFAULT_MAX_DELAY
+from drone_risk_ros.tracking.hold_advice import DEFAULT_STEP
+from drone_risk_ros.tracking.hold_advice import hold_delays
 import numpy as np
 from optional_deps import OPTIONAL_MODULES
 import pytest
@@ -29,11 +32,11 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / 'test' / 'data'
 BAG = DATA / 'tower_two_aircraft'
 NS = 1_000_000_000
-# The node's packaged alert thresholds and the hold's sweep (config/drone_risk_node.yaml,
-# the hold's defaults of the shared contract): read from the file, not copied.
+# The node's packaged alert thresholds (read from the file, not copied) and the hold's
+# default sweep.
 _NODE = yaml.safe_load((ROOT / 'config' / 'drone_risk_node.yaml').read_text())
 ALERT = _NODE['/**/drone_risk']['ros__parameters']['alert']
-HOLD_DELAYS = np.arange(0.0, 300.0 + 1e-9, 10.0)
+HOLD_DELAYS = hold_delays(DEFAULT_MAX_DELAY, DEFAULT_STEP)
 
 
 @pytest.fixture(scope='module')

@@ -37,6 +37,9 @@ from drone_risk_ros.tools.aircraft_view import hold_statuses
 from drone_risk_ros.tools.demo import last_fixes
 from drone_risk_ros.tools.demo import stop_process
 from drone_risk_ros.tracking.geodetic import LocalFrame
+from drone_risk_ros.tracking.hold_advice import DEFAULT_MAX_DELAY
+from drone_risk_ros.tracking.hold_advice import DEFAULT_STEP
+from drone_risk_ros.tracking.hold_advice import hold_delays
 from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import wait_for
@@ -283,7 +286,8 @@ def test_departure_hold_advice(run, make_bags):
     assert first.advised is None and first.level == 2           # rid_7 near: no delay helps
     assert last.advised == 0.0 and last.level == 0              # the drones gone ...
     assert max(last.fixes.values()) < liftoff                   # ... before liftoff
-    np.testing.assert_array_equal(first.delays, np.arange(0.0, first.max_delay + 1e-9, 10.0))
+    assert (first.max_delay, first.step) == (DEFAULT_MAX_DELAY, DEFAULT_STEP)
+    np.testing.assert_array_equal(first.delays, hold_delays(first.max_delay, first.step))
     statuses = [a['DEP1'] for a in _parsed(received, 'aircraft_status', aircraft_statuses)
                 if 'DEP1' in a]
     compared = 0

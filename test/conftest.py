@@ -17,6 +17,13 @@ import optional_deps  # noqa: E402, I100 - test/ itself is on the path already
 import pytest  # noqa: E402
 
 
+@pytest.fixture(scope='module')
+def make_bags():
+    """test/data/make_bags.py as a module (it needs rosbags: skipped without)."""
+    import recorded_bags
+    return recorded_bags.load_make_bags()
+
+
 def pytest_configure(config):
     if os.environ.get(optional_deps.REQUIRE_ALL_VARIABLE) == '1':
         absent = optional_deps.missing()

@@ -19,7 +19,7 @@ advised delay changes.
 
 from dataclasses import dataclass
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -97,20 +97,30 @@ class AircraftStatus:
     newest_fix: float            # s, ROS time (NaN: none)
 
 
-def aircraft_statuses(msg: DiagnosticArray) -> Dict[str, AircraftStatus]:
-    """Return aircraft id -> its status; ValueError naming what is malformed."""
+def _per_aircraft(msg: DiagnosticArray, what: str,
+                  parse: Callable[[str, int, Dict[str, str]], Any]) -> Dict[str, Any]:
+    """Parse each status of an array (hardware_id: the aircraft); ValueError names it."""
     out = {}
     for aircraft_id, (level, _, values) in statuses_by_id(msg).items():
         try:
-            out[aircraft_id] = AircraftStatus(
-                aircraft_id, level, values.get('kind', ''), _number(values, 'start'),
-                _flag(values, 'airborne'), tuple(_items(values.get('tracks', ''))),
-                _number(values, 'peak'), _number(values, 'peak_t'), _flag(values, 'alert'),
-                tuple(_items(values.get('alert_tracks', ''))), _stamped(values, 'answers'),
-                _number(values, 'newest_fix'))
+            out[aircraft_id] = parse(aircraft_id, level, values)
         except ValueError as exc:
-            raise ValueError(f'aircraft {aircraft_id}: {exc}') from None
+            raise ValueError(f'{what} {aircraft_id}: {exc}') from None
     return out
+
+
+def _aircraft_status(aircraft_id: str, level: int, values: Dict[str, str]) -> AircraftStatus:
+    return AircraftStatus(
+        aircraft_id, level, values.get('kind', ''), _number(values, 'start'),
+        _flag(values, 'airborne'), tuple(_items(values.get('tracks', ''))),
+        _number(values, 'peak'), _number(values, 'peak_t'), _flag(values, 'alert'),
+        tuple(_items(values.get('alert_tracks', ''))), _stamped(values, 'answers'),
+        _number(values, 'newest_fix'))
+
+
+def aircraft_statuses(msg: DiagnosticArray) -> Dict[str, AircraftStatus]:
+    """Return aircraft id -> its status; ValueError naming what is malformed."""
+    return _per_aircraft(msg, 'aircraft', _aircraft_status)
 
 
 @dataclass(frozen=True)
@@ -166,25 +176,21 @@ class HoldStatus:
     fixes: Dict[str, int]
 
 
+def _hold_status(aircraft_id: str, level: int, values: Dict[str, str]) -> HoldStatus:
+    text = values.get('advised_delay', '').strip()
+    advised = None if text == NO_DELAY else _number(values, 'advised_delay')
+    delays = np.array([float(x) for x in _items(values.get('delays', ''))])
+    peaks = np.array([float(x) for x in _items(values.get('peaks', ''))])
+    if delays.shape != peaks.shape:
+        raise ValueError(f'{delays.size} delays but {peaks.size} peaks')
+    return HoldStatus(aircraft_id, level, advised, _number(values, 'max_delay'),
+                      _number(values, 'step'), delays, peaks,
+                      _number(values, 'off_threshold'), _stamped(values, 'fixes'))
+
+
 def hold_statuses(msg: DiagnosticArray) -> Dict[str, HoldStatus]:
     """Return aircraft id -> its hold advice; ValueError naming what is malformed."""
-    out = {}
-    for aircraft_id, (level, _, values) in statuses_by_id(msg).items():
-        try:
-            text = values.get('advised_delay', '').strip()
-            advised = None if text == NO_DELAY else _number(values, 'advised_delay')
-            delays = np.array([float(x) for x in _items(values.get('delays', ''))])
-            peaks = np.array([float(x) for x in _items(values.get('peaks', ''))])
-            if delays.shape != peaks.shape:
-                raise ValueError(f'{delays.size} delays but {peaks.size} peaks')
-            out[aircraft_id] = HoldStatus(aircraft_id, level, advised,
-                                          _number(values, 'max_delay'),
-                                          _number(values, 'step'), delays, peaks,
-                                          _number(values, 'off_threshold'),
-                                          _stamped(values, 'fixes'))
-        except ValueError as exc:
-            raise ValueError(f'hold {aircraft_id}: {exc}') from None
-    return out
+    return _per_aircraft(msg, 'hold', _hold_status)
 
 
 def _peak_text(peak: float, at: float) -> str:

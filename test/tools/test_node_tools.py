@@ -7,7 +7,6 @@ such bag or topic); the monitor's lines, pairing and alert state from messages b
 node builds them; and ``make demo`` itself, end to end, on a ROS domain of its own.
 """
 
-import importlib.util
 import math
 import os
 from pathlib import Path
@@ -33,37 +32,16 @@ from node_harness import domain_id
 from node_harness import predicted
 from node_harness import scenario_for
 import numpy as np
-from optional_deps import OPTIONAL_MODULES
 import pytest
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from recorded_bags import bag_messages
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / 'test' / 'data'
 NS = 1_000_000_000
 DEMO_DOMAIN = domain_id(7)
-
-
-@pytest.fixture(scope='module')
-def make_bags():
-    """test/data/make_bags.py as a module (it needs rosbags)."""
-    pytest.importorskip('rosbags', reason=OPTIONAL_MODULES['rosbags'])
-    spec = importlib.util.spec_from_file_location('make_bags', DATA / 'make_bags.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def _messages(bag: Path) -> List[Tuple[str, int, Any]]:
-    """Return every message of a bag as (topic, log time, deserialized message)."""
-    reader = open_bag(bag)
-    try:
-        return [(c.topic, t, deserialize_message(bytes(d), message_class(c.msgtype)))
-                for c, t, d in reader.messages()]
-    finally:
-        reader.close()
 
 
 def _connections(bag: Path) -> Dict[str, Any]:
@@ -114,7 +92,7 @@ def test_bag_clock_plan_and_fixes(name, make_bags):
     """The clock covers the fixes, the plan comes first, the fixes are the encounter's."""
     encounter = make_bags.ENCOUNTERS[name]
     liftoff = make_bags.LIFTOFF_NS
-    messages = _messages(DATA / name)
+    messages = bag_messages(DATA / name)
     clocks = [ros_convert.stamp_to_ns(m.clock) for topic, _, m in messages if topic == '/clock']
     assert clocks == [t for topic, t, _ in messages if topic == '/clock']
     assert clocks == list(range(liftoff - NS, liftoff + encounter.end_ns + 2 * NS + 1, NS // 50))
@@ -160,7 +138,7 @@ def _direction(heading: float, climb: float) -> np.ndarray:
 @pytest.mark.parametrize('name', [n for n in NAMES if n != 'fig14c_path'])
 def test_phases_bags_carry_the_default_take_off(name, make_bags):
     """One point per phase start of the scenario file and one at its end (docs/node.md)."""
-    (_, msg), = [(t, m) for topic, t, m in _messages(DATA / name)
+    (_, msg), = [(t, m) for topic, t, m in bag_messages(DATA / name)
                  if topic == '/flight_plan_phases']
     assert ros_convert.stamp_to_ns(msg.header.stamp) == make_bags.LIFTOFF_NS
     assert msg.header.frame_id == 'map'
@@ -182,7 +160,7 @@ def test_phases_bags_carry_the_default_take_off(name, make_bags):
 
 
 def test_path_bag_carries_the_default_take_off_as_waypoints(make_bags):
-    (_, msg), = [(t, m) for topic, t, m in _messages(DATA / 'fig14c_path')
+    (_, msg), = [(t, m) for topic, t, m in bag_messages(DATA / 'fig14c_path')
                  if topic == '/flight_plan']
     assert isinstance(msg, PathMsg)
     _, frames, stamps, positions = ros_convert.path_fields(msg)

@@ -7,7 +7,6 @@ drone_a and off again; DEP1 may not go while rid_7 is near (no delay within the 
 max_delay clears it), and may before its liftoff once rid_7 and drone_c are gone.
 """
 
-import importlib.util
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
@@ -15,16 +14,13 @@ from drone_risk_ros import load_scenario
 from drone_risk_ros.core import AIRBORNE, assess, DEPARTURE
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.tools import cli
-from drone_risk_ros.tools.replay import message_class
 from drone_risk_ros.tools.replay import open_bag
 from drone_risk_ros.tracking.geodetic import LocalFrame
 from drone_risk_ros.tracking.hold_advice import DEFAULT_MAX_DELAY
 from drone_risk_ros.tracking.hold_advice import DEFAULT_STEP
 from drone_risk_ros.tracking.hold_advice import hold_delays
 import numpy as np
-from optional_deps import OPTIONAL_MODULES
-import pytest
-from rclpy.serialization import deserialize_message
+from recorded_bags import bag_messages
 from sensor_msgs.msg import NavSatFix
 import yaml
 
@@ -37,25 +33,6 @@ NS = 1_000_000_000
 _NODE = yaml.safe_load((ROOT / 'config' / 'drone_risk_node.yaml').read_text())
 ALERT = _NODE['/**/drone_risk']['ros__parameters']['alert']
 HOLD_DELAYS = hold_delays(DEFAULT_MAX_DELAY, DEFAULT_STEP)
-
-
-@pytest.fixture(scope='module')
-def make_bags():
-    """test/data/make_bags.py as a module (it needs rosbags)."""
-    pytest.importorskip('rosbags', reason=OPTIONAL_MODULES['rosbags'])
-    spec = importlib.util.spec_from_file_location('make_bags', DATA / 'make_bags.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def _messages(bag: Path) -> List[Tuple[str, int, Any]]:
-    reader = open_bag(bag)
-    try:
-        return [(c.topic, t, deserialize_message(bytes(d), message_class(c.msgtype)))
-                for c, t, d in reader.messages()]
-    finally:
-        reader.close()
 
 
 def test_topics_types_and_qos(make_bags):
@@ -78,7 +55,7 @@ def test_topics_types_and_qos(make_bags):
 
 
 def test_two_plans_an_arrival_and_a_held_departure(make_bags):
-    messages = _messages(BAG)
+    messages = bag_messages(BAG)
     first_fix = min(t for topic, t, _ in messages if topic.startswith('/tracks'))
     plans = [(t, m) for topic, t, m in messages if topic == '/flight_plan_phases']
     assert [m.joint_names for _, m in plans] == [['ARR1'], ['DEP1']]
@@ -107,7 +84,7 @@ def test_three_drones_one_of_them_in_wgs84(make_bags):
     frame = LocalFrame(*make_bags.TOWER_ORIGIN)
     fixes = {(f.track_id, make_bags.LIFTOFF_NS + f.t_ns): f for f in make_bags.tower_drones()}
     seen = set()
-    for topic, t, msg in _messages(BAG):
+    for topic, t, msg in bag_messages(BAG):
         if topic == '/tracks':
             _, stamp, track, position, cov = ros_convert.odometry_fields(msg)
         elif topic == '/tracks_wgs84':

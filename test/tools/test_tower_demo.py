@@ -17,7 +17,6 @@ read those real messages:
 """
 
 from functools import lru_cache
-import importlib.util
 import math
 import os
 from pathlib import Path
@@ -44,7 +43,6 @@ from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import wait_for
 import numpy as np
-from optional_deps import OPTIONAL_MODULES
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -100,16 +98,6 @@ class Recorder:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-
-
-@pytest.fixture(scope='module')
-def make_bags():
-    """test/data/make_bags.py as a module (it needs rosbags)."""
-    pytest.importorskip('rosbags', reason=OPTIONAL_MODULES['rosbags'])
-    spec = importlib.util.spec_from_file_location('make_bags', DATA / 'make_bags.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope='module')

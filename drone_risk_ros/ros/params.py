@@ -47,10 +47,19 @@ from ..core import Scenario
 from ..core import vector
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
+from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
 from ..tracking.geodetic import check_origin
 from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
 from ..tracking.geodetic import geodetic_input
 from ..tracking.geodetic import GeodeticInput
+from ..tracking.hold_advice import check_hold
+from ..tracking.hold_advice import DEFAULT_MAX_DELAY
+from ..tracking.hold_advice import DEFAULT_PERIOD
+from ..tracking.hold_advice import DEFAULT_STEP
+from ..tracking.hold_advice import MAX_HOLD_DELAY
+from ..tracking.hold_advice import MAX_HOLD_PERIOD
+from ..tracking.hold_advice import MAX_HOLD_STEPS
+from ..tracking.hold_advice import MIN_HOLD_PERIOD
 from ..tracking.input_guard import GuardLimits
 from ..tracking.stamps import seconds_to_ns
 
@@ -170,6 +179,10 @@ NODE_SPECS: Tuple[Spec, ...] = (
          'this long (s, node clock)', 0.1, 86400.0, default=30.0),
     Spec('max_tracks', INTEGER, 'most live tracks; fixes of new track ids are refused while '
          'this many are live', 1, 1000, default=32),
+    Spec('max_aircraft', INTEGER, 'most live aircraft (flight plans of distinct ids); plans '
+         'of new aircraft ids are refused while this many are live', 1, MAX_AIRCRAFT_LIMIT,
+         default=8, why='the plan subscription keeps one plan per aircraft for a node that '
+                        f'starts late, {MAX_AIRCRAFT_LIMIT} at most'),
     Spec('alert.on_threshold', DOUBLE, 'an alert (of the combined risk, and of each track) '
          'switches on when its peak probability reaches this', 0.0, 1.0,
          default=ALERT_THRESHOLD),
@@ -186,6 +199,15 @@ NODE_SPECS: Tuple[Spec, ...] = (
          default=None, read_only=True, constraints='unset, or 3 numbers'),
     Spec('input.max_origin_distance', DOUBLE, 'refuse WGS84 fixes farther than this from the '
          'origin, horizontally (m)', 1.0, 1e7, default=DEFAULT_MAX_DISTANCE),
+    Spec('hold.max_delay', DOUBLE, 'hold advice: the longest liftoff delay assessed (s)', 0.0,
+         MAX_HOLD_DELAY, default=DEFAULT_MAX_DELAY),
+    Spec('hold.step', DOUBLE, 'hold advice: the step of the liftoff delays 0, step, ... '
+         '<= hold.max_delay (s)', default=DEFAULT_STEP,
+         constraints=f'> 0 and <= {MAX_HOLD_DELAY:g}; at most {MAX_HOLD_STEPS} steps up to '
+                     'hold.max_delay'),
+    Spec('hold.period', DOUBLE, 'hold advice: recomputed after fixes, plans or parameters '
+         'changed, at most this often (s)', MIN_HOLD_PERIOD, MAX_HOLD_PERIOD,
+         default=DEFAULT_PERIOD),
     Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
          '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
 )
@@ -359,11 +381,15 @@ class NodeSettings:
     liftoff_ns: Optional[int]        # None: no liftoff time, wait for a flight plan message
     track_timeout_ns: int
     max_tracks: int
+    max_aircraft: int
     on_threshold: float
     off_threshold: float
     limits: GuardLimits
     diagnostics_period: float
     geodetic: GeodeticInput
+    hold_max_delay: float = DEFAULT_MAX_DELAY
+    hold_step: float = DEFAULT_STEP
+    hold_period: float = DEFAULT_PERIOD
 
 
 def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
@@ -378,6 +404,10 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
     reason = check_origin(values['origin'])
     if reason is not None:
         return None, reason
+    hold = [float(values[f'hold.{k}']) for k in ('max_delay', 'step', 'period')]
+    reason = check_hold(*hold)       # its reason first: the rule is the hold advice's
+    if reason is not None:
+        return None, reason
     for spec in NODE_SPECS:
         reason = _range_reason(spec, values.get(spec.name, spec.default))
         if reason is not None:
@@ -390,10 +420,12 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         liftoff_ns=seconds_to_ns(liftoff) if liftoff >= 0.0 else None,
                         track_timeout_ns=seconds_to_ns(float(values['track_timeout'])),
                         max_tracks=int(values['max_tracks']),
+                        max_aircraft=int(values['max_aircraft']),
                         on_threshold=on, off_threshold=off, limits=limits,
                         diagnostics_period=float(values['diagnostics_period']),
                         geodetic=geodetic_input(frame_id, values['origin'],
-                                                values['input.max_origin_distance'])), None
+                                                values['input.max_origin_distance']),
+                        hold_max_delay=hold[0], hold_step=hold[1], hold_period=hold[2]), None
 
 
 def _range_reason(spec: Spec, value: Any) -> Optional[str]:

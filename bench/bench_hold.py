@@ -34,6 +34,7 @@ from drone_risk_ros.core import assess, Assessor, combine, out_of_reach, Sightin
 from drone_risk_ros.core import warm_up
 from drone_risk_ros.tracking.hold_advice import advise_hold
 from drone_risk_ros.tracking.hold_advice import DEFAULT_MAX_DELAY
+from drone_risk_ros.tracking.hold_advice import DEFAULT_PERIOD
 from drone_risk_ros.tracking.hold_advice import DEFAULT_STEP
 from drone_risk_ros.tracking.hold_advice import hold_delays
 from drone_risk_ros.tracking.track_table import Fix
@@ -157,7 +158,9 @@ def report(m, runs, delays, n, far, med, cpu, advice, diff) -> str:
         "batch's courses evaluated in shared blocks, the sightings proved out of reach not "
         "planned); (c) - (b) is the plan's precomputation (the CA's grid) made again for "
         'every sighting. The rest is the same in all three: each delay gives each fix another '
-        'sighting time, so its courses are planned and evaluated anew.',
+        'sighting time, so its courses are planned and evaluated anew. At the default '
+        f'hold.period ({DEFAULT_PERIOD:g} s), (a) for these {len(DRONES)} drones takes '
+        f'{100 * med[0] / DEFAULT_PERIOD:.0f} % of one core; its work grows as tracks x delays.',
     ])
 
 

@@ -2,28 +2,31 @@
 drone_risk_node: drone track fixes and flight plans in, collision probability and alerts out.
 
 A thin adapter around the numerical core (docs/node.md): every track's accepted fix is
-assessed with the core's ``Assessor`` of the flight plan and parameters in force, so each
-track's series is exactly what ``drone-risk assess`` computes for that fix alone; the
-combination over the tracks is the core's too (``core.combined_risk``). The node converts
-messages, checks input, keeps per-track state (:mod:`..tracking.track_table`) and publishes
-(:mod:`.outputs`); plans and models are :mod:`.plans` and :mod:`.model`.
+assessed with the core's ``Assessor`` of each aircraft's flight plan and the parameters in
+force, so each pair's series is exactly what ``drone-risk assess`` computes for that fix
+against that plan; each aircraft's combination over the tracks is the core's too
+(``core.combine``). The node converts messages, checks input, keeps per-aircraft and
+per-track state (:mod:`..tracking.fleet`, :mod:`..tracking.track_table`) and publishes
+(:mod:`.outputs`); plans and models are :mod:`.plans`, :mod:`.plan_reader` and
+:mod:`.model`, the hold advice :mod:`.hold_thread`.
 
 Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
-fix, queue it on its track, size a plan from its bytes); a plan thread reads, checks and
-takes the plans (:mod:`..tracking.plan_intake`); one worker thread computes up to
-``track_table.BATCH`` queued fixes in one call (:mod:`..tracking.fix_assessment`), taken in
-rounds over the dirty tracks, the one served least recently first, and publishes once per fix
-of a track (fixes of different tracks share a publication). A flood never queues more than
-``track_table.BACKLOG`` fixes per track: older ones are dropped, and so are queued fixes that
-waited longer than ``track_table.MAX_WAIT`` (but the newest). (rclpy's MultiThreadedExecutor
-was measured here to take only about half of 1 kHz sightings even with an empty callback,
-the SingleThreadedExecutor all of them; see docs/node.md.) One lock guards what the
-callbacks share with the worker.
+fix, queue it for every aircraft, size a plan and read its aircraft id from its bytes); a
+plan thread reads, checks and takes the plans (:mod:`..tracking.plan_intake`); one worker
+thread computes up to ``track_table.BATCH`` queued fixes of one aircraft in one call
+(:mod:`..tracking.fix_assessment`), the aircraft served least recently first, taken in
+rounds over its dirty tracks, the one served least recently first, and publishes once per
+fix of a track (fixes of different tracks share a publication). A flood never queues more
+than ``track_table.BACKLOG`` fixes per track and aircraft: older ones are dropped, and so are
+queued fixes that waited longer than ``track_table.MAX_WAIT`` (but the newest). A hold
+thread computes the departures' hold advice at most every ``hold.period``. (rclpy's
+MultiThreadedExecutor was measured here to take only about half of 1 kHz sightings even with
+an empty callback, the SingleThreadedExecutor all of them; see docs/node.md.) One lock
+guards what the callbacks share with the threads.
 """
 
 import dataclasses
 import gc
-import os
 import sys
 import threading
 import time
@@ -42,13 +45,13 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool
 
 from . import convert as ros_convert
 from . import params as node_params
 from .convert import SIGHTING_QOS
+from .hold_thread import HoldAdvising
 from .model import build_model
 from .model import Model
 from .model import model_key
@@ -56,11 +59,9 @@ from .outputs import AircraftPublication
 from .outputs import FleetPublication
 from .outputs import Outputs
 from .outputs import Publication
-from .plans import aircraft_of
-from .plans import PHASES_TOPIC
+from .plan_reader import PlanReading
 from .plans import Plan
 from .plans import PLAN_TOPICS
-from .plans import size_refusal
 from ..core import ScenarioError
 from ..core import warm_up
 from ..share import default_scenario_path, read_scenario_dict
@@ -71,21 +72,13 @@ from ..tracking.fix_assessment import Outcome
 from ..tracking.fleet import Aircraft
 from ..tracking.fleet import aircraft_status
 from ..tracking.fleet import alert_text
-from ..tracking.fleet import check_aircraft_id
-from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.fleet import Fleet
 from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
-from ..tracking.hold_advice import advise_hold
-from ..tracking.hold_advice import hold_delays
-from ..tracking.hold_schedule import hold_status
-from ..tracking.hold_schedule import HoldJob
 from ..tracking.hold_schedule import HoldSchedule
-from ..tracking.hold_schedule import waiting_departures
 from ..tracking.input_guard import check_sighting
 from ..tracking.input_guard import InputGuard
 from ..tracking.input_guard import REASONS
 from ..tracking.input_guard import Refusal
-from ..tracking.plan_intake import Letter
 from ..tracking.plan_intake import PlanMailbox
 from ..tracking.stamps import seconds_since
 from ..tracking.throttle import Throttle
@@ -101,8 +94,6 @@ WARN_THROTTLE_S = 2.0
 #: outputs are published at most this often (s): each publication costs in the number of
 #: tracks, and one per computation made a re-plan's cost grow as N^2.
 REPLAN_PUBLISH_PERIOD = 0.1
-#: The hold thread's niceness above the node's (Linux: per thread): the worker comes first.
-HOLD_NICENESS = 10
 
 
 # A fix as (frame_id, stamp_ns, track id, position, covariance), and whether the track id may
@@ -134,7 +125,7 @@ class _PendingChange(NamedTuple):
     version: int                   # of the parameters and plan it was checked against
 
 
-class DroneRiskNode(Node):
+class DroneRiskNode(PlanReading, HoldAdvising, Node):
     """
     The collision-risk node.
 
@@ -301,140 +292,6 @@ class DroneRiskNode(Node):
                                                'departure to assess it against yet')
         return refusal
 
-    # --- flight plans ----------------------------------------------------------------------
-
-    def _plan_callback(self, topic: str) -> Callable[[bytes], None]:
-        """Check a plan's size from its bytes and leave it to the plan thread (cheap)."""
-        def callback(data: bytes) -> None:
-            refusal = size_refusal(topic, data)
-            if refusal is None:     # or that of a plan it replaces, unread
-                refusal = self._plans.put(topic, aircraft_of(topic, data), data)
-            if refusal is not None:
-                self._count_plan(refusal)
-        return self._guarded('flight plan', callback)
-
-    def _count_plan(self, refusal: Optional[Refusal]) -> None:
-        with self._lock:
-            self._guard.plan(refusal)
-        if refusal is not None:
-            self._refused('flight plan', refusal)
-
-    def _read_plans(self) -> None:
-        """Run the plan thread: read, check and take the plans, the newest of each aircraft."""
-        while True:
-            letter = self._plans.take()
-            if letter is None:
-                return
-            try:
-                refusal = self._read_plan(letter)
-            except Exception as exc:  # noqa: B902 - counted as refused: the counts add up
-                if self._stopping:
-                    return
-                refusal = Refusal('plan_internal_error', repr(exc))
-                self.report_failure('flight plan', exc)
-            if letter.counted:
-                self._count_plan(refusal)
-            elif refusal is not None:
-                self._refused(f'the plan in force of {letter.aircraft_id!r} (it leaves)',
-                              refusal)
-                self._take_plan(letter.aircraft_id, None, '')
-
-    def _read_plan(self, letter: Letter) -> Optional[Refusal]:
-        """Deserialize, convert, check and take a plan; return its refusal or None."""
-        topic, aircraft_id, data = letter.topic, letter.aircraft_id, letter.data
-        refusal = check_aircraft_id(aircraft_id)
-        with self._lock:
-            aircraft = self._fleet.get(aircraft_id)
-            values, settings = self._values, self._settings
-            refusal = refusal or self._fleet.admit(aircraft_id)
-        in_force = aircraft.plan if aircraft is not None else None
-        if (in_force is not None and in_force.raw == data
-                and aircraft.model.key == model_key(values, settings, in_force)):
-            return None        # the plan in force, again: nothing changes, nothing to do
-        try:
-            msg = deserialize_message(data, PLAN_TOPICS[topic].msg_type)
-        except Exception as exc:  # noqa: B902 - rclpy raises several types for bad bytes
-            return Refusal('plan_malformed', repr(exc))
-        if PLAN_TOPICS[topic].empty(msg):
-            return self._take_plan(aircraft_id, None, settings.frame_id)   # it leaves
-        if refusal is not None:
-            return refusal
-        refusal, plan = PLAN_TOPICS[topic].convert(msg, settings.limits)
-        if plan is None:
-            return refusal
-        return self._take_plan(aircraft_id, dataclasses.replace(plan, raw=data),
-                               settings.frame_id)
-
-    def _take_plan(self, aircraft_id: str, plan: Optional[Plan], frame_id: str
-                   ) -> Optional[Refusal]:
-        """
-        Put a checked plan of an aircraft in force, unless the core refuses it.
-
-        No plan: the aircraft leaves (the default one falls back on the parameters').
-        """
-        while True:
-            with self._lock:
-                values, settings, version = self._values, self._settings, self._version
-                aircraft = self._fleet.get(aircraft_id)
-            if plan is not None and settings.frame_id != frame_id:
-                return Refusal('plan_wrong_frame', f'frame_id changed to '
-                                                   f'{settings.frame_id!r} while it was read')
-            if plan is None and aircraft_id != DEFAULT_AIRCRAFT:
-                with self._lock:
-                    self._version += 1
-                    self._depart(aircraft_id)
-                return None
-            key = model_key(values, settings, plan)
-            try:
-                model = (aircraft.model if aircraft is not None and key == aircraft.model.key
-                         else build_model(self._base, values, settings, plan, key))
-            except ScenarioError as exc:
-                return Refusal('plan_rejected', str(exc))
-            with self._lock:
-                if version != self._version:
-                    continue       # the parameters changed meanwhile: build it again
-                refusal = self._fleet.admit(aircraft_id) if plan is not None else None
-                if refusal is not None:
-                    return refusal
-                self._version += 1
-                aircraft = self._fleet.get(aircraft_id)
-                if aircraft is None:
-                    aircraft = self._fleet.add(aircraft_id, model, plan)
-                    self._notify()
-                    changed = True
-                else:
-                    aircraft.plan = plan
-                    changed = self._new_generation(aircraft, model)
-            if changed:
-                self._log_departure(aircraft)
-            return None
-
-    def _depart(self, aircraft_id: str) -> None:
-        """Remove an aircraft but the default one, and its risk. Call with the lock held."""
-        if self._fleet.remove(aircraft_id) is not None:
-            self._departed.append(aircraft_id)
-            self._notify()
-
-    def _new_generation(self, aircraft: Aircraft, model: Model) -> bool:
-        """
-        Give an aircraft a new model: every track is assessed again. Call with the lock held.
-
-        A model built from what the one in force was built from changes nothing (False).
-        Each track keeps its result, superseded, until its new one exists (see track_table);
-        without a departure there is nothing to compute them on: they go, and the outputs
-        are published again, empty.
-        """
-        if model.key == aircraft.model.key:
-            return False
-        published = bool(aircraft.table.assessed())
-        aircraft.model = model
-        aircraft.table.invalidate(model.grid, keep=model.liftoff_ns is not None)
-        if model.liftoff_ns is None:
-            aircraft.table.mark_waiting()
-            aircraft.recombine = published
-        self._notify()
-        return True
-
     # --- parameters ------------------------------------------------------------------------
 
     def _check_parameters(self, params: Sequence[Parameter]) -> SetParametersResult:
@@ -502,22 +359,6 @@ class DroneRiskNode(Node):
             self._replan_others(new_frame)
         self.get_logger().info('parameters changed: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
-
-    def _replan_others(self, new_frame: bool) -> None:
-        """
-        After a parameter change, the aircraft but the default one. Call with the lock held.
-
-        In a new frame they leave; else their plans are read again, on the plan thread,
-        with the new parameters (an identical model changes nothing), and the outputs are
-        published again (alerts under new thresholds).
-        """
-        for aircraft in list(self._fleet)[1:]:
-            if new_frame:
-                self._depart(aircraft.aircraft_id)
-                continue
-            self._plans.reread(PHASES_TOPIC, aircraft.aircraft_id, aircraft.plan.raw)
-            aircraft.recombine = aircraft.recombine or bool(aircraft.table.assessed())
-        self._notify()
 
     def _rebuilt(self, values: Dict[str, Any], settings: node_params.NodeSettings,
                  mine: Dict[str, Any], checked: Model) -> Model:
@@ -645,59 +486,6 @@ class DroneRiskNode(Node):
             if thread.is_alive() and thread is not threading.current_thread():
                 thread.join(timeout=10.0)
         super().destroy_node()
-
-    # --- hold advice -----------------------------------------------------------------------
-
-    def _advise_holds(self) -> None:
-        """
-        Run the hold thread: the departures' advice, recomputed as HoldSchedule says.
-
-        Its own thread, at a lower priority than the worker: the core's kernels release the
-        GIL, so the advice runs on another core and never delays the answer to a fix.
-        """
-        try:
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), HOLD_NICENESS)
-        except (AttributeError, OSError):      # not Linux: the same priority then
-            pass
-        while True:
-            with self._hold_wake:
-                due = self._next_holds()
-            if due is None:
-                return
-            try:
-                self._publish_holds(*due)
-            except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
-                if self._stopping or not self.context.ok():
-                    return
-                self.report_failure('hold advice', exc)
-
-    def _next_holds(self) -> Optional[Tuple[int, List[HoldJob], node_params.NodeSettings]]:
-        """Wait until the advice is due; return (now, what to compute, settings); None: stop."""
-        while not self._stopping:
-            now_ns = self.get_clock().now().nanoseconds
-            departures = waiting_departures(self._fleet, now_ns) if now_ns > 0 else []
-            ids = [a.aircraft_id for a in departures]
-            wait = self._hold.wait_time(ids)
-            if wait == 0.0 and self._hold.start(ids):
-                return now_ns, [(a.aircraft_id, a.model, a.start_ns,
-                                 [(t.track_id, t.fix) for t in a.table]) for a in departures], \
-                    self._settings
-            elif wait > 0.0:    # polled: a departure lifts off as the clock runs
-                self._hold_wake.wait(min(wait, self._hold.period))
-        return None
-
-    def _publish_holds(self, now_ns: int, jobs: List[HoldJob],
-                       settings: node_params.NodeSettings) -> None:
-        """Compute each departure's advice and publish them all (none: an empty array)."""
-        delays = hold_delays(settings.hold_max_delay, settings.hold_step)
-        statuses = []
-        for aircraft_id, model, liftoff_ns, fixes in jobs:
-            advice = advise_hold(model.assessor, liftoff_ns, fixes, delays,
-                                 settings.off_threshold)
-            statuses.append((aircraft_id,) + hold_status(
-                advice, settings.hold_max_delay, settings.hold_step, settings.off_threshold,
-                now_ns))
-        self._outputs.publish_holds(statuses, now_ns)
 
     # --- outputs ---------------------------------------------------------------------------
 

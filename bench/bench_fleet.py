@@ -113,6 +113,7 @@ class Probe:
 
     def close(self) -> None:
         self.executor.shutdown()
+        self.thread.join(5.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
@@ -208,7 +209,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--tracks', type=int, default=5)
     parser.add_argument('--rate', type=float, default=10.0)
     parser.add_argument('--seconds', type=float, default=15.0)
-    parser.add_argument('--domain', type=int, default=231 + os.getpid() % 20)
+    parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
     args = parser.parse_args(argv)
     pair_ms, hold_ms = core_costs(args.tracks)
     print(f'core: {pair_ms:.1f} ms per pair fix (batches of 4); {hold_ms:.0f} ms per hold '

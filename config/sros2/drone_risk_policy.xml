@@ -18,7 +18,7 @@
     <context path="/drone_risk">
       <profiles>
         <profile ns="/" node="drone_risk">
-          <!-- Inputs: drone fixes, the departure's flight plan, simulated time. -->
+          <!-- Inputs: drone fixes, the aircraft's flight plans, simulated time. -->
           <topics subscribe="ALLOW">
             <topic>tracks</topic>
             <topic>tracks_wgs84</topic>
@@ -36,6 +36,9 @@
             <topic>peak</topic>
             <topic>alert</topic>
             <topic>markers</topic>
+            <topic>aircraft_risk</topic>
+            <topic>aircraft_status</topic>
+            <topic>hold_advice</topic>
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>

@@ -26,6 +26,7 @@ from node_harness import scenario_for
 from node_harness import wait_for
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
@@ -245,3 +246,36 @@ def test_an_empty_plan_removes_an_aircraft_and_its_risk(running):
     fleet.risk_answering('DEP1', fixes)
     time.sleep(0.5)
     assert not [m for m in fleet.risks[count:] if m.joint_names[:1] == ['ARR1'] and m.points]
+
+
+def test_a_model_parameter_replans_every_aircraft(running):
+    probe, fleet, node, starts = running
+    fleet.plans.publish(plan_msg('ARR1', ARRIVAL, starts['ARR1']))      # back again
+    wait_for(lambda: 'ARR1' in fleet.aircraft(), what='ARR1 back')
+    assert probe.set_parameters([Parameter('collision_zone.radius', value=400.0)])[0].successful
+    fixes = send_tracks(probe)
+    for aircraft_id, overrides in (('DEP1', DEPARTURE), ('ARR1', ARRIVAL)):
+        want = {t: reference({**overrides, 'collision_zone.radius': 400.0}, starts[aircraft_id],
+                             fixes[t], TRACKS[t]) for t in TRACKS}
+
+        def matches(msg: JointTrajectory) -> bool:
+            if list(msg.joint_names) != [aircraft_id] + sorted(TRACKS):
+                return False
+            _, ids, t, each = ros_convert.track_risk_from_msg(msg)
+            return all(t.shape == want[i].t.shape and np.allclose(
+                each[k], want[i].probability, rtol=0, atol=1e-12)
+                for k, i in enumerate(ids[1:], start=1))
+        wait_for(lambda: any(matches(m) for m in list(fleet.risks)),
+                 what=f'the series of {aircraft_id} with the new radius')
+
+
+def test_the_advice_goes_when_its_departure_lifts_off(running):
+    probe, fleet, node, starts = running
+    liftoff = probe.node.get_clock().now().nanoseconds + 4 * NS
+    fleet.plans.publish(plan_msg('DEP2', DEPARTURE, liftoff))
+
+    def held() -> set:
+        return set(ros_convert.statuses_by_id(fleet.holds[-1])) if fleet.holds else set()
+    wait_for(lambda: held() == {'DEP1', 'DEP2'}, what='the advice of both departures')
+    wait_for(lambda: held() == {'DEP1'}, what='the advice of DEP2 to go at its liftoff')
+    assert probe.node.get_clock().now().nanoseconds >= liftoff     # not before it

@@ -279,3 +279,22 @@ def test_the_advice_goes_when_its_departure_lifts_off(running):
     wait_for(lambda: held() == {'DEP1', 'DEP2'}, what='the advice of both departures')
     wait_for(lambda: held() == {'DEP1'}, what='the advice of DEP2 to go at its liftoff')
     assert probe.node.get_clock().now().nanoseconds >= liftoff     # not before it
+
+
+def test_the_alert_is_on_while_any_aircraft_s_is_and_names_them(running):
+    probe, fleet, node, starts = running
+    send_tracks(probe)
+
+    def raising() -> set:
+        return {a for a, (level, _, v) in fleet.aircraft().items() if v['alert'] == 'true'}
+    wait_for(lambda: raising() and probe.alerts[-1].msg.data, what='an aircraft alert')
+    assert 'alert ON: aircraft ' in node.output()
+    assert all(fleet.aircraft()[a][0] == 1 for a in raising())          # WARN while on
+    live = set(fleet.aircraft())
+    for aircraft_id in live:
+        empty = MultiDOFJointTrajectory(joint_names=[aircraft_id])
+        empty.header.frame_id = 'map'
+        fleet.plans.publish(empty)
+    # With every aircraft gone no risk is left: the alert goes off.
+    wait_for(lambda: not fleet.aircraft() and not probe.alerts[-1].msg.data,
+             what='the alert off with no aircraft left')

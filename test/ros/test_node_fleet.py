@@ -17,6 +17,7 @@ from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.ros.convert import LATCHED_QOS
 from drone_risk_ros.tracking.stamps import stamp_text
+from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import predicted
@@ -24,6 +25,7 @@ from node_harness import Probe
 from node_harness import PROBE_QOS
 from node_harness import scenario_for
 from node_harness import wait_for
+from node_harness import wall_clock_node
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
@@ -298,3 +300,42 @@ def test_the_alert_is_on_while_any_aircraft_s_is_and_names_them(running):
     # With every aircraft gone no risk is left: the alert goes off.
     wait_for(lambda: not fleet.aircraft() and not probe.alerts[-1].msg.data,
              what='the alert off with no aircraft left')
+
+
+def test_a_plan_past_its_end_leaves_by_itself(running):
+    probe, fleet, node, starts = running
+    short = {'aircraft.start': ARRIVAL['aircraft.start'], 'aircraft.phases': [
+        dict(ARRIVAL['aircraft.phases'][0], duration=6.0)]}
+    now = probe.node.get_clock().now().nanoseconds
+    fleet.plans.publish(plan_msg('SHORT', short, now - 2 * NS))      # ends in 4 s
+    wait_for(lambda: 'SHORT' in fleet.aircraft(), what='SHORT to come')
+    wait_for(lambda: 'SHORT' not in fleet.aircraft(), what='SHORT to leave at its end')
+    assert probe.node.get_clock().now().nanoseconds >= now + 4 * NS
+    assert "aircraft 'SHORT': its plan ended" in node.output()
+
+
+def test_a_named_aircraft_beside_the_default_one(tmp_path):
+    """The one-aircraft topics stay the default aircraft's; aircraft_risk has both."""
+    with wall_clock_node(domain_id(22), tmp_path / 'node.log', max_aircraft=2) as running:
+        node, probe, liftoff_ns = running
+        fleet = Fleet(probe)
+        wait_for(lambda: fleet.risk_sub.get_publisher_count() > 0, what='aircraft_risk')
+        arrival_start = probe.node.get_clock().now().nanoseconds - 5 * NS
+        fleet.plans.publish(plan_msg('ARR1', ARRIVAL, arrival_start))
+        wait_for(lambda: 'ARR1' in fleet.aircraft(), what='ARR1 to come')
+        stamp = probe.node.get_clock().now().nanoseconds
+        position = TRACKS['d_final']
+        probe.track('d_final', stamp, position)
+        cycle = probe.wait_answer('d_final', stamp)
+        want = predicted(scenario_for([((stamp - liftoff_ns) / NS, position, None)]))
+        assert_series_equal(cycle.series, want)          # the default aircraft's alone
+        assert cycle.ids == ['d_final']
+        for aircraft_id, start_ns, expected in (
+                ('aircraft', liftoff_ns, want),
+                ('ARR1', arrival_start, reference(ARRIVAL, arrival_start, stamp, position))):
+            got_start, ids, t, each = fleet.risk_answering(aircraft_id, {'d_final': stamp})
+            assert got_start == start_ns and ids == [aircraft_id, 'd_final']
+            np.testing.assert_allclose(t, expected.t, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(each[1], expected.probability, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(each[0], each[1])     # one track: its series
+        assert reference(ARRIVAL, arrival_start, stamp, position).probability.max() > 0.1

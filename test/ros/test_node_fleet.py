@@ -17,6 +17,7 @@ from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.ros.convert import LATCHED_QOS
 from drone_risk_ros.tracking.stamps import stamp_text
+from node_harness import assert_series_equal
 from node_harness import domain_id
 from node_harness import NodeProcess
 from node_harness import predicted
@@ -24,8 +25,10 @@ from node_harness import Probe
 from node_harness import PROBE_QOS
 from node_harness import scenario_for
 from node_harness import wait_for
+from node_harness import wall_clock_node
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
@@ -245,3 +248,94 @@ def test_an_empty_plan_removes_an_aircraft_and_its_risk(running):
     fleet.risk_answering('DEP1', fixes)
     time.sleep(0.5)
     assert not [m for m in fleet.risks[count:] if m.joint_names[:1] == ['ARR1'] and m.points]
+
+
+def test_a_model_parameter_replans_every_aircraft(running):
+    probe, fleet, node, starts = running
+    fleet.plans.publish(plan_msg('ARR1', ARRIVAL, starts['ARR1']))      # back again
+    wait_for(lambda: 'ARR1' in fleet.aircraft(), what='ARR1 back')
+    assert probe.set_parameters([Parameter('collision_zone.radius', value=400.0)])[0].successful
+    fixes = send_tracks(probe)
+    for aircraft_id, overrides in (('DEP1', DEPARTURE), ('ARR1', ARRIVAL)):
+        want = {t: reference({**overrides, 'collision_zone.radius': 400.0}, starts[aircraft_id],
+                             fixes[t], TRACKS[t]) for t in TRACKS}
+
+        def matches(msg: JointTrajectory) -> bool:
+            if list(msg.joint_names) != [aircraft_id] + sorted(TRACKS):
+                return False
+            _, ids, t, each = ros_convert.track_risk_from_msg(msg)
+            return all(t.shape == want[i].t.shape and np.allclose(
+                each[k], want[i].probability, rtol=0, atol=1e-12)
+                for k, i in enumerate(ids[1:], start=1))
+        wait_for(lambda: any(matches(m) for m in list(fleet.risks)),
+                 what=f'the series of {aircraft_id} with the new radius')
+
+
+def test_the_advice_goes_when_its_departure_lifts_off(running):
+    probe, fleet, node, starts = running
+    liftoff = probe.node.get_clock().now().nanoseconds + 4 * NS
+    fleet.plans.publish(plan_msg('DEP2', DEPARTURE, liftoff))
+
+    def held() -> set:
+        return set(ros_convert.statuses_by_id(fleet.holds[-1])) if fleet.holds else set()
+    wait_for(lambda: held() == {'DEP1', 'DEP2'}, what='the advice of both departures')
+    wait_for(lambda: held() == {'DEP1'}, what='the advice of DEP2 to go at its liftoff')
+    assert probe.node.get_clock().now().nanoseconds >= liftoff     # not before it
+
+
+def test_the_alert_is_on_while_any_aircraft_s_is_and_names_them(running):
+    probe, fleet, node, starts = running
+    send_tracks(probe)
+
+    def raising() -> set:
+        return {a for a, (level, _, v) in fleet.aircraft().items() if v['alert'] == 'true'}
+    wait_for(lambda: raising() and probe.alerts[-1].msg.data, what='an aircraft alert')
+    assert 'alert ON: aircraft ' in node.output()
+    assert all(fleet.aircraft()[a][0] == 1 for a in raising())          # WARN while on
+    live = set(fleet.aircraft())
+    for aircraft_id in live:
+        empty = MultiDOFJointTrajectory(joint_names=[aircraft_id])
+        empty.header.frame_id = 'map'
+        fleet.plans.publish(empty)
+    # With every aircraft gone no risk is left: the alert goes off.
+    wait_for(lambda: not fleet.aircraft() and not probe.alerts[-1].msg.data,
+             what='the alert off with no aircraft left')
+
+
+def test_a_plan_past_its_end_leaves_by_itself(running):
+    probe, fleet, node, starts = running
+    short = {'aircraft.start': ARRIVAL['aircraft.start'], 'aircraft.phases': [
+        dict(ARRIVAL['aircraft.phases'][0], duration=6.0)]}
+    now = probe.node.get_clock().now().nanoseconds
+    fleet.plans.publish(plan_msg('SHORT', short, now - 2 * NS))      # ends in 4 s
+    wait_for(lambda: 'SHORT' in fleet.aircraft(), what='SHORT to come')
+    wait_for(lambda: 'SHORT' not in fleet.aircraft(), what='SHORT to leave at its end')
+    assert probe.node.get_clock().now().nanoseconds >= now + 4 * NS
+    assert "aircraft 'SHORT': its plan ended" in node.output()
+
+
+def test_a_named_aircraft_beside_the_default_one(tmp_path):
+    """The one-aircraft topics stay the default aircraft's; aircraft_risk has both."""
+    with wall_clock_node(domain_id(22), tmp_path / 'node.log', max_aircraft=2) as running:
+        node, probe, liftoff_ns = running
+        fleet = Fleet(probe)
+        wait_for(lambda: fleet.risk_sub.get_publisher_count() > 0, what='aircraft_risk')
+        arrival_start = probe.node.get_clock().now().nanoseconds - 5 * NS
+        fleet.plans.publish(plan_msg('ARR1', ARRIVAL, arrival_start))
+        wait_for(lambda: 'ARR1' in fleet.aircraft(), what='ARR1 to come')
+        stamp = probe.node.get_clock().now().nanoseconds
+        position = TRACKS['d_final']
+        probe.track('d_final', stamp, position)
+        cycle = probe.wait_answer('d_final', stamp)
+        want = predicted(scenario_for([((stamp - liftoff_ns) / NS, position, None)]))
+        assert_series_equal(cycle.series, want)          # the default aircraft's alone
+        assert cycle.ids == ['d_final']
+        for aircraft_id, start_ns, expected in (
+                ('aircraft', liftoff_ns, want),
+                ('ARR1', arrival_start, reference(ARRIVAL, arrival_start, stamp, position))):
+            got_start, ids, t, each = fleet.risk_answering(aircraft_id, {'d_final': stamp})
+            assert got_start == start_ns and ids == [aircraft_id, 'd_final']
+            np.testing.assert_allclose(t, expected.t, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(each[1], expected.probability, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(each[0], each[1])     # one track: its series
+        assert reference(ARRIVAL, arrival_start, stamp, position).probability.max() > 0.1

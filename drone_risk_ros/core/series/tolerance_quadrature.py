@@ -86,7 +86,7 @@ class _Piece:
 
     def missing(self) -> int:
         """Return how many courses its current rule still has to evaluate."""
-        return int(np.count_nonzero(~np.isin(self.x, self.series_x)))
+        return int(np.count_nonzero(~_among(self.x, self.series_x)))
 
 
 #: What an integration yields: the velocities (K, 3) of the straight courses whose P(t) it
@@ -168,7 +168,12 @@ def _plan_missing(pieces: list[_Piece], planner: CoursePlanner) -> list[np.ndarr
     """Plan what the pieces' rules lack; return, per piece, the mask of its unevaluated nodes."""
     for cc in (True, False):
         _plan([p for p in pieces if (p.mode == COLLISION_COURSE) == cc], planner, cc)
-    return [~np.isin(p.x, p.series_x) for p in pieces]
+    return [~_among(p.x, p.series_x) for p in pieces]
+
+
+def _among(x: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Return whether each node of ``x`` is among ``known`` (np.isin of a few nodes, quicker)."""
+    return (x[:, None] == known[None, :]).any(axis=1)
 
 
 def _take_series(pieces: list[_Piece], new: list[np.ndarray], series: np.ndarray) -> int:
@@ -191,7 +196,7 @@ def _plan(pieces: list[_Piece], planner: CoursePlanner, collision_course: bool) 
     The rules are nested, so only nodes not planned before are planned.  Only
     collision-course pieces need the collision-course solver.
     """
-    new = [p.x[~np.isin(p.x, p.course_x)] for p in pieces]
+    new = [p.x[~_among(p.x, p.course_x)] for p in pieces]
     if not sum(map(len, new)):
         return
     planned = planner.plan_courses(

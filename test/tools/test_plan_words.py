@@ -1,8 +1,8 @@
 """
 Words that fit every plan: t = 0 is "liftoff" for a departure, "the plan's start" otherwise.
 
-The rule is FlightPlan.kind (a plan that starts at rest is a departure, the shared contract
-of issue 21); the CLI summary and the pictures both name the time axis from it.
+The rule is FlightPlan.kind (a plan that starts at rest or climbs is a departure); the CLI
+summary and the pictures both name the time axis from it.
 """
 
 from __future__ import annotations
@@ -48,8 +48,9 @@ def _file(tmp_path: Path, name: str, text: str) -> Path:
 @pytest.mark.parametrize('phases, kind', [
     ([Phase(30.0, 0.0, 2.0, 45.0, 0.0)], DEPARTURE),
     ([Phase(30.0, 1e-9, 2.0, 45.0, 0.0)], AIRBORNE),          # exact: a crawl is not rest
-    ([Phase(3.3, 61.03, 1.471, 45.0, 10.0)], AIRBORNE),       # the paper's take-off
+    ([Phase(3.3, 61.03, 1.471, 45.0, 10.0)], DEPARTURE),      # the paper's take-off climbs
     ([Phase(60.0, 75.0, -0.1, 45.0, -3.0)], AIRBORNE),        # an arrival
+    ([Phase(60.0, 75.0, 0.0, 45.0, 0.0)], AIRBORNE),          # a level pass
 ])
 def test_kind_of_a_plan_of_phases(phases: list[Phase], kind: str) -> None:
     assert FlightPlan.from_phases([0.0, 0.0, 0.0], phases).kind == kind
@@ -58,6 +59,8 @@ def test_kind_of_a_plan_of_phases(phases: list[Phase], kind: str) -> None:
 def test_kind_of_a_plan_of_waypoints() -> None:
     held = FlightPlan.from_waypoints([0.0, 5.0, 10.0], [[0, 0, 0], [0, 0, 0], [100, 0, 0]])
     rolling = FlightPlan.from_waypoints([0.0, 5.0], [[0, 0, 0], [100, 0, 0]])
+    climbing = FlightPlan.from_waypoints([0.0, 5.0], [[0, 0, 0], [100, 0, 10]])
+    assert climbing.kind == DEPARTURE
     assert (held.kind, rolling.kind) == (DEPARTURE, AIRBORNE)
     assert (held.start_name, rolling.start_name) == ('liftoff', "the plan's start")
 

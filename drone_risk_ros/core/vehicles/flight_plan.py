@@ -9,9 +9,10 @@ import numpy as np
 
 from .trajectory import PiecewiseTrajectory
 
-#: What a plan is at its start (the shared contract of issue 21): a departure starts at rest
-#: on the ground, and its start is its liftoff time; any other plan (an arrival, an aircraft
-#: already climbing) is airborne at its start.
+#: What a plan is: a departure starts at rest (a roll from the gate or the runway) or climbs
+#: (it ends higher than it starts: the paper's take-off starts at its liftoff speed), and its
+#: start is its liftoff time; any other plan (an arrival, a level pass) is airborne at its
+#: start.
 DEPARTURE = 'departure'
 AIRBORNE = 'airborne'
 
@@ -79,8 +80,10 @@ class FlightPlan:
 
     @property
     def kind(self) -> str:
-        """Return DEPARTURE if the plan starts at rest (first velocity 0), else AIRBORNE."""
-        return AIRBORNE if np.any(self.trajectory.velocities[0]) else DEPARTURE
+        """Return DEPARTURE if the plan starts at rest or ends higher than it starts."""
+        at_rest = not np.any(self.trajectory.velocities[0])
+        climbs = float(self.position(self.end_time)[2]) > float(self.position(0.0)[2])
+        return DEPARTURE if at_rest or climbs else AIRBORNE
 
     @property
     def start_name(self) -> str:

@@ -581,10 +581,12 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
                                           model.scenario.horizon,
                                           model.scenario.planning.max_trajectories,
                                           self._settings.geodetic)
-        return diagnostics.node_report(departure, default.table, self._guard, self._tally,
-                                       default.alert.active, default.alert_ids, default.peak,
-                                       self._latest_id, self._settings.limits.stale_after,
-                                       now_ns)
+        report = diagnostics.node_report(departure, default.table, self._guard, self._tally,
+                                         default.alert.active, default.alert_ids,
+                                         default.peak, self._latest_id,
+                                         self._settings.limits.stale_after, now_ns)
+        return dataclasses.replace(report, aircraft=tuple(a.aircraft_id
+                                                          for a in self._fleet.live()))
 
 
 def _spin(executor: SingleThreadedExecutor, node: DroneRiskNode) -> None:

@@ -115,6 +115,7 @@ class NodeReport:
     max_trajectories: int
     latest: Optional[TrackReport] = None   # the track computed last
     clock_missing: bool = False        # the node clock reads 0 (use_sim_time, no /clock yet)
+    aircraft: Tuple[str, ...] = ()     # the live aircraft (see fleet), the default's included
 
 
 @dataclass
@@ -213,7 +214,7 @@ def _problems(report: NodeReport, previous: Optional[Counts]
     if report.clock_missing:
         warnings.append('no clock: use_sim_time is set and no /clock has come; fixes are '
                         'refused (no_clock) until one does')
-    if report.departure == 'none':
+    if report.departure == 'none' and not report.aircraft:
         kept = len(report.tracks)
         warnings.append('no departure: waiting for flight_plan or flight_plan_phases (or set '
                         'liftoff_time)' + (f'; {kept} track(s) kept until one comes'
@@ -276,6 +277,7 @@ def _node_values(report: NodeReport) -> Dict[str, Any]:
         'max_tracks': report.max_tracks,
         'tracks_dropped': report.tracks_dropped,
         'flight_plan': report.departure,
+        'aircraft': list(report.aircraft),
         'liftoff_time': seconds(report.liftoff_ns) if report.liftoff_ns is not None else NAN,
         'horizon': report.horizon,
         'staleness': min(ages) if ages else NAN,

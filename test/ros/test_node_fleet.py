@@ -147,6 +147,9 @@ def test_late_joiner_takes_both_plans(running):
     assert dep['start'] == stamp_text(starts['DEP1'])
     assert arr['kind'] == 'airborne' and arr['airborne'] == 'true'
     assert arr['start'] == stamp_text(starts['ARR1'])
+    assert probe.fresh_diagnostics()['aircraft'] == '[ARR1, DEP1]'
+    health = probe.diagnostics[-1].msg.status[0]
+    assert 'no departure' not in health.message, health.message      # they are departures
 
 
 def test_every_pair_is_assess_and_each_aircraft_combines_its_pairs(running):

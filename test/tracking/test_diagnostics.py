@@ -61,6 +61,14 @@ def test_no_departure_warns_with_its_reason():
     assert values['flight_plan'] == 'none' and math.isnan(values['liftoff_time'])
 
 
+def test_no_default_departure_beside_other_aircraft_is_no_warning():
+    level, message, values = node_status(report(departure='none', liftoff_ns=None,
+                                                tracks=(track(state='waiting_for_departure'),),
+                                                aircraft=('ARR1', 'DEP1')), None)
+    assert level == OK and 'no departure' not in message
+    assert values['aircraft'] == ['ARR1', 'DEP1'] and values['flight_plan'] == 'none'
+
+
 def test_refusals_since_the_last_report_warn():
     before = Counts(received=5, accepted=4, by_reason=dict(dict.fromkeys(REASONS, 0), stale=1))
     now = dataclasses.replace(before, received=8, accepted=5,

@@ -26,15 +26,15 @@ import numpy as np
 from trajectory_msgs.msg import JointTrajectory
 
 from .sparkline import sparkline
+from ..core import DEPARTURE
 from ..ros.convert import duration_to_ns
 from ..ros.convert import stamp_to_ns
 from ..ros.convert import statuses_by_id
 from ..tracking.fleet import DEFAULT_AIRCRAFT
+from ..tracking.hold_schedule import NO_DELAY
 from ..tracking.stamps import NS_PER_S
 from ..tracking.stamps import stamp_from_text
 
-#: What hold_advice says when no delay within max_delay brings the peak below the threshold.
-NO_DELAY = 'none within max_delay'
 #: Diagnostic levels (diagnostic_msgs/DiagnosticStatus).
 OK, WARN, ERROR = 0, 1, 2
 
@@ -211,7 +211,7 @@ def _risk_text(status: AircraftStatus, risk: Optional[AircraftRisk], width: int)
 def aircraft_line(status: AircraftStatus, risk: Optional[AircraftRisk] = None,
                   width: int = 40) -> str:
     """One console line for an aircraft: its kind, combined peak, alert and tracks' peaks."""
-    if status.kind != 'departure':
+    if status.kind != DEPARTURE:
         state = status.kind
     elif status.airborne:
         state = 'departed'

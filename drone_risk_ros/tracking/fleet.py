@@ -23,8 +23,6 @@ from dataclasses import field
 import math
 from typing import Any, Dict, Iterator, List, Optional, Tuple
 
-import numpy as np
-
 from .alerting import alert_tracks
 from .alerting import AlertState
 from .alerting import AlertUpdate
@@ -36,6 +34,7 @@ from .track_table import Job
 from .track_table import MAX_ID_LENGTH
 from .track_table import Track
 from .track_table import TrackTable
+from ..core import AIRBORNE
 from ..core import combine
 from ..core import Peak
 
@@ -45,9 +44,6 @@ DEFAULT_AIRCRAFT = 'aircraft'
 #: The largest ``max_aircraft``: the depth of the plan subscription's history, which keeps
 #: one plan per aircraft for a node that starts late.
 MAX_AIRCRAFT_LIMIT = 64
-#: Kinds of aircraft (``aircraft_status``): a departure starts at rest on the ground.
-DEPARTURE = 'departure'
-AIRBORNE = 'airborne'
 
 
 def check_aircraft_id(aircraft_id: str) -> Optional[Refusal]:
@@ -60,12 +56,6 @@ def check_aircraft_id(aircraft_id: str) -> Optional[Refusal]:
         return None
     return Refusal('plan_bad_aircraft_id', f'aircraft id {aircraft_id[:MAX_ID_LENGTH]!r} '
                                            f'(joint_names[0]) {why}')
-
-
-def plan_kind(flight_plan: Any) -> str:
-    """Return whether a core FlightPlan is a departure (at rest at its start) or airborne."""
-    speed = float(np.linalg.norm(np.asarray(flight_plan.velocity(0.0), dtype=float)))
-    return DEPARTURE if speed == 0.0 else AIRBORNE
 
 
 @dataclass(eq=False)
@@ -104,8 +94,8 @@ class Aircraft:
 
     @property
     def kind(self) -> str:
-        """Return :data:`DEPARTURE` or :data:`AIRBORNE` (see :func:`plan_kind`)."""
-        return plan_kind(self.model.scenario.aircraft.flight_plan)
+        """Return core DEPARTURE or AIRBORNE, as ``FlightPlan.kind`` says of its plan."""
+        return self.model.scenario.aircraft.flight_plan.kind
 
     def combine(self) -> Tuple[List[Track], Any, AlertUpdate]:
         """
@@ -136,11 +126,12 @@ def aircraft_status(aircraft: Aircraft, now_ns: int) -> Tuple[int, str, Dict[str
     start = aircraft.start_ns
     assert start is not None, 'only a live aircraft has a status'
     peak, kind = aircraft.peak, aircraft.kind
+    peak_text = f'{peak.value:.3g}' if peak.value is not None else 'none (no track assessed)'
     if aircraft.alert.active:
-        level, message = 1, (f'alert: combined peak {peak.value:.3g}; track(s) '
+        level, message = 1, (f'alert: combined peak {peak_text}; track(s) '
                              + ', '.join(aircraft.alert_ids))
     else:
-        level, message = 0, (f'combined peak {peak.value:.3g} over '
+        level, message = 0, (f'combined peak {peak_text} over '
                              f'{len(aircraft.answers)} track(s)')
     return level, message, {
         'kind': kind,

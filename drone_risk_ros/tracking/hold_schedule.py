@@ -12,11 +12,14 @@ import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from .fleet import Aircraft
-from .fleet import DEPARTURE
 from .hold_advice import HoldAdvice
 from .stamps import stamp_text
 from .track_table import Fix
+from ..core import DEPARTURE
 
+#: What ``advised_delay`` says when no delay up to ``hold.max_delay`` brings the peak below
+#: the alert's off threshold (or none could be assessed).
+NO_DELAY = 'none within max_delay'
 #: What one advice is computed from: aircraft id, its model, its liftoff, the fixes.
 HoldJob = Tuple[str, Any, int, List[Tuple[str, Fix]]]
 
@@ -73,7 +76,7 @@ def hold_status(advice: HoldAdvice, max_delay: float, step: float, off_threshold
                 computed_at_ns: int) -> Tuple[int, str, Dict[str, str]]:
     """Return (level, message, key-values) of one departure's advice (``hold_advice``)."""
     if advice.advised is None:
-        level, advised = 2, 'none within max_delay'
+        level, advised = 2, NO_DELAY
         message = f'no delay up to {max_delay:g} s brings the peak below {off_threshold:g}'
     else:
         level, advised = (1 if advice.advised > 0 else 0), repr(float(advice.advised))

@@ -1,12 +1,12 @@
 """The node's aircraft: bounded, fixes queued for each, computations shared fairly."""
 
 from drone_risk_ros import load_scenario
+from drone_risk_ros.core import AIRBORNE
 from drone_risk_ros.core import Assessor
+from drone_risk_ros.core import DEPARTURE
 from drone_risk_ros.ros.model import Model
-from drone_risk_ros.tracking.fleet import AIRBORNE
 from drone_risk_ros.tracking.fleet import check_aircraft_id
 from drone_risk_ros.tracking.fleet import DEFAULT_AIRCRAFT
-from drone_risk_ros.tracking.fleet import DEPARTURE
 from drone_risk_ros.tracking.fleet import Fleet
 from drone_risk_ros.tracking.input_guard import PLAN_REASONS
 from drone_risk_ros.tracking.track_table import BATCH
@@ -16,6 +16,8 @@ import pytest
 
 NS = 1_000_000_000
 SCENARIO = load_scenario({})
+ARRIVAL = load_scenario({'aircraft': {'start': [-4000.0, -4000.0, 296.0], 'phases': [
+    {'duration': 60.0, 'speed': 75.0, 'acceleration': -0.1, 'heading': 45.0, 'climb': -3.0}]}})
 HELD = load_scenario({'aircraft': {'start': [0.0, 0.0, 0.0], 'phases': [
     {'duration': 30.0, 'speed': 0.0, 'acceleration': 2.5, 'heading': 45.0, 'climb': 0.0},
     {'duration': 30.0, 'speed': 75.0, 'acceleration': 0.0, 'heading': 45.0, 'climb': 8.0}]}})
@@ -96,6 +98,8 @@ def test_kinds_and_ends():
     f = fleet()
     held = f.add('H', model(100 * NS, HELD, 'h'), None)
     climbing = f.add('C', model(0, key='c'), None)
-    assert held.kind == DEPARTURE and climbing.kind == AIRBORNE
-    assert f.ended(int(SCENARIO.horizon * NS)) == [climbing]
+    arriving = f.add('A', model(0, ARRIVAL, 'a'), None)
+    assert (held.kind, climbing.kind, arriving.kind) == (DEPARTURE, DEPARTURE, AIRBORNE)
+    assert ({a.aircraft_id for a in f.ended(int(SCENARIO.horizon * NS))}
+            == {climbing.aircraft_id, arriving.aircraft_id})
     assert f.ended(0) == []

@@ -32,6 +32,8 @@ from ..ros.convert import stamp_to_ns
 from ..ros.convert import statuses_by_id
 from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.hold_schedule import NO_DELAY
+from ..tracking.id_lists import split_ids
+from ..tracking.id_lists import split_stamped
 from ..tracking.stamps import NS_PER_S
 from ..tracking.stamps import stamp_from_text
 
@@ -68,14 +70,13 @@ def _flag(values: Dict[str, str], key: str) -> bool:
 def _stamped(values: Dict[str, str], key: str) -> Dict[str, int]:
     """Parse a 'track@stamp_s' comma list into track id -> stamp (ns)."""
     out = {}
-    for item in _items(values.get(key, '')):
-        track, at, stamp = item.rpartition('@')
-        if not at or not track:
-            raise ValueError(f'{key}: not track@stamp: {item!r}')
+    for track, stamp in split_stamped(values.get(key, '')):
+        if not track:
+            raise ValueError(f'{key}: not track@stamp: {stamp!r}')
         try:
             out[track] = stamp_from_text(stamp)
         except ValueError:
-            raise ValueError(f'{key}: not a stamp: {item!r}') from None
+            raise ValueError(f"{key}: not a stamp: {f'{track}@{stamp}'!r}") from None
     return out
 
 
@@ -112,9 +113,9 @@ def _per_aircraft(msg: DiagnosticArray, what: str,
 def _aircraft_status(aircraft_id: str, level: int, values: Dict[str, str]) -> AircraftStatus:
     return AircraftStatus(
         aircraft_id, level, values.get('kind', ''), _number(values, 'start'),
-        _flag(values, 'airborne'), tuple(_items(values.get('tracks', ''))),
+        _flag(values, 'airborne'), tuple(split_ids(values.get('tracks', ''))),
         _number(values, 'peak'), _number(values, 'peak_t'), _flag(values, 'alert'),
-        tuple(_items(values.get('alert_tracks', ''))), _stamped(values, 'answers'),
+        tuple(split_ids(values.get('alert_tracks', ''))), _stamped(values, 'answers'),
         _number(values, 'newest_fix'))
 
 

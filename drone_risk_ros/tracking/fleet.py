@@ -26,6 +26,8 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 from .alerting import alert_tracks
 from .alerting import AlertState
 from .alerting import AlertUpdate
+from .id_lists import id_list
+from .id_lists import stamped_list
 from .input_guard import check_horizon
 from .input_guard import Refusal
 from .stamps import seconds_since
@@ -137,12 +139,12 @@ def aircraft_status(aircraft: Aircraft, now_ns: int) -> Tuple[int, str, Dict[str
         'kind': kind,
         'start': stamp_text(start),
         'airborne': str(kind == AIRBORNE or now_ns >= start).lower(),
-        'tracks': ','.join(t for t, _ in aircraft.answers),
+        'tracks': id_list(t for t, _ in aircraft.answers),
         'peak': repr(peak.value),
         'peak_t': repr(peak.t) if peak.t is not None else '',
         'alert': str(aircraft.alert.active).lower(),
-        'alert_tracks': ','.join(aircraft.alert_ids),
-        'answers': ','.join(f'{t}@{stamp_text(s)}' for t, s in aircraft.answers),
+        'alert_tracks': id_list(aircraft.alert_ids),
+        'answers': stamped_list(aircraft.answers),
         'newest_fix': _seconds_text(max((s for _, s in aircraft.answers), default=None)),
     }
 

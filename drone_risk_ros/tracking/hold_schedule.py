@@ -13,6 +13,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from .fleet import Aircraft
 from .hold_advice import HoldAdvice
+from .id_lists import stamped_list
 from .stamps import stamp_text
 from .track_table import Fix
 from ..core import DEPARTURE
@@ -93,6 +94,6 @@ def hold_status(advice: HoldAdvice, max_delay: float, step: float, off_threshold
         'off_threshold': repr(float(off_threshold)),
         'delays': _list(advice.delays),
         'peaks': _list(advice.peaks),
-        'fixes': ','.join(f'{t}@{stamp_text(s)}' for t, s in advice.fixes),
+        'fixes': stamped_list(advice.fixes),
         'computed_at': stamp_text(computed_at_ns),
     }

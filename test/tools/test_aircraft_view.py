@@ -76,13 +76,13 @@ def test_aircraft_status_is_read_back_exactly():
     assert (dep.kind, dep.airborne) == ('departure', False)
 
 
-def test_lists_and_flags_in_either_spelling():
-    """'a,b', 'a, b' and '[a, b]' are one list; 'True' is true (the node's repr of a bool)."""
+def test_id_lists_exactly_and_flags_in_either_spelling():
+    """Ids are read exactly (commas escaped, spaces kept); 'True' is true (a bool's repr)."""
     values = _status('airborne', T0, [], math.nan, math.nan, [], {}, T0)
-    values.update(tracks='[drone_a, rid_7]', alert='True', alert_tracks='drone_a, rid_7',
+    values.update(tracks='drone_a,rid 7%2C b', alert='True', alert_tracks='drone_a,rid 7%2C b',
                   airborne='False', answers='', peak='None', peak_t='')
     (status,) = aircraft_statuses(_array('aircraft', {'A': values}, {})).values()
-    assert status.tracks == status.alert_tracks == ('drone_a', 'rid_7')
+    assert status.tracks == status.alert_tracks == ('drone_a', 'rid 7, b')
     assert status.alert and not status.airborne and status.answers == {}
     assert math.isnan(status.peak)
 

@@ -124,13 +124,15 @@ def node_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def run(domain: int, aircraft: int, tracks: int, rate: float, seconds: float) -> dict:
-    """Run one configuration; return its figures."""
+def run(domain: int, aircraft: int, tracks: int, rate: float, seconds: float,
+        threads: Optional[int] = None) -> dict:
+    """Run one configuration (``threads``: compute_threads, None: the default)."""
     probe = Probe(domain)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    extra = ['-p', f'compute_threads:={threads}'] if threads is not None else []
     proc = subprocess.Popen([sys.executable, '-m', 'drone_risk_ros.ros.node', '--ros-args',
                              '-p', f'max_aircraft:={max(aircraft, 1)}', '-p',
-                             'track_timeout:=2.0'], cwd=ROOT, env=env,
+                             'track_timeout:=2.0'] + extra, cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60.0
@@ -210,13 +212,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--rate', type=float, default=10.0)
     parser.add_argument('--seconds', type=float, default=15.0)
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
+    parser.add_argument('--compute-threads', type=int, metavar='N',
+                        help="the node's compute_threads (default: the node's default)")
     args = parser.parse_args(argv)
     pair_ms, hold_ms = core_costs(args.tracks)
     print(f'core: {pair_ms:.1f} ms per pair fix (batches of 4); {hold_ms:.0f} ms per hold '
           f'advice ({args.tracks} tracks x 31 delays); load {os.getloadavg()}')
     for aircraft in args.aircraft:
-        r = run(args.domain, aircraft, args.tracks, args.rate, args.seconds)
-        print(f"{r['aircraft']} aircraft x {r['tracks']} tracks = {r['pairs']} pairs at "
+        r = run(args.domain, aircraft, args.tracks, args.rate, args.seconds,
+                args.compute_threads)
+        threads = args.compute_threads or 'default'
+        print(f"compute_threads {threads}: {r['aircraft']} aircraft x {r['tracks']} tracks = {r['pairs']} pairs at "
               f"{args.rate:g} Hz: answered {r['answered']:.1%}, latency median "
               f"{r['latency_ms_median']:.0f} ms, p95 {r['latency_ms_p95']:.0f} ms; hold "
               f"advice every {r['hold_interval_s_median']:.2f} s (max "

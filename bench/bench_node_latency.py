@@ -198,11 +198,14 @@ class Probe:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_node(domain: int, log: Optional[Path] = None) -> subprocess.Popen:
+def start_node(domain: int, log: Optional[Path] = None, threads: Optional[int] = None
+               ) -> subprocess.Popen:
     """Start drone_risk_node (packaged defaults, wall clock, short track timeout)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     args = [sys.executable, '-m', 'drone_risk_ros.ros.node', '--ros-args', '-p',
             f'track_timeout:={TRACK_TIMEOUT_S!r}', '--log-level', 'warn' if log else 'error']
+    if threads is not None:
+        args += ['-p', f'compute_threads:={threads}']
     if log is None:
         return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
@@ -465,9 +468,11 @@ HEADER = ('| departure | rate per track | tracks | fixes | reached the node | co
           'pause |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
 
 
-def report(runs: Sequence[Run], memory: dict, machine_line: str) -> str:
+def report(runs: Sequence[Run], memory: dict, machine_line: str,
+           threads: Optional[int] = None) -> str:
     """Format the markdown section."""
-    return '\n'.join([SECTION, '', f'`bench/bench_node_latency.py`, {machine_line}.', '',
+    how = f' (`--compute-threads {threads}`)' if threads is not None else ''
+    return '\n'.join([SECTION, '', f'`bench/bench_node_latency.py`{how}, {machine_line}.', '',
                       INTRO, '', HEADER] + [table_row(r) for r in runs]
                      + ['', f'Memory: {memory["text"]}; flat (at most 1 MB more over the '
                         f'second half): {"yes" if memory["flat"] else "no"}.', '',
@@ -491,20 +496,24 @@ RUNS = [(PATH_PLAN, 10.0, 1), (PATH_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 1),
         (PHASES_PLAN, 100.0, 1), (PHASES_PLAN, 10.0, 5), (PHASES_PLAN, 10.0, 20)]
 
 
-def run_all(domain: int, seconds: float, rss_seconds: float, log: Optional[Path] = None
+def run_all(domain: int, seconds: float, rss_seconds: float, log: Optional[Path] = None,
+            threads: Optional[int] = None, runs_wanted: Optional[Sequence[int]] = None
             ) -> Tuple[List[Run], dict]:
     """
     Start the node, do every run and the memory run, stop the node.
 
     The memory summary says how many computations came without their series (none, unless
-    the benchmark process fell more than 10 messages behind the node).
+    the benchmark process fell more than 10 messages behind the node). ``threads``: the
+    node's ``compute_threads`` (None: its default); ``runs_wanted``: indices into RUNS.
     """
     probe = Probe(domain)
-    node = start_node(domain, log)
+    node = start_node(domain, log, threads)
     try:
         probe.wait_matched()
         runs = []
         for n, (plan, rate, tracks) in enumerate(RUNS):
+            if runs_wanted is not None and n not in runs_wanted:
+                continue
             runs.append(measure(probe, node.pid, plan, rate, tracks, seconds, f'run{n}'))
             r = runs[-1]
             print(f'{plan}, {rate:g} Hz, {tracks} track(s): {r.answered:.0%} answered, p50 '
@@ -532,10 +541,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
     parser.add_argument('--node-log', type=Path, metavar='FILE',
                         help="write the node's warnings and errors to FILE")
+    parser.add_argument('--compute-threads', type=int, metavar='N',
+                        help="the node's compute_threads (default: the node's default)")
+    parser.add_argument('--runs', type=int, nargs='+', metavar='K',
+                        help='only these runs (0-based, in the order of the table)')
     args = parser.parse_args(argv)
     at_start = machine()
-    runs, memory = run_all(args.domain, args.seconds, args.rss_seconds, args.node_log)
-    section = report(runs, memory, machine_text(at_start))
+    runs, memory = run_all(args.domain, args.seconds, args.rss_seconds, args.node_log,
+                           args.compute_threads, args.runs)
+    section = report(runs, memory, machine_text(at_start), args.compute_threads)
     print(section)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / 'node_latency.json').write_text(json.dumps(

@@ -12,10 +12,12 @@ per-track state (:mod:`..tracking.fleet`, :mod:`..tracking.track_table`) and pub
 
 Threading: all ROS callbacks run on a SingleThreadedExecutor and do only cheap work (check a
 fix, queue it for every aircraft, size a plan and read its aircraft id from its bytes); a
-plan thread reads, checks and takes the plans (:mod:`..tracking.plan_intake`); one worker
-thread computes up to ``track_table.BATCH`` queued fixes of one aircraft in one call
+plan thread reads, checks and takes the plans (:mod:`..tracking.plan_intake`);
+``compute_threads`` worker threads (:mod:`..tracking.compute_threads`: a track and aircraft
+in one computation at a time, results stored and published one computation at a time) each
+compute up to ``track_table.BATCH`` queued fixes of one aircraft in one call
 (:mod:`..tracking.fix_assessment`), the aircraft served least recently first, taken in
-rounds over its dirty tracks, the one served least recently first, and publishes once per
+rounds over its dirty tracks, the one served least recently first, and publish once per
 fix of a track (fixes of different tracks share a publication). A flood never queues more
 than ``track_table.BACKLOG`` fixes per track and aircraft: older ones are dropped, and so are
 queued fixes that waited longer than ``track_table.MAX_WAIT`` (but the newest). A hold
@@ -67,6 +69,7 @@ from ..core import warm_up
 from ..share import default_scenario_path, read_scenario_dict
 from ..tracking import diagnostics
 from ..tracking.alerting import AlertUpdate
+from ..tracking.compute_threads import ComputeThreads
 from ..tracking.fix_assessment import assess_fixes
 from ..tracking.fix_assessment import Outcome
 from ..tracking.fleet import Aircraft
@@ -176,16 +179,17 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         ready = warm_up(self._fleet.default.model.scenario)
         self.get_logger().info(f'numerical kernels ready in {ready:.2f} s')
         self._create_interfaces(settings)
-        self._worker = threading.Thread(target=self._work, name='drone_risk_compute',
-                                        daemon=True)
-        self._worker.start()
+        self._workers = ComputeThreads(settings.compute_threads, self._work,
+                                       'drone_risk_compute')
+        self._workers.start()
         self._plan_reader = threading.Thread(target=self._read_plans, name='drone_risk_plans',
                                              daemon=True)
         self._plan_reader.start()
         self._holder = threading.Thread(target=self._advise_holds, name='drone_risk_hold',
                                         daemon=True)
         self._holder.start()
-        self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}')
+        self.get_logger().info(f'scenario {path}; frame {settings.frame_id!r}; '
+                               f'{len(self._workers)} compute thread(s)')
         self._log_departure(self._fleet.default)
 
     def _create_interfaces(self, settings: node_params.NodeSettings) -> None:
@@ -381,7 +385,7 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         self._hold_wake.notify()
 
     def _work(self) -> None:
-        """Run the worker thread: compute the queued fixes a batch at a time, then publish."""
+        """Run a worker thread: compute the queued fixes a batch at a time, then publish."""
         while True:
             with self._wake:
                 item = self._next_jobs()
@@ -390,25 +394,32 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
             aircraft, jobs, model = item
             try:
                 if aircraft is None:
-                    self._publish_departures()
+                    with self._workers.ordered:
+                        self._publish_departures()
                     continue
-                if jobs:
-                    self._compute(aircraft, jobs, model)
-                if not self._quiet(aircraft, jobs):
-                    self._publish(aircraft, model)
+                outcomes = self._assess(jobs, model) if jobs else []
+                with self._workers.ordered:
+                    if jobs:
+                        self._store(aircraft, jobs, outcomes, model)
+                    if not self._quiet(aircraft, jobs):
+                        self._publish(aircraft, model)
             except Exception as exc:  # noqa: B902 - e.g. publishing while shutting down
                 if self._stopping or not self.context.ok():
                     return
                 self.report_failure('worker', exc)
+            finally:
+                if jobs:        # finishing its last job did it, unless something failed
+                    with self._lock:
+                        aircraft.table.release(jobs)
 
-    def _compute(self, aircraft: Aircraft, jobs: List[Job], model: Model) -> None:
+    def _store(self, aircraft: Aircraft, jobs: List[Job], outcomes: List[Outcome],
+               model: Model) -> None:
         """
-        Assess the jobs and store their results, publishing before a track's next result.
+        Store the jobs' results, publishing before a track's next result.
 
         Each fix gets a series of its own: one publication answers the fixes of different
         tracks, but a track's newer result waits until its older one went out.
         """
-        outcomes = self._assess(jobs, model)
         done = time.perf_counter()
         unpublished: Set[str] = set()
         for job, outcome in zip(jobs, outcomes):
@@ -441,6 +452,8 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         while not self._stopping:
             taken = self._fleet.take(time.perf_counter())
             if taken is not None:
+                if len(self._workers) > 1:
+                    self._wake.notify()     # another thread, for what this one left
                 return taken[0], taken[1], taken[0].model
             aircraft = self._fleet.to_recombine()
             if aircraft is not None:
@@ -477,12 +490,14 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
                 f'assessment failed for track {track_id!r} at t = {t:.3f} s: {exc!r}')
 
     def destroy_node(self) -> None:
-        """Stop the worker thread (after its current computation), then destroy the node."""
+        """Stop the worker threads (after their current computations), destroy the node."""
         with self._wake:
             self._stopping = True
-            self._notify()
+            self._wake.notify_all()
+            self._hold_wake.notify_all()
         self._plans.close()
-        for thread in (self._worker, self._plan_reader, self._holder):
+        self._workers.join(timeout=10.0)
+        for thread in (self._plan_reader, self._holder):
             if thread.is_alive() and thread is not threading.current_thread():
                 thread.join(timeout=10.0)
         super().destroy_node()
@@ -516,6 +531,8 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         """Publish that aircraft left: their empty risk, the others' status, the alert."""
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
+            if not self._departed:      # another thread's publication took them
+                return
             fleet = self._fleet_output(now_ns)
         self._outputs.publish_fleet(fleet, now_ns, alert=True)
         self._log_alert(fleet)

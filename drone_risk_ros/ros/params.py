@@ -47,6 +47,9 @@ from ..core import Scenario
 from ..core import vector
 from ..share import load_scenario, read_scenario_dict
 from ..tracking.alerting import check_thresholds
+from ..tracking.compute_threads import DEFAULT_COMPUTE_THREADS
+from ..tracking.compute_threads import MAX_COMPUTE_THREADS
+from ..tracking.compute_threads import MIN_COMPUTE_THREADS
 from ..tracking.fleet import MAX_AIRCRAFT_LIMIT
 from ..tracking.geodetic import check_origin
 from ..tracking.geodetic import DEFAULT_MAX_DISTANCE
@@ -210,6 +213,10 @@ NODE_SPECS: Tuple[Spec, ...] = (
          default=DEFAULT_PERIOD),
     Spec('diagnostics_period', DOUBLE, 'period of /diagnostics and of the track timeout check '
          '(s, node clock)', 0.05, 3600.0, default=1.0, read_only=True),
+    Spec('compute_threads', INTEGER, 'threads that compute fixes at once (a track and '
+         'aircraft in one at a time; the outputs are the same with any number)',
+         MIN_COMPUTE_THREADS, MAX_COMPUTE_THREADS, default=DEFAULT_COMPUTE_THREADS,
+         read_only=True),
 )
 
 ALL_SPECS: Tuple[Spec, ...] = SCENARIO_SPECS + NODE_SPECS
@@ -390,6 +397,7 @@ class NodeSettings:
     hold_max_delay: float = DEFAULT_MAX_DELAY
     hold_step: float = DEFAULT_STEP
     hold_period: float = DEFAULT_PERIOD
+    compute_threads: int = DEFAULT_COMPUTE_THREADS
 
 
 def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Optional[str]]:
@@ -425,7 +433,8 @@ def node_settings(values: Mapping[str, Any]) -> Tuple[Optional[NodeSettings], Op
                         diagnostics_period=float(values['diagnostics_period']),
                         geodetic=geodetic_input(frame_id, values['origin'],
                                                 values['input.max_origin_distance']),
-                        hold_max_delay=hold[0], hold_step=hold[1], hold_period=hold[2]), None
+                        hold_max_delay=hold[0], hold_step=hold[1], hold_period=hold[2],
+                        compute_threads=int(values['compute_threads'])), None
 
 
 def _range_reason(spec: Spec, value: Any) -> Optional[str]:

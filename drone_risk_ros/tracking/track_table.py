@@ -107,11 +107,17 @@ class Track:
     published_seq: int = 0      # seq of the newest fix whose answer went out (0: none)
     waited: int = 0             # computations finished between result_fix and its own
     compute_ms: float = float('nan')   # arrival of result_fix to its result
+    computing: int = 0          # the computation (Job.computation) that has it; 0: none
 
     @property
     def dirty(self) -> bool:
         """Return whether fixes wait for a computation."""
         return bool(self.backlog)
+
+    @property
+    def ready(self) -> bool:
+        """Return whether fixes wait and no computation has the track (it may be taken)."""
+        return bool(self.backlog) and not self.computing
 
     @property
     def answer_seq(self) -> int:
@@ -132,6 +138,7 @@ class Job:
     last: bool = True           # the last fix of its computation
     replan: bool = False        # a fix queued again by a new generation (not a new fix)
     serial: int = 0             # Track.serial of its track (a track of the same id may follow)
+    computation: int = 0        # the computation's number (TrackTable.take counts them)
 
 
 @dataclass
@@ -302,12 +309,16 @@ class TrackTable:
         with fixes left stays dirty, behind the other dirty tracks. ``now`` is on the clock of
         ``Fix.received``; the fixes that have waited longer than MAX_WAIT, but the newest,
         are dropped first.
+
+        The tracks taken are *computing* until their computation's last job is finished (or
+        :meth:`release`): no other computation takes them meanwhile, so that with several
+        computing threads a track is never in two computations at once.
         """
         # At most BATCH fixes, and round one takes one of each track: only the first BATCH
         # tracks can be served, so only theirs are pruned of stale fixes.
         # nsmallest: linear in the tracks (a sort of them all per computation made a re-plan
         # of N tracks cost N^2 log N); it keeps the order of ties (the oldest track first).
-        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.dirty),
+        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.ready),
                                 key=lambda t: t.served)
         if not dirty:
             return []
@@ -320,10 +331,22 @@ class TrackTable:
         taken = taken[:BATCH]
         for track, count in Counter(t for t, _ in taken).items():
             track.backlog = track.backlog[count:]
-            track.served, track.state = self._jobs, PENDING
+            track.served, track.state, track.computing = self._jobs, PENDING, self._jobs
         return [Job(t.track_id, f, self.generation, self.done - f.done_before,
-                    k == len(taken) - 1, f is t.requeued, t.serial)
+                    k == len(taken) - 1, f is t.requeued, t.serial, self._jobs)
                 for k, (t, f) in enumerate(taken)]
+
+    def release(self, jobs: List[Job]) -> None:
+        """
+        End the computation of these jobs (of one :meth:`take`): its tracks may be taken again.
+
+        Finishing its last job does it; call this where a computation may end without (it
+        failed): a track left out would never be computed again. Idempotent.
+        """
+        computations = {j.computation for j in jobs}
+        for track in self._tracks.values():
+            if track.computing in computations:
+                track.computing = 0
 
     @staticmethod
     def _drop_stale(track: Track, now: float) -> None:
@@ -342,6 +365,8 @@ class TrackTable:
         result and stays ``pending``.
         """
         self.done += job.last
+        if job.last:
+            self.release([job])
         track = self._tracks.get(job.track_id)
         if track is None or track.serial != job.serial:
             return None

@@ -85,6 +85,19 @@ def test_computations_take_turns_over_the_aircraft():
     assert not a.table.has_dirty() and not f.default.table.has_dirty()
 
 
+def test_a_track_computes_against_two_aircraft_at_once_but_once_against_each():
+    f = fleet(default_liftoff=0)
+    a = f.add('A', model(0, key='x'), None)
+    f.accept('t1', fix(NS), NS)
+    first, second = f.take(0.0), f.take(0.0)     # two threads: one pair each
+    assert {first[0].aircraft_id, second[0].aircraft_id} == {DEFAULT_AIRCRAFT, 'A'}
+    f.accept('t1', fix(2 * NS), 2 * NS)
+    assert f.take(0.0) is None                   # both pairs of t1 are being computed
+    a.table.finish(second[1][0] if second[0] is a else first[1][0])
+    aircraft, [job] = f.take(0.0)
+    assert aircraft is a and job.fix.stamp_ns == 2 * NS
+
+
 def test_a_fix_is_beyond_the_horizon_only_when_beyond_every_aircraft_s():
     f = fleet(default_liftoff=0)
     horizon_ns = int(SCENARIO.horizon * NS)

@@ -103,6 +103,7 @@ def test_a_long_backlog_shares_its_computations_in_rounds():
     assert [j.fix.stamp_ns for j in jobs if j.track_id == 'fast'] == [
         int((1.0 + 0.01 * s) * NS) for s in range(BATCH - 1)]      # oldest first
     assert [j.last for j in jobs] == [False] * (BATCH - 1) + [True]
+    tracks.release(jobs)                    # the computation ended (here: without results)
     assert [j.track_id for j in tracks.take()] == ['fast', 'fast']
     assert not tracks.has_dirty()
 
@@ -182,6 +183,33 @@ def test_round_robin_over_more_dirty_tracks_than_a_computation_takes():
     assert all(set(a + b) == set(names) for a, b in zip(served, served[1:]))
 
 
+def test_a_track_is_never_in_two_computations_at_once():
+    """With several computing threads: a track's next fix waits for its computation's end."""
+    tracks = table()
+    tracks.accept('a', fix(1.0), NS)
+    running = tracks.take()                    # 'a' is being computed ...
+    tracks.accept('a', fix(1.1), NS)           # ... its next fix comes, and another track's
+    tracks.accept('b', fix(1.05), NS)
+    other = tracks.take()                      # a second thread takes only 'b'
+    assert [j.track_id for j in other] == ['b'] and tracks.take() == []
+    assert tracks.get('a').dirty and not tracks.get('a').ready
+    tracks.finish(running[0], update(0.5))     # the first computation's last job ends it
+    [job] = tracks.take()
+    assert (job.track_id, job.fix.stamp_ns) == ('a', int(1.1 * NS))
+    # A computation that fails before its last job is finished is released explicitly.
+    tracks.accept('b', fix(1.2), NS)
+    tracks.release(other)
+    tracks.release(other)                      # idempotent
+    assert [j.track_id for j in tracks.take()] == ['b']
+    # A track that left during its computation: a new track of its id is not held by it.
+    tracks.accept('c', fix(1.3), NS)
+    [c_job] = tracks.take()
+    tracks.clear()
+    tracks.accept('c', fix(1.4), NS)
+    assert [j.fix.stamp_ns for j in tracks.take()] == [int(1.4 * NS)]
+    assert tracks.finish(c_job, update(0.5)) is None
+
+
 def test_results_and_states():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
@@ -208,6 +236,7 @@ def test_new_generation_requeues_and_discards_results_of_the_old_one():
     assert tracks.assessed() == [] and tracks.has_dirty()
     [job] = tracks.take()
     assert job.generation == tracks.generation and job.fix.stamp_ns == NS
+    tracks.release([job])
     # Fixes still queued stay queued, each to be assessed on the new plan.
     for s in (2.0, 3.0):
         tracks.accept('a', fix(s), NS)

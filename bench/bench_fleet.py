@@ -222,9 +222,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         r = run(args.domain, aircraft, args.tracks, args.rate, args.seconds,
                 args.compute_threads)
         threads = args.compute_threads or 'default'
-        print(f"compute_threads {threads}: {r['aircraft']} aircraft x {r['tracks']} tracks = {r['pairs']} pairs at "
-              f"{args.rate:g} Hz: answered {r['answered']:.1%}, latency median "
-              f"{r['latency_ms_median']:.0f} ms, p95 {r['latency_ms_p95']:.0f} ms; hold "
+        print(f"compute_threads {threads}: {r['aircraft']} aircraft x {r['tracks']} tracks = "
+              f"{r['pairs']} pairs at {args.rate:g} Hz: answered {r['answered']:.1%}, latency "
+              f"median {r['latency_ms_median']:.0f} ms, p95 {r['latency_ms_p95']:.0f} ms; hold "
               f"advice every {r['hold_interval_s_median']:.2f} s (max "
               f"{r['hold_interval_s_max']:.2f} s); node CPU {r['node_cpu']:.2f} cores; "
               f"load {', '.join(f'{x:.2f}' for x in r['load'])}", flush=True)

@@ -493,8 +493,8 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         """Stop the worker threads (after their current computations), destroy the node."""
         with self._wake:
             self._stopping = True
-            self._wake.notify_all()
-            self._hold_wake.notify_all()
+            self._notify()
+            self._wake.notify_all()         # every worker thread
         self._plans.close()
         self._workers.join(timeout=10.0)
         for thread in (self._plan_reader, self._holder):

@@ -187,6 +187,11 @@ def test_burst_of_new_ids_is_bounded(live):
     rss = node.rss_mb()
     for i in range(10_000):
         checker.send(probe, (f'spoof-{i}', now_ns(probe), position(3, i % 50)))
+        if i % 200 == 199:
+            # The legit drone keeps reporting: under load the node takes longer than
+            # track_timeout to read the burst, and a track silent that long is dropped
+            # (its place then goes to a spoofed id, as it would to any new one).
+            checker.send(probe, ('legit', now_ns(probe), position(0, 1)))
     # The node answers the next valid fix of a track it knows.
     fix = ('legit', now_ns(probe), position(0, 1))
     checker.send(probe, fix)

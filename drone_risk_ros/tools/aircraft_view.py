@@ -325,8 +325,13 @@ class FleetView:
         return [] if waiting is None else [aircraft_line(waiting, None, self.width)]
 
     def on_hold(self, holds: Dict[str, HoldStatus]) -> List[str]:
-        """Return the lines of one hold_advice: each departure whose advised delay changed."""
-        if holds:
+        """
+        Return the lines of one hold_advice: each departure whose advised delay changed.
+
+        The default aircraft's advice alone does not switch to the tower's picture: the
+        one-aircraft view prints these lines too (see the monitor).
+        """
+        if any(a != DEFAULT_AIRCRAFT for a in holds):
             self.active = True
         out = []
         for aircraft_id in sorted(set(self._hold) - set(holds)):

@@ -12,10 +12,11 @@ the series it is printed with. It stands in for ``ros2 topic echo`` where ros2cl
 installed.
 
 Once the node names an aircraft other than the default one (several aircraft, with ids on
-``flight_plan_phases``) or gives a hold advice, the monitor prints the tower's picture instead
-(:mod:`.aircraft_view`): per aircraft its combined risk, its alert and each track's peak
-against it (``aircraft_status``, ``aircraft_risk``), and per departure not yet airborne its
-hold advice (``hold_advice``).
+``flight_plan_phases``) or gives one a hold advice, the monitor prints the tower's picture
+instead (:mod:`.aircraft_view`): per aircraft its combined risk, its alert and each track's
+peak against it (``aircraft_status``, ``aircraft_risk``), and per departure not yet airborne
+its hold advice (``hold_advice``). With the default aircraft alone the hold advice of its
+departure is printed among the computations' lines, when it changes.
 """
 
 import argparse
@@ -285,7 +286,7 @@ class Monitor(Node):
         except ValueError as exc:
             self._print(f'bad {topic}: {exc}')
             return
-        if self.fleet.active:
+        if self.fleet.active or topic == 'hold_advice':
             self._show_lines(lines)
 
 

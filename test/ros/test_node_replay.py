@@ -22,6 +22,7 @@ from alert_reference import alert_sequence
 from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
 from drone_risk_ros.tools.monitor import MonitorView
+from drone_risk_ros.tracking.fleet import DEFAULT_AIRCRAFT
 from nav_msgs.msg import Path as PathMsg
 from node_harness import assert_series_equal
 from node_harness import Cycle
@@ -320,7 +321,10 @@ def test_two_drones_replay(probe, tmp_path):
                                                              0.005), track_id
         # The monitor printed every computation: its lines are those of the computations
         # the probe received, in order (the alert state included).
-        printed = [x for x in monitor.finish() if not x.startswith('monitor: ')]
+        # (Lines of the departure's hold advice, while the sim clock is before liftoff, are
+        # printed among them: see test_node_fleet for the advice itself.)
+        printed = [x for x in monitor.finish() if not x.startswith('monitor: ')
+                   and not x.startswith(DEFAULT_AIRCRAFT + '  ')]
         view = MonitorView()
         shown = [line for k in range(len(probe.statuses)) for c in [probe.cycle(k)]
                  for line in view.lines({'': (0, '', c.combined), **c.tracks}, c.series)]

@@ -47,6 +47,9 @@ class HoldAdvising:
                 if self._stopping or not self.context.ok():
                     return
                 self.report_failure('hold advice', exc)
+            finally:
+                with self._hold_wake:
+                    self._hold.finish()
 
     def _next_holds(self) -> Optional[Tuple[int, List[HoldJob], node_params.NodeSettings]]:
         """Wait until the advice is due; return (now, what to compute, settings); None: stop."""

@@ -30,6 +30,14 @@ def waiting_departures(aircraft: Sequence[Aircraft], now_ns: int) -> List[Aircra
     return [a for a in aircraft if a.live and a.kind == DEPARTURE and now_ns < a.start_ns]
 
 
+#: The hold thread computes at most this share of the time: after an advice that took c s,
+#: the next starts no earlier than c / HOLD_DUTY s after the last one started. Its Python
+#: parts share the GIL with the worker's, and an advice costs tracks x delays: with many
+#: tracks it is refreshed less often than hold.period (``computed_at`` says when), rather
+#: than delay the answers to fixes.
+HOLD_DUTY = 0.5
+
+
 class HoldSchedule:
     """Whether the advice is due: something changed, and a period passed since the last."""
 
@@ -38,6 +46,7 @@ class HoldSchedule:
         self.period = period
         self.changed = True
         self._last = -math.inf          # time.monotonic() of the latest computation
+        self._cost = 0.0                # s that it took
         self._departures: Optional[Tuple[str, ...]] = None   # of the latest computation
 
     def touch(self) -> None:
@@ -53,7 +62,7 @@ class HoldSchedule:
         now = time.monotonic() if now is None else now
         if not self.changed and tuple(departures) == self._departures:
             return math.inf
-        return max(0.0, self._last + self.period - now)
+        return max(0.0, self._last + max(self.period, self._cost / HOLD_DUTY) - now)
 
     def start(self, departures: Sequence[str], now: Optional[float] = None) -> bool:
         """
@@ -67,6 +76,10 @@ class HoldSchedule:
             return False
         self._last = time.monotonic() if now is None else now
         return True
+
+    def finish(self, now: Optional[float] = None) -> None:
+        """Note that the computation started last has ended (its cost spaces the next)."""
+        self._cost = (time.monotonic() if now is None else now) - self._last
 
 
 def _list(values: Sequence[float]) -> str:

@@ -3,6 +3,7 @@
 import math
 
 from drone_risk_ros.tracking.hold_advice import HoldAdvice
+from drone_risk_ros.tracking.hold_schedule import HOLD_DUTY
 from drone_risk_ros.tracking.hold_schedule import hold_status
 from drone_risk_ros.tracking.hold_schedule import HoldSchedule
 import numpy as np
@@ -19,6 +20,19 @@ def test_due_after_a_change_at_most_once_per_period():
     assert schedule.start(['a'], now=13.0)
     # A departure lifting off (leaving the set) is a change of itself.
     assert schedule.wait_time([], now=13.5) == 1.5
+
+
+def test_an_advice_that_takes_long_spaces_the_next_beyond_the_period():
+    schedule = HoldSchedule(1.0)
+    assert schedule.start(['a'], now=0.0)
+    schedule.finish(now=0.1)                    # cheap: the period rules
+    schedule.touch()
+    assert schedule.wait_time(['a'], now=0.1) == 0.9
+    assert schedule.start(['a'], now=1.0)
+    schedule.finish(now=3.0)                    # 2 s of work: computing at most HOLD_DUTY
+    schedule.touch()
+    assert math.isclose(schedule.wait_time(['a'], now=3.0), 1.0 + 2.0 / HOLD_DUTY - 3.0)
+    assert schedule.wait_time(['a'], now=1.0 + 2.0 / HOLD_DUTY) == 0.0
 
 
 def test_nothing_to_say_without_departures_twice():

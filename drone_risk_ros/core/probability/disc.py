@@ -30,7 +30,11 @@ Method
         takes the cases whose chord ends are at least about 9.5 minor sigmas from the
         mean and whose inner factor is smooth at that scale: the realistic encounters
         (4-8 nodes there).
-    b.  Gauss-Legendre panels in y = r sin(theta) elsewhere (``disc_panels``): the
+    b.  Where no rule is proven and the covariance is exactly isotropic (c01 = c10 = 0,
+        c00 = c11: the paper's Brownian CA beside an isotropic drone), the closed form
+        P = 1 - Q_1(|m|/s, r/s) as a difference of two Poisson counts (``isotropic``), for
+        |m|**2 + r**2 <= 1200 s**2.
+    c.  Gauss-Legendre panels in y = r sin(theta) elsewhere (``disc_panels``): the
         substitution makes the integrand entire in theta; panels are broken where the
         outer and the inner normal arguments cross -8, 0, 8 and repeated until each part
         is within the reach of its 12-, 16- or 24-point rule.
@@ -40,7 +44,9 @@ Error bound
 Pruning: below 1e-17 (the bounds in 1.).  Rank 1: the line formula is also used when s2 <=
 1e-24 s1 min(s1/r, 1), where F is Lipschitz in h (0.8/s1) and h Hoelder-1/2 in y (``|dh|
 <= sqrt(2 r |dy|)``), so its error is below ``sqrt(r s2) / s1 <= 1e-12``.  Gauss-Hermite:
-the a-priori bound, below 1e-15 where a rule is used.  Panels: the window |z| <= 8 loses
+the a-priori bound, below 1e-15 where a rule is used.  Isotropic: truncation below 3e-17
+relative (proven); measured at most 6.1e-16 absolute against the 30-digit reference, and the
+series 2.3e-15 relative where P < 1e-3 (see ``isotropic``).  Panels: the window |z| <= 8 loses
 the density mass 2 Phi(-8) = 1.2e-15; left-out panels 1e-18 each, outside the inner zone
 2.6e-15 in all; the reflected term, left out where b < -8.5 throughout, Phi(-8.5) = 1e-17;
 the Gauss-Legendre rules integrate a Gaussian over 3, 5, 9 units to 7e-16, 1e-15, 1e-15 of
@@ -78,6 +84,7 @@ import numpy as np
 from .disc_geometry import (D0, D_TOP, finish_case, frame, is_line, M1, M2, ndtr, R, S1,
                             S2, set_case)
 from .hermite import choose_rule, hermite_case
+from .isotropic import isotropic_probability
 from .panels import panel_case
 from ..jit import kernel
 
@@ -261,7 +268,7 @@ def disc_case(mx, my, c00, c01, c10, c11, radius, rows, i):
     """
     Return P_H of one case that passes ``check_case``, or -1 where the panels are needed.
 
-    Steps 1 to 4a of the module docstring; the case's frame goes into column ``i`` of
+    Steps 1 to 4b of the module docstring; the case's frame goes into column ``i`` of
     ``rows`` (8, m) when it has one, for ``panel_probabilities`` where -1 is returned.
     """
     p = trivial_probability(mx, my, c00, c01, c10, c11, radius)
@@ -272,8 +279,16 @@ def disc_case(mx, my, c00, c01, c10, c11, radius, rows, i):
         return _line_probability(rows, i)
     rule = choose_rule(rows, i)
     if rule < 0:
-        return -1.0
+        return _isotropic_case(mx, my, c00, c01, c10, c11, radius)
     return finish_case(rows, i, hermite_case(rows, i, rule))
+
+
+@kernel
+def _isotropic_case(mx, my, c00, c01, c10, c11, radius):
+    """Return P_H of an exactly isotropic covariance in closed form (step 4b), else -1."""
+    if c01 == 0.0 and c10 == 0.0 and c00 == c11:
+        return isotropic_probability(mx, my, c00, radius)
+    return -1.0
 
 
 @kernel

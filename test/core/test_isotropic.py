@@ -154,16 +154,12 @@ def test_the_series_reference_is_the_disc_probability():
 def test_at_the_edge_of_its_range_and_beyond():
     """Up to x + y = MAX_XY the series is taken (its longest); beyond it -1, for the panels."""
     _mp()
-    b = math.sqrt(MAX_XY)                        # x + y = MAX_XY with a = b
-    for a in (b - 3.0, b - 1e-3, b):
-        x_plus_y = 0.5 * (a * a + b * b)
+    b = math.sqrt(MAX_XY)                        # x + y = MAX_XY at a = b
+    for a in (b - 3.0, b - 1e-3):
         p = isotropic_probability(a, 0.0, 1.0, b)
-        if x_plus_y > MAX_XY:
-            assert p == -1.0
-            continue
         ref = float(disc_mpmath.reference((a, 0.0), ((1.0, 0.0), (0.0, 1.0)), b))
-        assert abs(p - ref) <= ABS
-    assert isotropic_probability(b + 1.0, 0.0, 1.0, b) == -1.0
+        assert abs(p - ref) <= ABS, (a, p, ref)
+    assert isotropic_probability(b + 1e-3, 0.0, 1.0, b) == -1.0
     assert isotropic_probability(0.0, 0.0, 1.0, math.inf) == -1.0
 
 

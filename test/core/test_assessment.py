@@ -12,6 +12,7 @@ from drone_risk_ros.core.series.assessment import Assessor
 from drone_risk_ros.core.series.families import tolerance_levels
 from hypothesis import given, settings, strategies as st
 import numpy as np
+from plain_python import run_without_jit
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -275,15 +276,7 @@ def test_jit_and_plain_python_assess_alike():
     Every kernel an assessment runs: planning, covariances, the cases' planes, P_H by
     Gauss-Hermite and by the panels (the Brownian CA), a given drone path.
     """
-    import os
-    import subprocess
-    import sys
-    root = Path(__file__).resolve().parents[2]
-    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
-    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, repr(_PLAIN_CASES)], env=env,
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    plain = json.loads(done.stdout)
+    plain = json.loads(run_without_jit(_PLAIN_CHILD, repr(_PLAIN_CASES)))
     for case, got in zip(_PLAIN_CASES, plain):
         want = json.loads(json.dumps(assess(load_scenario(case)).to_dict()))
         np.testing.assert_allclose(_numbers(got), _numbers(want), rtol=1e-15, atol=1e-15,

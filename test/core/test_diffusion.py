@@ -16,6 +16,7 @@ from drone_risk_ros.tracking.track_table import ASSESSED, Fix
 from hypothesis import given as given_by, settings, strategies as st
 import numpy as np
 from optional_deps import OPTIONAL_MODULES
+from plain_python import run_without_jit
 import pytest
 from scipy.integrate import quad
 
@@ -239,15 +240,7 @@ np.savez(sys.argv[1], **out)
 
 def test_jit_and_plain_python_covariances_alike(tmp_path):
     """NUMBA_DISABLE_JIT=1 runs the trajectory and covariance kernels to the same values."""
-    import os
-    from pathlib import Path
-    import subprocess
-    import sys
-    root = Path(__file__).resolve().parents[2]
-    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
-    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, str(tmp_path / 'out.npz')],
-                          env=env, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+    run_without_jit(_PLAIN_CHILD, str(tmp_path / 'out.npz'))
     plain = np.load(tmp_path / 'out.npz')
     t = np.linspace(-5.0, 80.0, 171)
     jit = {'position': PLAN.position(t), 'velocity': PLAN.velocity(t),

@@ -16,8 +16,6 @@ the reference are then skipped, the others still run.
 from fractions import Fraction
 import functools
 import math
-import os
-from pathlib import Path
 
 import disc_mpmath
 from drone_risk_ros.core.probability import disc_geometry, double_double as dd
@@ -26,13 +24,13 @@ from drone_risk_ros.core.probability.disc import disc_probability
 from drone_risk_ros.core.probability.panels import panel_integral
 from hypothesis import given, settings, strategies as st
 import numpy as np
+from plain_python import run_without_jit
 import pytest
 from scipy.special import erfc, erfcx
 from scipy.stats import ncx2
 
 TOL = 1e-10          # the hard guarantee: absolute error against a high-precision reference
 LEVEL = 1e-14        # what the module documents and the tests of its fast paths ask for
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _mp():
@@ -676,8 +674,6 @@ np.savez(sys.argv[2], p=disc_probability(data['mean'], data['cov'], data['radius
 
 def test_jit_and_plain_python_agree(tmp_path):
     """NUMBA_DISABLE_JIT=1 runs the same kernels as plain Python (in a process of its own)."""
-    import subprocess
-    import sys
     mean, cov, radius = _stress_inputs()
     hm, hc, hr = _geometry(300, 9, (5.0, 60.0))            # both quadratures, every rule
     mean, cov, radius = (np.concatenate(pair) for pair in ((mean, hm), (cov, hc), (radius, hr)))
@@ -688,11 +684,7 @@ def test_jit_and_plain_python_agree(tmp_path):
                                 rng.uniform((10, 1, 0), (200, 50, np.pi), (200, 3))])
     cov3[:, 2, 2] = rng.uniform(0.0, 900.0, 200)
     np.savez(tmp_path / 'in.npz', mean=mean, cov=cov, radius=radius, mean3=mean3, cov3=cov3)
-    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(ROOT)}
-    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, str(tmp_path / 'in.npz'),
-                           str(tmp_path / 'out.npz')], env=env, capture_output=True, text=True,
-                          timeout=600)
-    assert done.returncode == 0, done.stderr
+    run_without_jit(_PLAIN_CHILD, str(tmp_path / 'in.npz'), str(tmp_path / 'out.npz'))
     plain = np.load(tmp_path / 'out.npz')
     from drone_risk_ros.core.probability.cylinder import collision_probability
     np.testing.assert_allclose(disc_probability(mean, cov, radius), plain['p'], rtol=0, atol=1e-15)

@@ -13,19 +13,15 @@ reference through the panels.
 """
 
 import math
-import os
-from pathlib import Path
-import subprocess
-import sys
 
 import disc_mpmath
 from drone_risk_ros.core.probability.disc import disc_probability
 from drone_risk_ros.core.probability.isotropic import (isotropic_probability, MAX_XY,
                                                        poisson_exceeds)
 import numpy as np
+from plain_python import run_without_jit
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
 ABS = 1e-15           # absolute error against the 30-digit reference
 REL = 1e-14           # relative error where P < 1e-3, against the 50-digit series
 # r / s and (|m| - r) / s of the grid: every regime of the series, P from 1e-52 to 1 - 1e-19.
@@ -214,11 +210,7 @@ def test_jit_and_plain_python_agree(tmp_path):
     """NUMBA_DISABLE_JIT=1 runs the same kernel as plain Python, to 1e-15 (in its own process)."""
     cases = np.array(_grid())
     np.save(tmp_path / 'in.npy', cases)
-    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(ROOT)}
-    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, str(tmp_path / 'in.npy'),
-                           str(tmp_path / 'out.npy')], env=env, capture_output=True, text=True,
-                          timeout=600)
-    assert done.returncode == 0, done.stderr
+    run_without_jit(_PLAIN_CHILD, str(tmp_path / 'in.npy'), str(tmp_path / 'out.npy'))
     plain = np.load(tmp_path / 'out.npy')
     jit = np.array([isotropic_probability(*c) for c in cases])
     np.testing.assert_allclose(jit, plain, rtol=1e-15, atol=1e-15)

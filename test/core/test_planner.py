@@ -9,6 +9,7 @@ from drone_risk_ros.core.planning.planner import (
 from drone_risk_ros.core.planning.tolerance_pieces import switch_values
 from drone_risk_ros.core.vehicles.trajectory import norm
 import numpy as np
+from plain_python import run_without_jit
 import pytest
 
 PLAN = load_scenario({}).aircraft.flight_plan
@@ -264,17 +265,8 @@ _PLAIN_SIGHTINGS = [((1800.0, 1500.0, 500.0), 0.0, 5.0), ((2120.0, 2188.0, 105.7
 
 def test_jit_and_plain_python_plan_alike(tmp_path):
     """NUMBA_DISABLE_JIT=1 runs the planner's kernels as plain Python, to the same courses."""
-    import os
-    from pathlib import Path
-    import subprocess
-    import sys
     from drone_risk_ros.core.planning.tolerance_pieces import tolerance_pieces
-    root = Path(__file__).resolve().parents[2]
-    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1', 'PYTHONPATH': str(root)}
-    done = subprocess.run([sys.executable, '-c', _PLAIN_CHILD, repr(_PLAIN_SIGHTINGS),
-                           str(tmp_path / 'out.npz')], env=env, capture_output=True, text=True,
-                          timeout=600)
-    assert done.returncode == 0, done.stderr
+    run_without_jit(_PLAIN_CHILD, repr(_PLAIN_SIGHTINGS), str(tmp_path / 'out.npz'))
     plain = np.load(tmp_path / 'out.npz')
     for i, (x, t_s, climb) in enumerate(_PLAIN_SIGHTINGS):
         planner = CoursePlanner(PLAN, t_s, np.array(x), DronePerformance(20.0, climb, 3.0),

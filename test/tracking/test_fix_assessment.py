@@ -9,6 +9,7 @@ from drone_risk_ros.tracking.track_table import ASSESSED
 from drone_risk_ros.tracking.track_table import BEYOND_HORIZON
 from drone_risk_ros.tracking.track_table import FAILED
 from drone_risk_ros.tracking.track_table import Fix
+from failing_assessor import FailsAt
 import numpy as np
 import pytest
 
@@ -59,23 +60,10 @@ def test_a_fix_beyond_the_horizon_is_not_assessed_the_others_are(scenario):
     assert_same_update(outcomes[2].result, alone(reference, fixes[2]))
 
 
-class _FailsAt(Assessor):
-    """An Assessor that raises on one sighting time (a stand-in for a fault in the core)."""
-
-    def __init__(self, scenario, poison: float):
-        super().__init__(scenario)
-        self.poison = poison
-
-    def updates(self, sightings):
-        if any(s.t == self.poison for s in sightings):
-            raise FloatingPointError('injected fault')
-        return super().updates(sightings)
-
-
 def test_a_failure_stays_with_its_fix(scenario):
     fixes = [fix(1.0), fix(2.0), fix(3.0)]
     errors = []
-    outcomes = assess_fixes(_FailsAt(scenario, 2.0), LIFTOFF_NS, fixes,
+    outcomes = assess_fixes(FailsAt(scenario, 2.0), LIFTOFF_NS, fixes,
                             lambda k, t, e: errors.append((k, t, repr(e))))
     assert [o.state for o in outcomes] == [ASSESSED, FAILED, ASSESSED]
     assert outcomes[1].result is None and 'injected fault' in outcomes[1].detail

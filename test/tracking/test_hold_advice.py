@@ -19,6 +19,7 @@ from drone_risk_ros.tracking.hold_advice import hold_delays
 from drone_risk_ros.tracking.hold_advice import MAX_HOLD_DELAY
 from drone_risk_ros.tracking.hold_advice import MAX_HOLD_STEPS
 from drone_risk_ros.tracking.track_table import Fix
+from failing_assessor import FailsAt
 import numpy as np
 import pytest
 
@@ -123,23 +124,10 @@ def test_a_delay_beyond_the_work_limits_is_unknown():
     assert advice.advised == 0.0
 
 
-class _FailsAt(Assessor):
-    """An Assessor that raises on one sighting time (a stand-in for a fault in the core)."""
-
-    def __init__(self, scenario, poison: float):
-        super().__init__(scenario)
-        self.poison = poison
-
-    def updates(self, sightings):
-        if any(s.t == self.poison for s in sightings):
-            raise FloatingPointError('injected fault')
-        return super().updates(sightings)
-
-
 def test_a_core_failure_leaves_its_delay_unknown_and_the_others_assessed():
     fixes = [('ahead', fix(2.0, (1800.0, 1500.0, 500.0)))]
     delays = np.array([0.0, 10.0, 20.0])
-    advice = advise_hold(_FailsAt(load_scenario({}), -12.0), LIFTOFF_NS, fixes, delays, 0.99)
+    advice = advise_hold(FailsAt(load_scenario({}), -12.0), LIFTOFF_NS, fixes, delays, 0.99)
     assert np.isnan(advice.peaks[1]) and 'injected fault' in advice.reasons[1]
     for k in (0, 2):
         assert advice.peaks[k] == pytest.approx(reference_peak({}, fixes, delays[k]), abs=1e-12)

@@ -29,7 +29,7 @@ import sys
 import tempfile
 import time
 
-from bench_report import machine, publish  # noqa: I100 - bench/ on path
+from bench_report import machine, publish, round_robin  # noqa: I100 - bench/ on path
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, Assessor
 from drone_risk_ros.core.series.monte_carlo import DEFAULT_CHUNK, monte_carlo
@@ -59,25 +59,6 @@ def with_method(scenario, method: str):
     """Return the scenario with another ``planning.method``."""
     return dataclasses.replace(scenario, planning=dataclasses.replace(scenario.planning,
                                                                       method=method))
-
-
-def round_robin(calls: list, runs: int) -> np.ndarray:
-    """
-    CPU times (s) of ``runs`` runs of each call, after 3 warm-up runs: (len(calls), runs).
-
-    Round robin, one run of each call in turn: a burst of load from the machine's other
-    jobs then falls on all of them alike, not on one case's whole block of runs.
-    """
-    for call in calls:
-        for _ in range(3):
-            call()
-    cpu = np.empty((len(calls), runs))
-    for i in range(runs):
-        for k, call in enumerate(calls):
-            c0 = time.process_time()
-            call()
-            cpu[k, i] = time.process_time() - c0
-    return cpu
 
 
 def _small_calls(small: np.ndarray) -> None:

@@ -26,9 +26,8 @@ import argparse
 import dataclasses
 from pathlib import Path
 import sys
-import time
 
-from bench_report import machine, publish  # noqa: I100 - bench/ on path
+from bench_report import machine, publish, round_robin  # noqa: I100 - bench/ on path
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, Assessor, combine, out_of_reach, Sighting
 from drone_risk_ros.core import warm_up
@@ -78,19 +77,6 @@ def separate(scenario, sightings: list) -> np.ndarray:
     return np.array([combine([alone(s) for s in group]).peak.value for group in sightings])
 
 
-def round_robin(calls: list, runs: int) -> np.ndarray:
-    """Return CPU times (s), (len(calls), runs), one run of each call in turn."""
-    for call in calls:
-        call()
-    cpu = np.empty((len(calls), runs))
-    for i in range(runs):
-        for k, call in enumerate(calls):
-            c0 = time.process_time()
-            call()
-            cpu[k, i] = time.process_time() - c0
-    return cpu
-
-
 def main(argv=None) -> int:
     """Run the benchmark, print the table, optionally record it."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -114,7 +100,7 @@ def main(argv=None) -> int:
     def alone():
         outputs['c'] = separate(scenario, shifted)
 
-    cpu = round_robin([batched, shared_plan, alone], args.runs)
+    cpu = round_robin([batched, shared_plan, alone], args.runs, warmups=1)
     med = np.median(cpu, axis=1)
     advice = outputs['a']
     diff = max(float(np.max(np.abs(advice.peaks - outputs[k]))) for k in 'bc')

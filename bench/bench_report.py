@@ -12,6 +12,7 @@ import platform
 import re
 import subprocess
 import sys
+import time
 from typing import Optional
 
 import numpy as np
@@ -66,6 +67,25 @@ def publish(section: str, text: str, record: Optional[Path], name: Optional[str]
     if record is not None:
         replace_section(record, section, text)
         print(f'recorded in {record}', file=sys.stderr)
+
+
+def round_robin(calls: list, runs: int, warmups: int = 3) -> np.ndarray:
+    """
+    CPU times (s) of ``runs`` runs of each call, after ``warmups`` runs: (len(calls), runs).
+
+    Round robin, one run of each call in turn: a burst of load from the machine's other
+    jobs then falls on all of them alike, not on one case's whole block of runs.
+    """
+    for call in calls:
+        for _ in range(warmups):
+            call()
+    cpu = np.empty((len(calls), runs))
+    for i in range(runs):
+        for k, call in enumerate(calls):
+            c0 = time.process_time()
+            call()
+            cpu[k, i] = time.process_time() - c0
+    return cpu
 
 
 if __name__ == '__main__':

@@ -540,13 +540,13 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
     def _fleet_output(self, now_ns: int, risk: Optional[AircraftPublication] = None
                       ) -> FleetPublication:
         """Take the overall alert, the aircraft's statuses and departures. Lock held."""
-        was, self._alert_on = self._alert_on, any(a.alert.active for a in self._fleet.live())
+        live = self._fleet.live()
+        was, self._alert_on = self._alert_on, any(a.alert.active for a in live)
         departed, self._departed = tuple(self._departed), []
         return FleetPublication(
             AlertUpdate(self._alert_on, self._alert_on != was), (risk,) if risk else (),
-            departed, tuple((a.aircraft_id,) + aircraft_status(a, now_ns)
-                            for a in self._fleet.live()),
-            self._settings.frame_id, alert_text(self._fleet.live(), self._alert_on))
+            departed, tuple((a.aircraft_id,) + aircraft_status(a, now_ns) for a in live),
+            self._settings.frame_id, alert_text(live, self._alert_on))
 
     def _log_alert(self, fleet: FleetPublication) -> None:
         if fleet.alert.changed:

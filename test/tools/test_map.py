@@ -304,7 +304,14 @@ def _start(tmp_path, out):
     command = drone_risk_command() + ['map', str(path), '--out', str(out), '--workers', '1',
                                       '--chunk-cells', '8']
     return path, subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True, env=dict(os.environ, MPLBACKEND='Agg'))
+                                  text=True, env=dict(os.environ, MPLBACKEND='Agg'),
+                                  preexec_fn=_ctrl_c_as_at_a_terminal)
+
+
+def _ctrl_c_as_at_a_terminal() -> None:
+    # A suite started in the background of a script (`pytest ... &`) inherits SIGINT ignored,
+    # and Python keeps an ignored SIGINT ignored: the map would never see the Ctrl-C.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _wait_for_chunks(out, count, process, timeout=120.0):

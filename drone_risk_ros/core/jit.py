@@ -6,7 +6,9 @@ first call (only what a run needs), kept in numba's on-disk cache for the next p
 free of the GIL so that threads can share the work.  ``error_model='numpy'`` gives IEEE
 results (inf, NaN) for a division by zero, as numpy does; the kernels are written not to
 divide by zero in the first place, so that ``NUMBA_DISABLE_JIT=1`` runs the same code as
-plain Python with the same results.
+plain Python with the same results.  No kernel is passed as a first-class function value, so
+none gets numba's C-callable wrapper (``no_cfunc_wrapper``): about a fifth of the cold compile
+of a small kernel, for nothing.
 
 The cache must work from a read-only install too (a ROS install space, a site-packages owned
 by root).  numba caches beside the sources (``__pycache__``) where that is writable, else in
@@ -36,7 +38,7 @@ from numba.misc.appdirs import AppDirs
 
 __all__ = ['cache_dir_for', 'kernel']
 
-_OPTIONS = {'cache': True, 'nogil': True, 'error_model': 'numpy'}
+_OPTIONS = {'cache': True, 'nogil': True, 'error_model': 'numpy', 'no_cfunc_wrapper': True}
 _ENV = 'NUMBA_CACHE_DIR'
 
 

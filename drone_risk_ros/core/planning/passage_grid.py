@@ -72,7 +72,8 @@ def merge_order(old, new):
     Return the order of ``concatenate((old, new))`` that sorts it, stably (old first).
 
     ``old`` is sorted; ``new`` need not be (sorted stably first).  What a stable argsort
-    of the concatenation gives, by one merge.
+    of the concatenation gives, by one merge; with ``old`` empty, the stable argsort of
+    ``new``.
     """
     own = np.empty(new.size, np.int64)     # insertion sort, stable: new is short, near sorted
     for i in range(new.size):

@@ -84,16 +84,16 @@ def _switch_root(row, sign, lo, hi, f_lo, f_hi, ca, drone):
 
 
 @kernel
-def _state_changes(k, t, rel, pair, count, ca, drone, out, found):
+def _state_changes(k, t, rel, pair, ca, drone, out, found):
     """
     Add passage ``k``'s level at each switch of a limit state between grid pairs to ``out``.
 
-    ``pair`` holds the first indices of the ``count`` pairs of consecutive grid points on
-    the first passage; ``found`` levels are in ``out`` already.  Return their new number.
+    ``pair`` holds the first indices of the pairs of consecutive grid points on the first
+    passage; ``found`` levels are in ``out`` already.  Return their new number.
     """
     first, rows = (0, 3) if k == 0 else (3, 2)
     for row in range(first, first + rows):
-        for p in range(count):
+        for p in range(pair.size):
             i = pair[p]
             f_lo = switch_value(row, rel[i, 0], rel[i, 1], rel[i, 2], t[i] - ca[3], drone)
             f_hi = switch_value(row, rel[i + 1, 0], rel[i + 1, 1], rel[i + 1, 2],
@@ -150,7 +150,8 @@ def grid_levels(k, t, values, rel, running, ca, drone):
                 rx, ry, rz = ca_offset(b, ca)
                 out[found] = passage_value(k, rx, ry, rz, b - ca[3], drone)
                 found += 1
-    found = _state_changes(k, t, rel, pair, count, ca, drone, out, found)
+    # (pair[:count], not count: a count that may be a literal 0 compiled a second kernel)
+    found = _state_changes(k, t, rel, pair[:count], ca, drone, out, found)
     return out[:found].copy()
 
 

@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .passage_grid import merge_order
 from .planner import (
     CLOSEST_APPROACH, COLLISION_COURSE, CoursePlanner, Courses, DronePerformance,
 )
@@ -178,15 +179,16 @@ def merge_levels(found, passage, r_min):
             levels[count] = found[i]
             source[count] = _REACH if passage[i] == 0 else _SPHERE
             count += 1
-    order = np.argsort(levels[:count], kind='mergesort')    # (stable)
+    # A stable argsort (merged with nothing): numba's own mergesort compiled for ~1.5 s.
+    order = merge_order(levels[:0], levels[:count])
     tie = 1e-12 * max(r_min, 1.0)
-    out, bits = np.empty(count), np.zeros(count, np.int64)
+    out, bits = np.empty(count), np.empty(count, np.int64)
     merged = -1
     for j in range(count):
         level = levels[order[j]]
         if merged < 0 or level - levels[order[j - 1]] > tie:
             merged += 1
-            out[merged] = level
+            out[merged], bits[merged] = level, 0
         bits[merged] |= source[order[j]]
     out[merged] = r_min
     bits[merged] |= _END

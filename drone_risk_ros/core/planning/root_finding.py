@@ -45,9 +45,10 @@ def first_crossings(tol, lo, hi, f_lo, f_hi, starts, rows, x_d, t_s, speed, clim
     """
     n = tol.size
     a, b, x = lo.copy(), hi.copy(), np.empty(n)
-    found = np.zeros(n, np.bool_)
+    found = np.empty(n, np.bool_)                 # (np.zeros: three more kernels to compile)
     value_at, slope = np.empty(n), np.empty(n)
     for i in range(n):
+        found[i] = False
         dv = f_hi[i] - f_lo[i]
         x[i] = min(max(b[i] - f_hi[i] * (b[i] - a[i]) / (dv if dv < 0.0 else -1.0), a[i]),
                    b[i])

@@ -210,10 +210,11 @@ def _mesh(rows, i, br, ends):
     r, s1, s2 = rows[R, i], rows[S1, i], rows[S2, i]
     log_two = math.log(2.0) * (1.0 if rows[DIST, i] < r else 0.0)
     panels = br.size - 1
-    rule = np.full(panels, -1, np.intp)
-    parts = np.ones(panels, np.intp)
-    kind = np.zeros(panels, np.intp)
+    rule = np.empty(panels, np.intp)       # (np.full, np.ones, np.zeros: more kernels to compile)
+    parts = np.empty(panels, np.intp)
+    kind = np.empty(panels, np.intp)
     for p in range(panels):
+        rule[p], parts[p], kind[p] = -1, 1, 0
         width = br[p + 1] - br[p]
         lo_out, lo_in = _log_factors(ends[3, p], ends[4, p])
         hi_out, hi_in = _log_factors(ends[3, p + 1], ends[4, p + 1])

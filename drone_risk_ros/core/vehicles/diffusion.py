@@ -136,7 +136,9 @@ def _noise_planes(times, start, starts, flown, headings, model):
     for j in range(segments):
         variance[0, j], variance[1, j], variance[2, j] = body_variance_at(
             model, bounds[j] - start, flown_at(bounds[j], starts, *flown) - s0)
-    before = np.zeros((5, segments))              # prefix sums over the whole segments
+    before = np.empty((5, segments))              # prefix sums over the whole segments
+    for e in range(5):                            # (np.zeros: three more kernels to compile)
+        before[e, 0] = 0.0
     for j in range(segments - 1):
         va, vc, vv = body_variance_at(model, bounds[j + 1] - start,
                                       flown_at(bounds[j + 1], starts, *flown) - s0)

@@ -96,7 +96,8 @@ def _first_roots(tol, quartics, speed, first):
     for k in range(start.size):
         for m in range(tol.size):
             c = reach[k] + tol[m]
-            coeffs[:3] = fixed[k]
+            for j in range(3):          # (loops, not slice assignments: see _monic_roots)
+                coeffs[j] = fixed[k, j]
             coeffs[3] = linear[k] - 2.0 * speed * c
             coeffs[4] = constant[k] - c * c
             for j in range(real_roots(coeffs, monic, roots)):
@@ -164,18 +165,23 @@ def _monic_roots(p, degree, roots, polish):
     From the highest derivative down: the real roots of each (monic) derivative are the
     ends of the next one's monotone pieces.  ``polish``: the bisected roots of ``p`` get
     Newton steps (see :func:`real_roots`).  (A loop: numba's cache fails on recursion.)
+    Loops, not slice assignments (numba's compile those with its error messages, seconds),
+    np.empty, not np.zeros (entries 0 to j of row j are all that is read, all written),
+    and n not a literal 1 at first (a second _pieces_roots compiled for it).
     """
-    chain = np.zeros((degree + 1, degree + 1))     # row j: the derivative of degree j
-    chain[degree, :degree + 1] = p[:degree + 1]
+    chain = np.empty((degree + 1, degree + 1))     # row j: the derivative of degree j
+    for i in range(degree + 1):
+        chain[degree, i] = p[i]
     for j in range(degree, 1, -1):
         for i in range(j):
             chain[j - 1, i] = chain[j, i] * (j - i) / j
     ends = np.empty(degree + 1)
     ends[1] = -chain[1, 1]
-    n = 1
+    n = np.int64(1)
     for j in range(2, degree + 1):
         n = _pieces_roots(chain[j], j, ends, n, roots, polish and j == degree)
-        ends[1:n + 1] = roots[:n]
+        for i in range(n):
+            ends[1 + i] = roots[i]
     if degree == 1:
         roots[0] = ends[1]
     return n

@@ -71,10 +71,10 @@ class Encounter:
         self.times = sample_times(first, last, scenario.time_step)
         # Samples before liftoff have P = 0; only the airborne ones are evaluated.
         self.ground = min(max(-first, 0), len(self.times))
-        rows = slice(max(first, 0), last + 1)
-        # Planes (see AircraftGrid), views: nothing copied per sighting.
-        self.ca_mean = aircraft.mean_planes[:, rows]
-        self.ca_cov = aircraft.cov_planes[:, rows]
+        # Planes (see AircraftGrid), the whole grid's: nothing copied per sighting, and
+        # contiguous (a view of some columns would compile relative_planes once more).
+        self.ca_first = max(first, 0)
+        self.ca_mean, self.ca_cov = aircraft.mean_planes, aircraft.cov_planes
         self.sighting_cov = covariance_planes(model_covariance(sighting.covariance))
         # A first sample up to SNAP of a step before the sighting counts as at it.
         self.tau = np.maximum(self.times[self.ground:] - sighting.t, 0.0)
@@ -87,8 +87,8 @@ class Encounter:
         Written over the drone's planes (the callers' temporaries), which must have the
         full shape.
         """
-        relative_planes(self.ca_mean, self.ca_cov, self.sighting_cov, rows.start,
-                        drone_mean, drone_cov)
+        relative_planes(self.ca_mean, self.ca_cov, self.sighting_cov,
+                        self.ca_first + rows.start, drone_mean, drone_cov)
         return drone_mean, drone_cov
 
     def _probability(self, drone_mean: np.ndarray, drone_cov: np.ndarray,
@@ -139,8 +139,9 @@ class Encounter:
         for _, rows in self._blocks(1):
             t = times[rows]
             cov = noise_covariance_planes(path, model, self.sighting.t, t)
+            mean = np.ascontiguousarray(path.position(t).T)   # (a transpose: F order)
             out[self.ground + rows.start:self.ground + rows.stop] = self._probability(
-                path.position(t).T[:, None, :], cov[:, None, :], rows)[0]
+                mean[:, None, :], cov[:, None, :], rows)[0]
         return out
 
 

@@ -312,14 +312,17 @@ class TrackTable:
 
         The tracks taken are *computing* until their computation's last job is finished (or
         :meth:`release`): no other computation takes them meanwhile, so that with several
-        computing threads a track is never in two computations at once.
+        computing threads a track is never in two computations at once. While one runs,
+        another starts only on a full BATCH of ready fixes (:meth:`_short_queue`).
         """
+        ready = [t for t in self._tracks.values() if t.ready]
+        if self._short_queue(ready):
+            return []
         # At most BATCH fixes, and round one takes one of each track: only the first BATCH
         # tracks can be served, so only theirs are pruned of stale fixes.
         # nsmallest: linear in the tracks (a sort of them all per computation made a re-plan
         # of N tracks cost N^2 log N); it keeps the order of ties (the oldest track first).
-        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.ready),
-                                key=lambda t: t.served)
+        dirty = heapq.nsmallest(BATCH, ready, key=lambda t: t.served)
         if not dirty:
             return []
         self._jobs += 1
@@ -335,6 +338,20 @@ class TrackTable:
         return [Job(t.track_id, f, self.generation, self.done - f.done_before,
                     k == len(taken) - 1, f is t.requeued, t.serial, self._jobs)
                 for k, (t, f) in enumerate(taken)]
+
+    def _short_queue(self, ready: List[Track]) -> bool:
+        """
+        Whether to leave the ready fixes to the computation running: fewer than a BATCH.
+
+        With several computing threads, a free thread would otherwise take each fix as it
+        comes, one a computation, and each computation publishes: at many tracks that many
+        more publications, each costing in the number of tracks, under the GIL. The thread
+        computing this table takes them when it is done (as a single thread would); a
+        second joins in only when a full batch waits. No computation running: never.
+        """
+        if not any(t.computing for t in self._tracks.values()):
+            return False
+        return sum(len(t.backlog) for t in ready) < BATCH
 
     def release(self, jobs: List[Job]) -> None:
         """

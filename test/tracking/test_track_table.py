@@ -188,26 +188,49 @@ def test_a_track_is_never_in_two_computations_at_once():
     tracks = table()
     tracks.accept('a', fix(1.0), NS)
     running = tracks.take()                    # 'a' is being computed ...
-    tracks.accept('a', fix(1.1), NS)           # ... its next fix comes, and another track's
-    tracks.accept('b', fix(1.05), NS)
+    tracks.accept('a', fix(1.1), NS)           # ... its next fix comes, and a full batch
+    for k in range(BATCH):                     # of another track's
+        tracks.accept('b', fix(1.01 + 0.01 * k), NS)
     other = tracks.take()                      # a second thread takes only 'b'
-    assert [j.track_id for j in other] == ['b'] and tracks.take() == []
+    assert [j.track_id for j in other] == ['b'] * BATCH and tracks.take() == []
     assert tracks.get('a').dirty and not tracks.get('a').ready
+    tracks.release(other)
     tracks.finish(running[0], update(0.5))     # the first computation's last job ends it
     [job] = tracks.take()
     assert (job.track_id, job.fix.stamp_ns) == ('a', int(1.1 * NS))
     # A computation that fails before its last job is finished is released explicitly.
+    tracks.release([job])
+    tracks.release([job])                      # idempotent
     tracks.accept('b', fix(1.2), NS)
-    tracks.release(other)
-    tracks.release(other)                      # idempotent
     assert [j.track_id for j in tracks.take()] == ['b']
     # A track that left during its computation: a new track of its id is not held by it.
+    tracks.clear()
     tracks.accept('c', fix(1.3), NS)
     [c_job] = tracks.take()
     tracks.clear()
     tracks.accept('c', fix(1.4), NS)
     assert [j.fix.stamp_ns for j in tracks.take()] == [int(1.4 * NS)]
     assert tracks.finish(c_job, update(0.5)) is None
+
+
+def test_a_short_queue_is_left_to_the_computation_running():
+    """A second thread starts only on a full batch: fewer, fuller computations and outputs."""
+    tracks = table(max_tracks=BATCH + 1)
+    tracks.accept('a', fix(1.0), NS)
+    running = tracks.take()                    # one thread computes 'a' ...
+    for k in range(BATCH - 1):                 # ... while fixes of other tracks come
+        tracks.accept(f'b{k}', fix(1.01 + 0.01 * k), NS)
+        assert tracks.take() == []             # left to the thread computing 'a'
+    tracks.accept('b0', fix(1.1), NS)          # a full batch waits: a second thread joins
+    assert sorted(j.track_id for j in tracks.take()) == ['b0', 'b0', 'b1', 'b2']
+    assert tracks.take() == []
+    tracks.finish(running[0], update(0.5))
+    # Without a computation running, a single fix is taken at once (one thread: as before).
+    tracks.accept('a', fix(1.2), NS)
+    assert tracks.take() == []                 # the second one still runs
+    solo = table()
+    solo.accept('a', fix(1.0), NS)
+    assert [j.track_id for j in solo.take()] == ['a']
 
 
 def test_results_and_states():

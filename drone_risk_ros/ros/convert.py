@@ -44,6 +44,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import Marker
 from visualization_msgs.msg import MarkerArray
 
+from ..tracking import diagnostics
 from ..tracking.geodetic import GeodeticFix
 from ..tracking.geodetic import Wgs84
 from ..tracking.stamps import NS_PER_S
@@ -458,10 +459,59 @@ def _level_bytes(level: int) -> bytes:
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,
                       values: Mapping[str, Any]) -> DiagnosticStatus:
     """Build one DiagnosticStatus; values are formatted as strings."""
+    return _status(name, hardware_id, level, message, _key_values(values))
+
+
+def _status(name: str, hardware_id: str, level: int, message: str,
+            values: List[KeyValue]) -> DiagnosticStatus:
     status = DiagnosticStatus(level=_level_bytes(level), name=name, message=message,
                               hardware_id=hardware_id)
-    status.values = [KeyValue(key=str(k), value=_format_value(v)) for k, v in values.items()]
+    status.values = values
     return status
+
+
+def _key_values(values: Mapping[str, Any]) -> List[KeyValue]:
+    return [KeyValue(key=str(k), value=_format_value(v)) for k, v in values.items()]
+
+
+class TrackStatusMessages:
+    """
+    Build the tracks' statuses of track_status, reusing the key-values of unchanged tracks.
+
+    Every publication has a status of some 20 key-values per track, and most tracks have
+    not changed since the last one: at 20 tracks building them all anew cost about 1 ms a
+    publication. A track whose report differs from its last one in the age alone
+    (:func:`~..tracking.diagnostics.same_but_age`) gets its last key-values again, with a
+    new one for the age (the messages are serialized when published, and never changed
+    afterwards: sharing their parts is safe). Keeps only the tracks of the last build.
+    """
+
+    def __init__(self) -> None:
+        """Start with no statuses."""
+        # track id -> (report, message, key-values, index of the age among them)
+        self._kept: Dict[str, Tuple[Any, str, List[KeyValue], int]] = {}
+
+    def build(self, node_name: str, reports: Sequence[Any], stale_after: float
+              ) -> List[DiagnosticStatus]:
+        """Return the status of each track's report (``diagnostics.track_status``)."""
+        kept, self._kept = self._kept, {}
+        statuses = []
+        for report in reports:
+            old = kept.get(report.track_id)
+            if old is not None and diagnostics.same_but_age(old[0], report):
+                _, message, values, age = old
+                values = list(values)
+                values[age] = KeyValue(key=diagnostics.AGE_KEY,
+                                       value=_format_value(report.age))
+            else:
+                _, message, items = diagnostics.track_status(report, stale_after)
+                values = _key_values(items)
+                age = list(items).index(diagnostics.AGE_KEY)
+            self._kept[report.track_id] = (report, message, values, age)
+            statuses.append(_status(f'{node_name}: track {report.track_id}', report.track_id,
+                                    diagnostics.track_level(report, stale_after), message,
+                                    values))
+        return statuses
 
 
 def diagnostic_array(stamp_ns: int, statuses: Sequence[DiagnosticStatus]) -> DiagnosticArray:

@@ -161,6 +161,7 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
                             settings.max_aircraft)
         self._guard = InputGuard(settings.limits)
         self._tally = diagnostics.Tally()
+        self._track_reports = diagnostics.TrackReports()      # the default's, lock held
         self._latest_id: Optional[str] = None
         self._previous: Optional[diagnostics.Counts] = None
         self._gone_markers: List[int] = []      # of the default aircraft's tracks
@@ -601,7 +602,8 @@ class DroneRiskNode(PlanReading, HoldAdvising, Node):
         report = diagnostics.node_report(departure, default.table, self._guard, self._tally,
                                          default.alert.active, default.alert_ids,
                                          default.peak, self._latest_id,
-                                         self._settings.limits.stale_after, now_ns)
+                                         self._settings.limits.stale_after, now_ns,
+                                         self._track_reports)
         return dataclasses.replace(report, aircraft=tuple(a.aircraft_id
                                                           for a in self._fleet.live()))
 

@@ -87,7 +87,9 @@ class Outputs:
         self._aircraft_risk = _publisher(node, JointTrajectory, 'aircraft_risk')
         self._aircraft_status = _publisher(node, DiagnosticArray, 'aircraft_status')
         self._holds = _publisher(node, DiagnosticArray, 'hold_advice', LATCHED_QOS)
-        self._risk_messages = convert.TrackRiskMessages()   # the publishing thread only
+        # Used by one publication at a time (the compute threads publish in turn).
+        self._risk_messages = convert.TrackRiskMessages()
+        self._track_statuses = convert.TrackStatusMessages()
 
     def publish(self, out: Publication, scenario: Scenario, liftoff_ns: Optional[int],
                 now_ns: int) -> None:
@@ -106,10 +108,7 @@ class Outputs:
         statuses = [convert.diagnostic_status(
             f'{self._name}: combined risk', '', *diagnostics.combined_status(
                 out.report, out.ids, float(t[0]) if t.size else math.nan, out.newest_ns))]
-        statuses += [convert.diagnostic_status(
-            f'{self._name}: track {tr.track_id}', tr.track_id,
-            *diagnostics.track_status(tr, out.stale_after))
-            for tr in out.report.tracks]
+        statuses += self._track_statuses.build(self._name, out.report.tracks, out.stale_after)
         self._status.publish(convert.diagnostic_array(now_ns, statuses))
         if self._markers.get_subscription_count():
             self._publish_markers(scenario, out, now_ns)

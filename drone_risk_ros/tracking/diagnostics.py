@@ -8,9 +8,11 @@ computed and some are dropped unassessed; ERROR when something failed. The
 collision alarm is not a health problem: it is the ``alert`` topic and a key-value here.
 """
 
+import copy
 import dataclasses
 from dataclasses import dataclass
 import math
+import operator
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from .input_guard import InputGuard
@@ -33,6 +35,9 @@ OK, WARN, ERROR = 0, 1, 2
 MAX_NAMED = 3
 
 NAN = math.nan
+#: The key of a track's age among its key-values: of a live track's, the one that moves with
+#: the clock alone.
+AGE_KEY = 'age'
 
 
 @dataclass(frozen=True)
@@ -143,7 +148,7 @@ def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int],
                  geodetic: Any) -> TrackReport:
     """Return one track as the diagnostics functions read it (``geodetic``: to WGS84)."""
     base = TrackReport(track.track_id, track.state, track.detail, track.fix.stamp_ns,
-                       seconds_since(now_ns, track.fix.stamp_ns), None,
+                       _age(track, now_ns), None,
                        alert=track.alert.active, superseded=track.superseded,
                        position=tuple(map(float, track.fix.position)),
                        wgs84=geodetic.to_wgs84(track.fix.position))
@@ -161,12 +166,72 @@ def track_report(track: Track, now_ns: int, liftoff_ns: Optional[int],
         compute_ms=track.compute_ms)
 
 
+#: The fields of a TrackReport but its age.
+_BUT_AGE = operator.attrgetter(*(f.name for f in dataclasses.fields(TrackReport)
+                                 if f.name != AGE_KEY))
+
+
+def same_but_age(a: TrackReport, b: TrackReport) -> bool:
+    """Return whether two reports hold the same objects in every field but the age."""
+    return all(x is y for x, y in zip(_BUT_AGE(a), _BUT_AGE(b)))
+
+
+def _report_inputs(track: Track, liftoff_ns: Optional[int], geodetic: Any) -> Tuple[Any, ...]:
+    """Return what :func:`track_report` reads of a track, but the clock."""
+    return (track.state, track.detail, track.fix, track.alert.active, track.superseded,
+            track.result, track.result_fix, track.waited, track.compute_ms, liftoff_ns,
+            geodetic)
+
+
+class TrackReports:
+    """
+    :func:`track_report` of every live track, rebuilt only for the tracks that changed.
+
+    The node reports all its tracks in every publication, and most have not changed since
+    the last one (at 20 tracks building the reports anew cost about 1 ms a publication):
+    a track whose inputs to :func:`track_report` are the same objects as last time gets its
+    last report with only the age renewed. Keeps only the live tracks' (bounded memory).
+    """
+
+    def __init__(self) -> None:
+        """Start with no reports."""
+        self._kept: Dict[int, Tuple[Tuple[Any, ...], TrackReport]] = {}
+
+    def reports(self, table: TrackTable, now_ns: int, liftoff_ns: Optional[int],
+                geodetic: Any) -> Tuple[TrackReport, ...]:
+        """Return the reports of the table's tracks (in its order), as of ``now_ns``."""
+        kept, self._kept = self._kept, {}
+        out = []
+        for track in table:
+            inputs = _report_inputs(track, liftoff_ns, geodetic)
+            old = kept.get(track.serial)
+            if old is not None and all(x is y for x, y in zip(old[0], inputs)):
+                report = _aged(old[1], _age(track, now_ns))
+            else:
+                report = track_report(track, now_ns, liftoff_ns, geodetic)
+            self._kept[track.serial] = (inputs, report)
+            out.append(report)
+        return tuple(out)
+
+
+def _age(track: Track, now_ns: int) -> float:
+    return seconds_since(now_ns, track.fix.stamp_ns)
+
+
+def _aged(report: TrackReport, age: float) -> TrackReport:
+    """Return a copy of a report with another age (a third of dataclasses.replace's cost)."""
+    aged = copy.copy(report)
+    object.__setattr__(aged, AGE_KEY, age)     # a new object, frozen from here on
+    return aged
+
+
 def node_report(departure: Departure, table: TrackTable, guard: InputGuard, tally: Tally,
                 alert: bool, alert_tracks: Tuple[str, ...], peak: Peak,
-                latest_id: Optional[str], stale_after: float, now_ns: int) -> NodeReport:
-    """Return the node's state as the diagnostics functions read it."""
-    tracks = tuple(track_report(t, now_ns, departure.liftoff_ns, departure.geodetic)
-                   for t in table)
+                latest_id: Optional[str], stale_after: float, now_ns: int,
+                reports: Optional[TrackReports] = None) -> NodeReport:
+    """Return the node's state as the diagnostics functions read it (``reports``: kept)."""
+    tracks = (reports or TrackReports()).reports(table, now_ns, departure.liftoff_ns,
+                                                 departure.geodetic)
     counts = Counts(guard.received, guard.accepted, guard.plans_received, guard.plans_accepted,
                     tally.computed, tally.assess_failed, tally.callback_failed,
                     dict(guard.counts), table.coalesced, table.unanswered)
@@ -314,9 +379,17 @@ def track_status(track: TrackReport, stale_after: float) -> Tuple[int, str, Dict
     stale or could not be assessed (no departure, beyond the horizon, too much work), OK
     otherwise. Its alert is a key-value, as on /diagnostics.
     """
-    level = (ERROR if track.state == FAILED else
-             WARN if track.state not in (ASSESSED, PENDING) or _stale(track, stale_after)
-             else OK)
+    return track_level(track, stale_after), _track_message(track), _track_values(track)
+
+
+def track_level(track: TrackReport, stale_after: float) -> int:
+    """Return the level of a track's status (see :func:`track_status`)."""
+    return (ERROR if track.state == FAILED else
+            WARN if track.state not in (ASSESSED, PENDING) or _stale(track, stale_after)
+            else OK)
+
+
+def _track_message(track: TrackReport) -> str:
     message = track.state + (f': {track.detail}' if track.detail else '')
     if track.answers_stamp_ns is not None:
         message += f'; peak {track.peak:.3g} at t = {track.peak_time:.1f} s'
@@ -324,7 +397,7 @@ def track_status(track: TrackReport, stale_after: float) -> Tuple[int, str, Dict
         message += '; superseded (re-planning after a change)'
     if track.alert:
         message += '; ALERT'
-    return level, message, _track_values(track)
+    return message
 
 
 def _track_values(track: TrackReport) -> Dict[str, Any]:
@@ -335,7 +408,7 @@ def _track_values(track: TrackReport) -> Dict[str, Any]:
         'fix_stamp': stamp_text(track.fix_stamp_ns),
         'position': list(track.position) if track.position is not None else '',
         'position_wgs84': list(track.wgs84) if track.wgs84 is not None else '',
-        'age': track.age,
+        AGE_KEY: track.age,
         'answers_stamp': (stamp_text(track.answers_stamp_ns)
                           if track.answers_stamp_ns is not None else ''),
         'fix_time': track.fix_time,

@@ -1,10 +1,14 @@
 """Messages <-> core types (pure functions)."""
 
+import dataclasses
 import math
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from drone_risk_ros import load_scenario
 from drone_risk_ros.ros import convert as ros_convert
+from drone_risk_ros.tracking.diagnostics import track_status
+from drone_risk_ros.tracking.diagnostics import TrackReport
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
@@ -257,6 +261,40 @@ def test_track_risk_messages_reuse_their_points():
         assert (liftoff, got_ids) == (5 * NS, ids)
         np.testing.assert_allclose(got_t, t, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(got, each)
+
+
+def test_track_status_messages_are_those_built_anew():
+    """Key-values are reused for a track changed in its age alone; the message is the same."""
+    builder = ros_convert.TrackStatusMessages()
+
+    def built(reports, stale_after=5.0):
+        got = builder.build('drone_risk', reports, stale_after)
+        want = [ros_convert.diagnostic_status(f'drone_risk: track {r.track_id}', r.track_id,
+                                              *track_status(r, stale_after)) for r in reports]
+        assert fields(got) == fields(want)
+        return got
+
+    def fields(statuses):       # as received (the bytes' padding is not the message's)
+        msg = deserialize_message(serialize_message(ros_convert.diagnostic_array(NS, statuses)),
+                                  DiagnosticArray)
+        return [(s.name, s.hardware_id, s.level, s.message,
+                 [(kv.key, kv.value) for kv in s.values]) for s in msg.status]
+
+    stamp = 1_767_225_610 * NS
+    a = TrackReport('a', 'assessed', '', stamp, 0.5, stamp, fix_time=10.0, peak=0.2,
+                    peak_time=40.0, mode='envelope', trajectories=9, position=(1.0, 2.0, 3.0))
+    b = TrackReport('b', 'pending', '', stamp, 0.25, None)
+    first = built([a, b])
+    older = dataclasses.replace(a, age=7.25)            # stale now: WARN, the same otherwise
+    second = built([older, b])
+    assert second[0].level != first[0].level
+    ages = [k for k, kv in enumerate(second[0].values) if kv.key == 'age']
+    assert [k for k, (x, y) in enumerate(zip(first[0].values, second[0].values))
+            if x is not y] == ages                      # only the age's key-value is new
+    built([dataclasses.replace(older, state='failed', detail='raised'), b])    # changed
+    built([b])                                          # 'a' left ...
+    assert built([older])[0].values[0] is not second[0].values[0]    # ... and is forgotten
+    built([older, b], stale_after=10.0)                 # another stale_after: the level
 
 
 COV = np.array([[4.0, 1.0, 0.0], [1.0, 9.0, 0.0], [0.0, 0.0, 2.0]])

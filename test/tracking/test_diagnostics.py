@@ -3,16 +3,27 @@
 import dataclasses
 import math
 
+from drone_risk_ros import load_scenario
+from drone_risk_ros.core import Assessor
 from drone_risk_ros.tracking.diagnostics import combined_status
 from drone_risk_ros.tracking.diagnostics import Counts
 from drone_risk_ros.tracking.diagnostics import ERROR
 from drone_risk_ros.tracking.diagnostics import node_status
 from drone_risk_ros.tracking.diagnostics import NodeReport
 from drone_risk_ros.tracking.diagnostics import OK
+from drone_risk_ros.tracking.diagnostics import same_but_age
+from drone_risk_ros.tracking.diagnostics import track_report
 from drone_risk_ros.tracking.diagnostics import track_status
 from drone_risk_ros.tracking.diagnostics import TrackReport
+from drone_risk_ros.tracking.diagnostics import TrackReports
 from drone_risk_ros.tracking.diagnostics import WARN
+from drone_risk_ros.tracking.fix_assessment import make_sighting
+from drone_risk_ros.tracking.geodetic import geodetic_input
 from drone_risk_ros.tracking.input_guard import REASONS
+from drone_risk_ros.tracking.track_table import FAILED
+from drone_risk_ros.tracking.track_table import Fix
+from drone_risk_ros.tracking.track_table import TrackTable
+import numpy as np
 import pytest
 
 NS = 1_000_000_000
@@ -191,3 +202,67 @@ def test_a_mixed_mode_says_where_it_changes():
     assert values['planning_mode'] == 'mixed' and values['mode_changes'] == text
     assert node_status(report(latest=mixed), None)[2]['mode_changes'] == text
     assert track_status(track(), 5.0)[2]['mode_changes'] == ''
+
+
+def test_kept_track_reports_are_the_reports_built_anew():
+    """A track's report is renewed when anything of it changes, only its age otherwise."""
+    scenario = load_scenario({})
+    assessor = Assessor(scenario)
+    geodetic = geodetic_input('map', (47.0, 8.0, 400.0), 1e5)
+    tracks = TrackTable(4, 100 * NS, 0.01, 0.005)       # each drone's alert on
+    tracks.invalidate('grid 0')
+    kept = TrackReports()
+
+    def fix(track_id, t, xyz):
+        tracks.accept(track_id, Fix(LIFTOFF + int(t * NS), np.array(xyz), None), LIFTOFF)
+
+    def compute(t):
+        for job in tracks.take():
+            sighting = make_sighting((job.fix.stamp_ns - LIFTOFF) / NS, job.fix.position, None,
+                                     scenario.drone.sighting_covariance)
+            tracks.finish(job, assessor.update(sighting), compute_ms=1.0 + t)
+
+    def reports(now_s, liftoff=LIFTOFF, frame=geodetic):
+        now = LIFTOFF + int(now_s * NS)
+        got = kept.reports(tracks, now, liftoff, frame)
+        # repr: every field, exactly (NaN too)
+        assert repr(got) == repr(tuple(track_report(t, now, liftoff, frame) for t in tracks))
+        return got
+
+    fix('a', 1.0, (1800.0, 1500.0, 500.0))
+    first = reports(1.5)                        # pending, no series yet
+    compute(1.5)
+    second = reports(2.0)                       # its series
+    again = reports(2.5)                        # nothing changed: the same but the age
+    assert not same_but_age(first[0], second[0])
+    assert same_but_age(second[0], again[0]) and again[0].age == second[0].age + 0.5
+    fix('b', 2.6, (1200.0, 900.0, 300.0))       # a new track beside
+    assert [r.track_id for r in reports(2.7)] == ['a', 'b']
+    compute(2.7)
+    assert all(r.alert for r in reports(2.8))
+    # Each input that can change alone: the alert (the thresholds) ...
+    tracks.set_thresholds(1.0, 1.0)
+    assert not any(r.alert for r in reports(2.9))
+    # ... the superseded mark (a re-plan of a pending track), the newest fix of a pending
+    # track, the state (no departure), the departure, the frame ...
+    fix('a', 3.0, (1790.0, 1490.0, 500.0))      # a newer fix: pending, the old series kept
+    reports(3.0)
+    tracks.invalidate('grid 1')
+    assert [r.superseded for r in reports(3.1)] == [True, True]
+    fix('a', 3.2, (1780.0, 1480.0, 500.0))
+    reports(3.2)
+    tracks.mark_waiting()
+    reports(3.3)
+    earlier = LIFTOFF - NS
+    reports(3.3, earlier)
+    reports(3.3, earlier, geodetic_input('map', (46.0, 7.0, 300.0), 1e5))
+    # ... the series (of a fix that is not the newest: the state stays pending).
+    jobs = tracks.take()
+    tracks.finish(jobs[0], assessor.update(make_sighting(
+        3.0, (1790.0, 1490.0, 500.0), None, scenario.drone.sighting_covariance)))
+    reports(3.4)
+    tracks.finish(jobs[1], None, FAILED, 'raised')      # a failure
+    reports(3.5)
+    tracks.clear()                              # gone, and a new track of the same id
+    fix('a', 3.6, (1000.0, 1000.0, 200.0))
+    assert reports(3.7)[0].answers_stamp_ns is None

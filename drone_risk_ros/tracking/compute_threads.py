@@ -15,6 +15,11 @@ those of one thread:
   a track's next computation stores its results only after the previous one's went out, so
   each track's results go out in order, one publication per fix as with one thread, and every
   publication combines results that are all stored.
+- A second computation of one aircraft starts only on a full batch
+  (:meth:`.track_table.TrackTable.take`): a free thread would otherwise take each fix as it
+  came, one a computation, and each computation publishes, at a cost that grows with the
+  tracks. Fewer ready fixes are left to the thread computing that aircraft, which takes
+  them when it is done (as a single thread would); other aircraft are free to take.
 - Memory stays bounded: at most ``count`` computations of at most ``track_table.BATCH``
   fixes each are running; the queues are the tables' own.
 """

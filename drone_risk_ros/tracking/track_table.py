@@ -15,7 +15,8 @@ series of its own; many tracks reporting at once share computations (the fixes o
 assessed together, which costs less than one by one); a flood never queues more than
 BACKLOG fixes per track; a node with more work than it can do answers fresh fixes, not ever
 older ones; and a track reporting at 100 Hz cannot delay one reporting at 1 Hz by more than
-the computation already running (of at most BATCH fixes).
+the computation already running (of at most BATCH fixes). With several computing threads, a
+second computation of a table starts only on a full BATCH of ready fixes (see ``take``).
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
 setting starts a new generation and queues every track again, and each track keeps its

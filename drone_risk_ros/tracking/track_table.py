@@ -15,7 +15,8 @@ series of its own; many tracks reporting at once share computations (the fixes o
 assessed together, which costs less than one by one); a flood never queues more than
 BACKLOG fixes per track; a node with more work than it can do answers fresh fixes, not ever
 older ones; and a track reporting at 100 Hz cannot delay one reporting at 1 Hz by more than
-the computation already running (of at most BATCH fixes).
+the computation already running (of at most BATCH fixes). With several computing threads, a
+second computation of a table starts only on a full BATCH of ready fixes (see ``take``).
 
 Results belong to a *generation* (one flight plan and one set of parameters): a new plan or
 setting starts a new generation and queues every track again, and each track keeps its
@@ -312,14 +313,17 @@ class TrackTable:
 
         The tracks taken are *computing* until their computation's last job is finished (or
         :meth:`release`): no other computation takes them meanwhile, so that with several
-        computing threads a track is never in two computations at once.
+        computing threads a track is never in two computations at once. While one runs,
+        another starts only on a full BATCH of ready fixes (:meth:`_short_queue`).
         """
+        ready = [t for t in self._tracks.values() if t.ready]
+        if self._short_queue(ready):
+            return []
         # At most BATCH fixes, and round one takes one of each track: only the first BATCH
         # tracks can be served, so only theirs are pruned of stale fixes.
         # nsmallest: linear in the tracks (a sort of them all per computation made a re-plan
         # of N tracks cost N^2 log N); it keeps the order of ties (the oldest track first).
-        dirty = heapq.nsmallest(BATCH, (t for t in self._tracks.values() if t.ready),
-                                key=lambda t: t.served)
+        dirty = heapq.nsmallest(BATCH, ready, key=lambda t: t.served)
         if not dirty:
             return []
         self._jobs += 1
@@ -335,6 +339,20 @@ class TrackTable:
         return [Job(t.track_id, f, self.generation, self.done - f.done_before,
                     k == len(taken) - 1, f is t.requeued, t.serial, self._jobs)
                 for k, (t, f) in enumerate(taken)]
+
+    def _short_queue(self, ready: List[Track]) -> bool:
+        """
+        Whether to leave the ready fixes to the computation running: fewer than a BATCH.
+
+        With several computing threads, a free thread would otherwise take each fix as it
+        comes, one a computation, and each computation publishes: at many tracks that many
+        more publications, each costing in the number of tracks, under the GIL. The thread
+        computing this table takes them when it is done (as a single thread would); a
+        second joins in only when a full batch waits. No computation running: never.
+        """
+        if not any(t.computing for t in self._tracks.values()):
+            return False
+        return sum(len(t.backlog) for t in ready) < BATCH
 
     def release(self, jobs: List[Job]) -> None:
         """

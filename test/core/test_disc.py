@@ -9,6 +9,8 @@ double-double arithmetic against exact rationals, the principal frame against mp
 the a-priori bound of the Gauss-Hermite path against functions with known expectation and
 known bounds in the complex plane, and at each rule's admission threshold against mpmath.
 
+The 30-digit references of the cases are computed once, by ``python test/disc_references.py``,
+and kept in test/data/disc_references.json; a sample of them is computed afresh on every run.
 mpmath is optional (a ROS workspace installed by rosdep may lack it): the tests that need
 the reference are then skipped, the others still run.
 """
@@ -16,8 +18,10 @@ the reference are then skipped, the others still run.
 from fractions import Fraction
 import functools
 import math
+import os
 
 import disc_mpmath
+import disc_references
 from drone_risk_ros.core.probability import disc_geometry, double_double as dd
 from drone_risk_ros.core.probability import hermite as disc_hermite
 from drone_risk_ros.core.probability.disc import disc_probability
@@ -42,7 +46,7 @@ def _mp():
 def reference(mean, cov, radius):
     """Return the 30-digit reference of references/disc_mpmath.py (skip without mpmath)."""
     _mp()
-    return disc_mpmath.reference(mean, cov, radius)
+    return disc_references.reference(mean, cov, radius)
 
 
 # ------------------------------------------------------------------------- test cases
@@ -161,6 +165,28 @@ def test_stress_set_within_1e_10_of_the_30_digit_reference():
     # The set does exercise the whole range: small and large P, and every regime.
     assert np.sum((ref > 1e-6) & (ref < 1 - 1e-6)) > 80
     assert np.sum(ref < 1e-12) > 10 and np.sum(ref > 1 - 1e-12) > 5
+
+
+def test_the_reference_file_is_what_disc_mpmath_computes():
+    """
+    A spread sample of test/data/disc_references.json, computed afresh, to 25 digits.
+
+    And the file holds every case of the stress set and the named cases (disc_references.py
+    writes it anew).
+    """
+    mp = _mp()
+    if os.environ.get(disc_references.RECORD):
+        pytest.skip('the file is being written anew')
+    table = disc_references.table()
+    names = sorted(table)
+    assert len(names) > 300
+    for name in names[::len(names) // 12]:
+        fresh = disc_mpmath.reference(*disc_references.inputs(name))
+        with mp.workdps(35):
+            assert abs(mp.mpf(table[name]) - fresh) <= mp.mpf('1e-25') * abs(fresh), name
+    cases = _stress_cases() + list(NAMED.values())
+    missing = [disc_references.key(*c) for c in cases if disc_references.key(*c) not in table]
+    assert not missing, f'{len(missing)} cases missing: python test/disc_references.py'
 
 
 @pytest.mark.parametrize('name', sorted(NAMED))

@@ -2,11 +2,12 @@
 P_H of an isotropic covariance in closed form (core/probability/isotropic.py).
 
 Against two independent references: the project's 30-digit quadrature of P_H
-(references/disc_mpmath.py), to 1e-15 absolute over a grid that spans the whole range the
-kernel takes (r / s from 1e-17 to 24, the mean up to 9 sigmas either side of the circle, P
-down to 1e-52); and, for the relative error where P is tiny (where the quadrature's own
-cancellation costs it digits at a small r / s), the Poisson series of 1 - Q_1 summed in
-50-digit arithmetic with a generous fixed truncation.  Then the routing: disc_probability
+(references/disc_mpmath.py, its values kept in test/data/disc_references.json), to 1e-15
+absolute over a grid that spans the whole range the kernel takes (r / s from 1e-17 to 24,
+the mean up to 9 sigmas either side of the circle, P down to 1e-52); and, for the relative
+error where P is tiny (where the quadrature's own cancellation costs it digits at a small
+r / s), the Poisson series of 1 - Q_1 summed in 50-digit arithmetic with a generous fixed
+truncation.  Then the routing: disc_probability
 takes the closed form only for exactly isotropic covariances its Gauss-Hermite rules do not
 take, and every other case, nearly isotropic or beyond the kernel's range, keeps to the
 reference through the panels.
@@ -14,7 +15,7 @@ reference through the panels.
 
 import math
 
-import disc_mpmath
+import disc_references
 from drone_risk_ros.core.probability.disc import disc_probability
 from drone_risk_ros.core.probability.isotropic import (isotropic_probability, MAX_XY,
                                                        poisson_exceeds)
@@ -89,7 +90,7 @@ def test_grid_within_1e_15_of_the_30_digit_reference():
     worst = 0.0
     for mx, my, var, radius in _grid():
         p = isotropic_probability(mx, my, var, radius)
-        ref = float(disc_mpmath.reference((mx, my), ((var, 0.0), (0.0, var)), radius))
+        ref = float(disc_references.reference((mx, my), ((var, 0.0), (0.0, var)), radius))
         assert 0.0 <= p <= 1.0
         worst = max(worst, abs(p - ref))
     assert worst <= ABS, worst
@@ -143,7 +144,7 @@ def test_the_series_reference_is_the_disc_probability():
         if radius * radius < 1e-6 * var:
             continue       # (there the quadrature loses digits to cancellation, not P)
         series = _series_reference(mx, my, var, radius)
-        quadrature = disc_mpmath.reference((mx, my), ((var, 0.0), (0.0, var)), radius)
+        quadrature = disc_references.reference((mx, my), ((var, 0.0), (0.0, var)), radius)
         assert abs(series - quadrature) <= 1e-25 + 1e-12 * series
 
 
@@ -153,7 +154,7 @@ def test_at_the_edge_of_its_range_and_beyond():
     b = math.sqrt(MAX_XY)                        # x + y = MAX_XY at a = b
     for a in (b - 3.0, b - 1e-3):
         p = isotropic_probability(a, 0.0, 1.0, b)
-        ref = float(disc_mpmath.reference((a, 0.0), ((1.0, 0.0), (0.0, 1.0)), b))
+        ref = float(disc_references.reference((a, 0.0), ((1.0, 0.0), (0.0, 1.0)), b))
         assert abs(p - ref) <= ABS, (a, p, ref)
     assert isotropic_probability(b + 1e-3, 0.0, 1.0, b) == -1.0
     assert isotropic_probability(0.0, 0.0, 1.0, math.inf) == -1.0
@@ -193,7 +194,7 @@ def test_disc_probability_takes_the_closed_form_only_for_isotropic_covariances()
     assert not np.array_equal(near_p[inside], closed[inside])
     for k in range(radius.size):
         for value, c in ((p[k], cov[k]), (near_p[k], near[k])):
-            ref = float(disc_mpmath.reference(mean[k], c, radius[k]))
+            ref = float(disc_references.reference(mean[k], c, radius[k]))
             assert abs(value - ref) <= ABS, (k, value, ref)
 
 

@@ -7,7 +7,8 @@ thus gets one series per fix. In a flood the older fixes beyond the backlog are 
 node publishes far fewer series than it receives sightings, each answering a newer sighting
 than the one before (track_status says which), and the last series answers the last
 sighting shortly after the flood stops. On the wall clock (use_sim_time false), liftoff a
-few seconds before the test.
+few seconds before the test. The fixes are best effort: what counts is what the node
+received (its diagnostics say), not what DDS delivered of the 2000 sent.
 """
 
 import time
@@ -61,20 +62,24 @@ def test_flood_is_coalesced(node_and_probe):
     want = predicted(scenario_for([(t_last, flood_position(count - 1), None)]))
     assert_series_equal(last.series, want)
 
-    # Coalesced, not queued: few series, each for a newer sighting than the previous.
+    # Each series for a newer sighting than the previous.
     cycles = [probe.cycle(k) for k in range(len(probe.series))]
     answered = [c.answers(ANONYMOUS_TRACK) for c in cycles]
-    assert len(cycles) <= count / 4, f'{len(cycles)} series for {count} sightings'
     assert np.all(np.diff(answered) > 0)
     assert set(answered) <= set(stamps)
 
     # Every sighting that arrived was checked and accepted, none refused; each accepted one
-    # was either assessed or dropped from the backlog.
+    # was either assessed or dropped from the backlog. The fixes are best effort (SIGHTING_QOS):
+    # how many of them DDS delivers depends on the machine's load, so what the node received
+    # is the base; it must still be a flood, many times the backlog.
     probe.wait_diagnostic('computed', lambda v: int(v) == len(cycles))
     values = probe.fresh_diagnostics()      # made after the last answer went out
+    received = int(values['received'])
     assert values['refused'] == '0'
-    assert count / 2 <= int(values['accepted']) == int(values['received']) <= count
+    assert 10 * BACKLOG <= int(values['accepted']) == received <= count
     assert int(values['computed']) + int(values['coalesced']) == int(values['accepted'])
+    # Coalesced, not queued: few series for the sightings received.
+    assert len(cycles) <= received / 4, f'{len(cycles)} series for {received} sightings'
     # ... and /diagnostics said so while it happened.
     assert any(level == WARN and 'fell behind' in message
                for level, message in node_levels(probe)), node_levels(probe)

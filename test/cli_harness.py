@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
 import os
 from pathlib import Path
 import subprocess
 import sys
+from typing import Any, Callable, Hashable, Iterable
 
 # The address space a child ``drone-risk`` may use where a test caps it: far more than any
 # accepted scenario needs, far less than a runaway input would take on a shared machine.
@@ -36,6 +38,44 @@ def run_drone_risk(args: list[str], cwd: Path, timeout: float = 300.0,
     return subprocess.run(drone_risk_command() + args, cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=timeout,
                           preexec_fn=_cap_memory if cap_memory else None)
+
+
+class Pool:
+    """
+    Runs that a module's tests check one by one, started ahead of them, ``workers`` at a time.
+
+    A test of one child ``drone-risk`` leaves the machine's other cores idle; a pool started on
+    the runs in the order of the tests keeps them busy, and each test waits only for its own.
+    """
+
+    def __init__(self, workers: int = 2) -> None:
+        """Create the pool (its threads each wait on one child process)."""
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else 1
+        self._executor = ThreadPoolExecutor(max(1, min(workers, cores)))
+        self._runs: dict[Hashable, Future] = {}
+
+    def start(self, key: Hashable, run: Callable[..., Any], *args: Any) -> None:
+        """Start ``run(*args)`` (once per key)."""
+        if key not in self._runs:
+            self._runs[key] = self._executor.submit(run, *args)
+
+    def result(self, key: Hashable) -> Any:
+        """Wait for the run of ``key``; return what it returned (or raise what it raised)."""
+        return self._runs[key].result()
+
+    def close(self) -> None:
+        """Cancel the runs not started yet; wait for the others."""
+        self._executor.shutdown(cancel_futures=True)
+
+
+def selected(request: Any, tests: Iterable[Callable[..., Any]], argname: str
+             ) -> Iterable[Any]:
+    """Yield the values of ``argname`` of the selected cases of ``tests``, in the run's order."""
+    names = {test.__name__ for test in tests}
+    for item in request.session.items:
+        callspec = getattr(item, 'callspec', None)
+        if item.module is request.module and item.originalname in names and callspec:
+            yield callspec.params[argname]
 
 
 def check_one_line_error(status: int, out: str, err: str, key: str) -> str:

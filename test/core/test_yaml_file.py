@@ -3,9 +3,10 @@ Hostile and heavy scenario files, as a careless user or an attacker would write 
 
 Each file goes through the installed ``drone-risk assess --json`` in a child process whose
 address space is capped (cli_harness.MEMORY_CAP), with a generous timeout as the bound on a
-hostile input.  A refused file must give exit status 2 and one short line naming the key or
-the file; no file may give a traceback or an "internal error".  Heavy files within the
-limits must be assessed in that memory.  The same texts also go through both YAML parsers
+hostile input (the children run two at a time, started ahead of their tests: cli_harness.Pool).
+A refused file must give exit status 2 and one short line naming the key or the file; no
+file may give a traceback or an "internal error".  Heavy files within the limits must be
+assessed in that memory.  The same texts also go through both YAML parsers
 in-process (libyaml's and the pure-Python fallback), which must refuse them alike.
 """
 
@@ -13,10 +14,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import subprocess
 import sys
 from typing import Callable, NamedTuple
 
-from cli_harness import check_one_line_error, run_drone_risk
+from cli_harness import check_one_line_error, Pool, run_drone_risk, selected
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import sample_count, ScenarioError
 from drone_risk_ros.core.scenario import yaml_file as scenario_file
@@ -161,13 +163,37 @@ def _expected(path: Path, key: str) -> str:
     return str(path) if key == PATH else key
 
 
+def _assess(where: Path, name: str, text: str | bytes | Callable[[], str], timeout: float
+            ) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """Write the file in a directory of its own; return it and ``drone-risk assess`` of it."""
+    cwd = where / name
+    cwd.mkdir()
+    path = _write(cwd, name, text)
+    return path, run_drone_risk(['assess', str(path), '--json'], cwd, timeout=timeout,
+                                cap_memory=True)
+
+
+@pytest.fixture(scope='module')
+def assessed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    """Start the child ``drone-risk`` of each selected file ahead of its test (a Pool)."""
+    where = tmp_path_factory.mktemp('files')
+    pool = Pool()
+    tests = {test_hostile_file_is_refused_in_bounded_time_and_memory: 120.0,
+             test_odd_file_is_assessed_or_refused_never_broken: 120.0,
+             test_heavy_file_within_the_limits_is_assessed: 900.0}
+    texts = {**{n: c.text for n, c in REFUSED.items()}, **EITHER, **HEAVY}
+    for test, timeout in tests.items():
+        for name in selected(request, [test], 'name'):
+            pool.start(name, _assess, where, name, texts[name], timeout)
+    yield pool
+    pool.close()
+
+
 @pytest.mark.parametrize(('name', 'case'),
                          [pytest.param(n, c, id=n) for n, c in REFUSED.items()])
-def test_hostile_file_is_refused_in_bounded_time_and_memory(tmp_path: Path, name: str,
+def test_hostile_file_is_refused_in_bounded_time_and_memory(assessed: Pool, name: str,
                                                             case: Hostile) -> None:
-    path = _write(tmp_path, name, case.text)
-    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path, timeout=120.0,
-                          cap_memory=True)
+    path, proc = assessed.result(name)
     line = check_one_line_error(proc.returncode, proc.stdout, proc.stderr,
                                 _expected(path, case.key))
     assert len(line) <= LONGEST_LINE, line
@@ -175,11 +201,9 @@ def test_hostile_file_is_refused_in_bounded_time_and_memory(tmp_path: Path, name
 
 @pytest.mark.parametrize(('name', 'text'),
                          [pytest.param(n, t, id=n) for n, t in EITHER.items()])
-def test_odd_file_is_assessed_or_refused_never_broken(tmp_path: Path, name: str,
+def test_odd_file_is_assessed_or_refused_never_broken(assessed: Pool, name: str,
                                                       text: str) -> None:
-    path = _write(tmp_path, name, text)
-    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path, timeout=120.0,
-                          cap_memory=True)
+    _, proc = assessed.result(name)
     assert proc.returncode in (0, 2), proc.stderr[:2000]
     assert 'Traceback' not in proc.stderr and 'internal error' not in proc.stderr
     if proc.returncode == 2:
@@ -287,12 +311,10 @@ HEAVY = {
 
 @pytest.mark.parametrize(('name', 'text'),
                          [pytest.param(n, t, id=n) for n, t in HEAVY.items()])
-def test_heavy_file_within_the_limits_is_assessed(tmp_path: Path, name: str,
+def test_heavy_file_within_the_limits_is_assessed(assessed: Pool, name: str,
                                                   text: Callable[[], str]) -> None:
-    path = _write(tmp_path, name, text)
+    path, proc = assessed.result(name)
     scenario = load_scenario(path)               # within every limit
-    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path, timeout=900.0,
-                          cap_memory=True)
     assert proc.returncode == 0, proc.stderr[:2000]
     data = json.loads(proc.stdout)
     first = scenario.drone.sightings[0].t

@@ -27,17 +27,35 @@ def _cap_memory() -> None:  # pragma: no cover - runs in the child process
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP, MEMORY_CAP))
 
 
-def run_drone_risk(args: list[str], cwd: Path, timeout: float = 300.0,
-                   cap_memory: bool = False) -> subprocess.CompletedProcess[str]:
+def start_drone_risk(args: list[str], cwd: Path, cap_memory: bool = False
+                     ) -> subprocess.Popen[str]:
+    """Start ``drone-risk ARGS`` in a child process; its memory capped at MEMORY_CAP if asked."""
+    env = dict(os.environ, MPLBACKEND='Agg')
+    return subprocess.Popen(drone_risk_command() + args, cwd=cwd, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_cap_memory if cap_memory else None)
+
+
+def finish(proc: subprocess.Popen[str], timeout: float = 300.0
+           ) -> subprocess.CompletedProcess[str]:
     """
-    Run ``drone-risk ARGS`` in a child process; its memory capped at MEMORY_CAP if asked.
+    Wait for a started child; return what it printed and its exit status.
 
     ``timeout`` is a bound on a hostile input, not a claim about speed: it is generous.
     """
-    env = dict(os.environ, MPLBACKEND='Agg')
-    return subprocess.run(drone_risk_command() + args, cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout,
-                          preexec_fn=_cap_memory if cap_memory else None)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def run_drone_risk(args: list[str], cwd: Path, timeout: float = 300.0,
+                   cap_memory: bool = False) -> subprocess.CompletedProcess[str]:
+    """Run ``drone-risk ARGS`` in a child process (see start_drone_risk and finish)."""
+    return finish(start_drone_risk(args, cwd, cap_memory), timeout)
 
 
 class Pool:

@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 import tempfile
 
-from cli_harness import run_drone_risk
+from cli_harness import finish, start_drone_risk
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, ScenarioError
 from hypothesis import given, HealthCheck, settings
@@ -62,8 +62,10 @@ def test_the_command_line_exits_0_or_2(data: dict) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / 'scenario.yaml'
         path.write_text(yaml.safe_dump(data), encoding='utf-8')
+        child = start_drone_risk(['assess', '--json', str(path)], cwd=Path(tmp))
+        # In this process meanwhile, on another core.
         assessed = _assessed_or_refused(yaml.safe_load(path.read_text(encoding='utf-8')))
-        done = run_drone_risk(['assess', '--json', str(path)], cwd=Path(tmp))
+        done = finish(child)
     assert 'Traceback' not in done.stderr
     assert done.returncode == (0 if assessed else 2), done.stderr[:2000]
     if assessed:

@@ -83,9 +83,10 @@ LINT_TESTS := --deselect=test/test_flake8.py::test_flake8 \
 PYTEST_SKIP ?=
 
 test: $(STAMP)
-	@status=0; \
+	@status=0; start=$$SECONDS; \
 	$(MAKE) --no-print-directory lint || status=1; \
 	$(MAKE) --no-print-directory colcon-test PYTEST_SKIP='$(LINT_TESTS)' || status=1; \
+	echo "make test: lint, colcon build and colcon test took $$((SECONDS - start)) s"; \
 	if [ $$status -ne 0 ]; then echo "make test: FAILED (see above)" >&2; fi; \
 	exit $$status
 
@@ -118,7 +119,8 @@ colcon-test: $(STAMP)
 	exit $$rc
 
 # Reads colcon's test result (pytest's JUnit XML; colcon writes a one-error placeholder before
-# it starts pytest) and ends with one line counting the tests.
+# it starts pytest) and ends with one line counting the tests, with the suite's wall time (the
+# numba kernels' first compilation included on a fresh clone).
 define COLCON_RESULT_CHECK
 import sys
 import xml.etree.ElementTree as ET
@@ -131,8 +133,10 @@ tests, failures, errors, skipped = (
     int(suite.get(key, 0)) for key in ('tests', 'failures', 'errors', 'skipped'))
 if suite.get('name') != 'pytest' or tests == 0:
     sys.exit(f'colcon test: pytest did not run, or ran no test ({sys.argv[1]})')
+seconds = float(suite.get('time', 0))
 print(f'colcon: {tests - failures - errors - skipped} passed, {failures + errors} failed, '
-      f'{skipped} skipped')
+      f'{skipped} skipped; the test suite took {seconds:.0f} s '
+      f'({int(seconds // 60)} min {seconds % 60:02.0f} s) of wall time')
 endef
 export COLCON_RESULT_CHECK
 

@@ -73,9 +73,9 @@ class Pool:
         self._runs: dict[Hashable, Future] = {}
 
     def start(self, key: Hashable, run: Callable[..., Any], *args: Any) -> None:
-        """Start ``run(*args)`` (once per key)."""
-        if key not in self._runs:
-            self._runs[key] = self._executor.submit(run, *args)
+        """Start ``run(*args)``, its result kept under ``key``."""
+        assert key not in self._runs, f'{key!r} started twice'
+        self._runs[key] = self._executor.submit(run, *args)
 
     def result(self, key: Hashable) -> Any:
         """Wait for the run of ``key``; return what it returned (or raise what it raised)."""
@@ -86,14 +86,27 @@ class Pool:
         self._executor.shutdown(cancel_futures=True)
 
 
-def selected(request: Any, tests: Iterable[Callable[..., Any]], argname: str
-             ) -> Iterable[Any]:
-    """Yield the values of ``argname`` of the selected cases of ``tests``, in the run's order."""
-    names = {test.__name__ for test in tests}
+def selected(request: Any, test: Callable[..., Any], argname: str) -> Iterable[Any]:
+    """Yield the values of ``argname`` of the selected cases of ``test``, in the run's order."""
     for item in request.session.items:
         callspec = getattr(item, 'callspec', None)
-        if item.module is request.module and item.originalname in names and callspec:
+        if (item.module is request.module and item.originalname == test.__name__
+                and callspec):
             yield callspec.params[argname]
+
+
+def ahead(request: Any, runs: dict[Callable[..., Any], Callable[[Any], Any]],
+          argname: str) -> Pool:
+    """
+    Start ``runs[test](value)`` for the ``argname`` value of each selected case of each test.
+
+    A test takes its own with ``pool.result(value)``: the values must differ across the tests.
+    """
+    pool = Pool()
+    for test, run in runs.items():
+        for value in selected(request, test, argname):
+            pool.start(value, run, value)
+    return pool
 
 
 def check_one_line_error(status: int, out: str, err: str, key: str) -> str:

@@ -4,18 +4,21 @@ Malformed scenario files: one clear message naming the key, exit status 2.
 Every case is written as a YAML file and run through ``drone-risk assess`` in-process
 (``cli.main``) and through ``load_scenario``, which must raise ``ScenarioError`` (a
 ValueError) whose message names the dotted key.  A few cases also go through the installed
-console script, to show that no traceback reaches the terminal.  Files built to exhaust
+console script, to show that no traceback reaches the terminal (their children started ahead
+of the tests, two at a time: cli_harness.Pool).  Files built to exhaust
 time or memory are in test_hostile_files.py.
 """
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 import re
+import subprocess
 import sys
 from typing import NamedTuple
 
-from cli_harness import check_one_line_error, run_drone_risk
+from cli_harness import ahead, check_one_line_error, Pool, run_drone_risk
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import ScenarioError
 from drone_risk_ros.tools import cli
@@ -261,19 +264,38 @@ def test_validate_rejects_with_one_line(tmp_path: Path, capsys: pytest.CaptureFi
     check_one_line_error(status, out, err, key)
 
 
+def _assess(where: Path, cases: dict[str, Case], cap_memory: bool, name: str
+            ) -> tuple[str, subprocess.CompletedProcess[str]]:
+    """Write the case in a directory of its own; return its key and ``drone-risk`` of it."""
+    cwd = where / name
+    cwd.mkdir()
+    path, key = _write(cwd, name, cases[name])
+    return key, run_drone_risk(['assess', str(path), '--json'], cwd, cap_memory=cap_memory)
+
+
+@pytest.fixture(scope='module')
+def assessed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    """Start the child ``drone-risk`` of each selected case ahead of its test (a Pool)."""
+    where = tmp_path_factory.mktemp('console')
+    pool = ahead(request, {
+        test_console_script_rejects_with_one_line: functools.partial(_assess, where, CASES,
+                                                                     False),
+        test_unbounded_sizes_are_refused: functools.partial(_assess, where, HUGE, True)}, 'name')
+    yield pool
+    pool.close()
+
+
 @pytest.mark.parametrize('name', ['missing-file', 'yaml-syntax-error', 'mistyped-value',
                                   'covariance-xz-terms'])
-def test_console_script_rejects_with_one_line(tmp_path: Path, name: str) -> None:
-    path, key = _write(tmp_path, name, CASES[name])
-    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path)
+def test_console_script_rejects_with_one_line(assessed: Pool, name: str) -> None:
+    key, proc = assessed.result(name)
     check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
 
 
 @pytest.mark.skipif(sys.platform != 'linux', reason='address-space cap needs Linux')
 @pytest.mark.parametrize(('name', 'case'), [pytest.param(n, c, id=n) for n, c in HUGE.items()])
-def test_unbounded_sizes_are_refused(tmp_path: Path, name: str, case: Case) -> None:
-    path, key = _write(tmp_path, name, case)
-    proc = run_drone_risk(['assess', str(path), '--json'], tmp_path, cap_memory=True)
+def test_unbounded_sizes_are_refused(assessed: Pool, name: str, case: Case) -> None:
+    key, proc = assessed.result(name)
     check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
 
 

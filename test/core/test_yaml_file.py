@@ -12,13 +12,14 @@ in-process (libyaml's and the pure-Python fallback), which must refuse them alik
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 import subprocess
 import sys
 from typing import Callable, NamedTuple
 
-from cli_harness import check_one_line_error, Pool, run_drone_risk, selected
+from cli_harness import ahead, check_one_line_error, Pool, run_drone_risk
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import sample_count, ScenarioError
 from drone_risk_ros.core.scenario import yaml_file as scenario_file
@@ -163,12 +164,12 @@ def _expected(path: Path, key: str) -> str:
     return str(path) if key == PATH else key
 
 
-def _assess(where: Path, name: str, text: str | bytes | Callable[[], str], timeout: float
+def _assess(where: Path, texts: dict, timeout: float, name: str
             ) -> tuple[Path, subprocess.CompletedProcess[str]]:
     """Write the file in a directory of its own; return it and ``drone-risk assess`` of it."""
     cwd = where / name
     cwd.mkdir()
-    path = _write(cwd, name, text)
+    path = _write(cwd, name, texts[name])
     return path, run_drone_risk(['assess', str(path), '--json'], cwd, timeout=timeout,
                                 cap_memory=True)
 
@@ -176,15 +177,13 @@ def _assess(where: Path, name: str, text: str | bytes | Callable[[], str], timeo
 @pytest.fixture(scope='module')
 def assessed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
     """Start the child ``drone-risk`` of each selected file ahead of its test (a Pool)."""
-    where = tmp_path_factory.mktemp('files')
-    pool = Pool()
-    tests = {test_hostile_file_is_refused_in_bounded_time_and_memory: 120.0,
-             test_odd_file_is_assessed_or_refused_never_broken: 120.0,
-             test_heavy_file_within_the_limits_is_assessed: 900.0}
     texts = {**{n: c.text for n, c in REFUSED.items()}, **EITHER, **HEAVY}
-    for test, timeout in tests.items():
-        for name in selected(request, [test], 'name'):
-            pool.start(name, _assess, where, name, texts[name], timeout)
+    timeouts = {test_hostile_file_is_refused_in_bounded_time_and_memory: 120.0,
+                test_odd_file_is_assessed_or_refused_never_broken: 120.0,
+                test_heavy_file_within_the_limits_is_assessed: 900.0}
+    where = tmp_path_factory.mktemp('files')
+    pool = ahead(request, {test: functools.partial(_assess, where, texts, timeout)
+                           for test, timeout in timeouts.items()}, 'name')
     yield pool
     pool.close()
 

@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 
-from cli_harness import check_one_line_error, drone_risk_command, run_drone_risk
+from cli_harness import ahead, check_one_line_error, drone_risk_command, run_drone_risk
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, Assessor, out_of_reach, ScenarioError, Sighting
 from drone_risk_ros.tools import cli
@@ -353,20 +353,40 @@ def test_resume_after_a_kill_recomputes_no_completed_chunk(tmp_path):
 
 # --- refusals ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize('section, key', [
+REFUSED_MAPS = [
     ({'step': 0.5}, 'map.step'),
     ({'x': [100.0, -100.0]}, 'map.x[1]'),
     ({'levels': []}, 'map.levels'),
     ({'threshold': 1.5}, 'map.threshold'),
     ({'sighting_times': [80.0]}, 'map.sighting_times[0]'),
     ({'colour': 'red'}, 'map.colour'),
-])
-def test_a_refused_map_writes_nothing(tmp_path, section, key):
-    path = _scenario_file(tmp_path, map=section)
-    out = tmp_path / 'out'
-    proc = run_drone_risk(['map', str(path), '--out', str(out)], cwd=tmp_path)
+]
+
+
+@pytest.mark.parametrize('section, key', REFUSED_MAPS)
+def test_a_refused_map_writes_nothing(refused, section, key):
+    out, proc = refused.result(key)
     check_one_line_error(proc.returncode, proc.stdout, proc.stderr, key)
     assert not out.exists()
+
+
+def _map(where, section, key):
+    """Run ``drone-risk map`` on the section in a directory of its own; return its --out."""
+    cwd = where / key
+    cwd.mkdir()
+    path = _scenario_file(cwd, map=section)
+    return cwd / 'out', run_drone_risk(['map', str(path), '--out', str(cwd / 'out')], cwd=cwd)
+
+
+@pytest.fixture(scope='module')
+def refused(request, tmp_path_factory):
+    """Start the child of each selected refused map ahead of its test (cli_harness.Pool)."""
+    where = tmp_path_factory.mktemp('refused')
+    sections = {key: section for section, key in REFUSED_MAPS}
+    pool = ahead(request, {test_a_refused_map_writes_nothing:
+                           lambda key: _map(where, sections[key], key)}, 'key')
+    yield pool
+    pool.close()
 
 
 @pytest.mark.parametrize('airport, key', [

@@ -45,11 +45,21 @@ NS = 1_000_000_000
 PHASE_BAGS = ['default_single', 'fig14a_far', 'fig14b_approach', 'fig14c_two_updates']
 PATH_BAG = 'fig14c_path'
 TRACKS_BAG = 'two_drones'
-RATE = '4'
-# Replayed at 4x, the node's /clock can lag a loaded machine by more than the default 1 s
-# future / 5 s stale windows (checked in test_node_inputs); widened here so that these tests
-# are about the series, not about the machine's load.
-WINDOWS = {'input.max_future': 30.0, 'input.stale_after': 60.0}
+# The bags of one drone hold 1 to 3 sightings seconds apart in 3 to 35 s: replayed at 8x. The
+# two drones' 42 fixes, 1 and 2 s apart, at 4x.
+RATE = 8.0
+TRACKS_RATE = 4.0
+
+
+def windows(rate: float) -> Dict[str, float]:
+    """
+    Return the node's input windows for a replay at ``rate``: 7.5 s and 15 s of wall time.
+
+    Replayed faster than real time, the node's /clock can lag a loaded machine by more than
+    the default 1 s future / 5 s stale windows (checked in test_node_inputs); widened here, in
+    the bag's time, so that these tests are about the series, not about the machine's load.
+    """
+    return {'input.max_future': 7.5 * rate, 'input.stale_after': 15.0 * rate}
 
 
 @dataclass
@@ -147,10 +157,10 @@ def choose_thresholds(peaks: Sequence[float]) -> Tuple[float, float]:
     return best
 
 
-def replay(bag: Path) -> None:
+def replay(bag: Path, rate: float) -> None:
     """Play the bag with the replay tool (a process of its own); check that it succeeded."""
     proc = subprocess.run(
-        [sys.executable, '-m', 'drone_risk_ros.tools.replay', str(bag), '--rate', RATE,
+        [sys.executable, '-m', 'drone_risk_ros.tools.replay', str(bag), '--rate', str(rate),
          '--wait-subscribers', '30', '--quiet'],
         cwd=ROOT, env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN)), timeout=180,
         capture_output=True, text=True)
@@ -187,10 +197,11 @@ def test_replay_matches_core(bag_name, probe, tmp_path):
     want_alerts = alert_sequence(peaks, on, off)
 
     node = NodeProcess(DOMAIN, {'use_sim_time': True, 'alert.on_threshold': on,
-                                'alert.off_threshold': off, **WINDOWS}, tmp_path / 'node.log')
+                                'alert.off_threshold': off, **windows(RATE)},
+                       tmp_path / 'node.log')
     try:
         probe.wait_for_node()
-        replay(DATA / bag_name)
+        replay(DATA / bag_name, RATE)
         cycles = cycles_until(probe, recorded.last())
         # Each sighting answered once, in order, by a series equal to assess of it alone.
         assert [c.answers('sightings') for c in cycles] == [f.stamp_ns for f in fixes]
@@ -298,13 +309,14 @@ def test_two_drones_replay(probe, tmp_path):
     recorded = read_bag(DATA / TRACKS_BAG)
     assert len(recorded.last()) == 2
     want = Predictions(recorded)
-    node = NodeProcess(DOMAIN, {'use_sim_time': True, **WINDOWS}, tmp_path / 'node.log')
+    node = NodeProcess(DOMAIN, {'use_sim_time': True, **windows(TRACKS_RATE)},
+                       tmp_path / 'node.log')
     monitor = MonitorProcess(idle=6.0)
     try:
         probe.wait_for_node()
         wait_for(lambda: any(x.startswith('monitor: connected') for x in monitor.lines),
                  what='the monitor to see the node')
-        replay(DATA / TRACKS_BAG)
+        replay(DATA / TRACKS_BAG, TRACKS_RATE)
         cycles = cycles_until(probe, recorded.last())
         for cycle in cycles:
             assert cycle.liftoff_ns == recorded.liftoff_ns

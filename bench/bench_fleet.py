@@ -28,6 +28,7 @@ import threading
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from bench_report import machine, publish  # noqa: I100 - bench/ on path
 from diagnostic_msgs.msg import DiagnosticArray
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import Assessor
@@ -204,8 +205,11 @@ def core_costs(tracks: int) -> Tuple[float, float]:
     return pair_ms, (time.perf_counter() - t0) * 1e3 / 3
 
 
+SECTION = '## Several aircraft'
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run the configurations and print one line each."""
+    """Run the configurations, print one line each; optionally record the section."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--aircraft', type=int, nargs='+', default=[1, 2, 4])
     parser.add_argument('--tracks', type=int, default=5)
@@ -214,21 +218,52 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--domain', type=int, default=201 + os.getpid() % 30)
     parser.add_argument('--compute-threads', type=int, metavar='N',
                         help="the node's compute_threads (default: the node's default)")
+    parser.add_argument('--record', type=Path, help='markdown file whose section to replace')
     args = parser.parse_args(argv)
+    info = machine()
     pair_ms, hold_ms = core_costs(args.tracks)
-    print(f'core: {pair_ms:.1f} ms per pair fix (batches of 4); {hold_ms:.0f} ms per hold '
-          f'advice ({args.tracks} tracks x 31 delays); load {os.getloadavg()}')
+    lines = [f'core: {pair_ms:.1f} ms per pair fix (batches of 4); {hold_ms:.0f} ms per hold '
+             f'advice ({args.tracks} tracks x 31 delays)']
+    print(lines[0], flush=True)
+    runs = []
     for aircraft in args.aircraft:
         r = run(args.domain, aircraft, args.tracks, args.rate, args.seconds,
                 args.compute_threads)
-        threads = args.compute_threads or 'default'
-        print(f"compute_threads {threads}: {r['aircraft']} aircraft x {r['tracks']} tracks = "
-              f"{r['pairs']} pairs at {args.rate:g} Hz: answered {r['answered']:.1%}, latency "
-              f"median {r['latency_ms_median']:.0f} ms, p95 {r['latency_ms_p95']:.0f} ms; hold "
-              f"advice every {r['hold_interval_s_median']:.2f} s (max "
-              f"{r['hold_interval_s_max']:.2f} s); node CPU {r['node_cpu']:.2f} cores; "
-              f"load {', '.join(f'{x:.2f}' for x in r['load'])}", flush=True)
+        runs.append(r)
+        print(_line(r, args.rate, args.compute_threads), flush=True)
+    publish(SECTION, _section(info, args, lines[0], runs), args.record, 'fleet',
+            {'rate_hz': args.rate, 'compute_threads': args.compute_threads, 'runs': runs})
     return 0
+
+
+def _line(r: dict, rate: float, threads: Optional[int]) -> str:
+    return (f"compute_threads {threads or 'default'}: {r['aircraft']} aircraft x "
+            f"{r['tracks']} tracks = {r['pairs']} pairs at {rate:g} Hz: answered "
+            f"{r['answered']:.1%}, latency median {r['latency_ms_median']:.0f} ms, p95 "
+            f"{r['latency_ms_p95']:.0f} ms; hold advice every "
+            f"{r['hold_interval_s_median']:.2f} s (max {r['hold_interval_s_max']:.2f} s); node "
+            f"CPU {r['node_cpu']:.2f} cores; load {', '.join(f'{x:.2f}' for x in r['load'])}")
+
+
+def _section(info: dict, args: argparse.Namespace, core_line: str, runs: List[dict]) -> str:
+    """Return the markdown section of this run."""
+    threads = args.compute_threads or 'the default'
+    rows = [f"| {r['aircraft']} x {r['tracks']} | {r['answered']:.1%} | "
+            f"{r['latency_ms_median']:.0f} / {r['latency_ms_p95']:.0f} ms | "
+            f"{r['hold_interval_s_median']:.2f} s (max {r['hold_interval_s_max']:.2f} s) | "
+            f"{r['node_cpu']:.2f} | {', '.join(f'{x:.2f}' for x in r['load'])} |"
+            for r in runs]
+    return '\n'.join([
+        SECTION, '',
+        f'`bench/bench_fleet.py` ({info["date"]}): {info["cpu"]}, {info["cores"]} cores '
+        f'(shared; load average at start {info["load"]}), Python {info["python"]}, numpy '
+        f'{info["numpy"]}. The node with compute_threads {threads}, hold advice at its '
+        f'defaults; {args.tracks} tracks at {args.rate:g} Hz for {args.seconds:g} s against '
+        'each number of aircraft (the first a departure held at the gate). In this process, '
+        f'{core_line}.', '',
+        '| aircraft x tracks | pair fixes answered | latency median / p95 | hold advice '
+        'every | node CPU [cores] | load during the run |',
+        '|---|---:|---:|---|---:|---|', *rows, ''])
 
 
 if __name__ == '__main__':

@@ -335,7 +335,7 @@ def main(argv=None) -> int:
         'Notes: CPU times on this shared machine still vary somewhat with the other jobs '
         '(see the load average). Simpson errors come from the square-root ends of the chord at '
         "x' = a +- r and from narrow Gaussians between the nodes; disc_probability is "
-        'checked to 1e-10 over the whole geometry range by test/test_disc_probability.py.',
+        'checked to 1e-10 over the whole geometry range by test/core/test_disc.py.',
         '',
         '`lscpu` (excerpt):',
         '',

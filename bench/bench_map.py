@@ -36,14 +36,22 @@ from bench_report import machine, publish  # noqa: E402, I100
 SECTION = '## Restricted-area map'
 TARGET_SECONDS = 60.0
 TARGET_SPEEDUP = 5.0
+#: Issue 19: a map cell (one sighting in a batch of many) at most this CPU on average.
+TARGET_CELL_CPU_MS = 1.0
 FIELDS = ('peak', 'peak_time', 'mode', 'sighting_time')
 
 
 def timed_map(**kw):
     """Return the default map computed with ``kw`` and its wall time."""
-    start = time.perf_counter()
+    result, seconds, _ = timed_map_cpu(**kw)
+    return result, seconds
+
+
+def timed_map_cpu(**kw):
+    """Return the default map, its wall time and this process's CPU time (serial: all)."""
+    start, cpu = time.perf_counter(), time.process_time()
     result = risk_map({}, progress=False, **kw)
-    return result, time.perf_counter() - start
+    return result, time.perf_counter() - start, time.process_time() - cpu
 
 
 def dask_map():
@@ -91,7 +99,7 @@ def main() -> None:
     args = parser.parse_args()
     m = machine()
     per_cell, far = assess_baseline(args.sample)
-    serial, t1 = timed_map(workers=1)
+    serial, t1, cpu1 = timed_map_cpu(workers=1)
     local, t2 = timed_map(workers=2)
     quarter, tq = timed_map(workers=2, grid={'step': 200.0})
     try:
@@ -112,7 +120,8 @@ def main() -> None:
         '',
         '| run | wall time [s] | cells/s | bits equal to serial |',
         '|---|---|---|---|',
-        f'| 1 worker (serial) | {t1:.1f} | {cells / t1:.0f} | - |',
+        f'| 1 worker (serial; CPU {cpu1:.1f} s, {1e3 * cpu1 / cells:.2f} ms a cell) | '
+        f'{t1:.1f} | {cells / t1:.0f} | - |',
         f'| 2 local worker processes | {t2:.1f} | {rate2:.0f} | {identical(serial, local)} |',
         dask_row,
         f'| 2 local workers, 200 m ({quarter.grid.cells} cells) | {tq:.1f} | '
@@ -124,12 +133,16 @@ def main() -> None:
         f'({cells / TARGET_SECONDS:.0f} cells/s): {t2:.1f} s on 2 workers, '
         f'{"met" if t2 <= TARGET_SECONDS else "not met"}; at least {TARGET_SPEEDUP:g}x the '
         f'cells/s of one assess call per cell: {rate2 / per_cell:.1f}x, '
-        f'{"met" if rate2 >= TARGET_SPEEDUP * per_cell else "not met"}.',
+        f'{"met" if rate2 >= TARGET_SPEEDUP * per_cell else "not met"}; at most '
+        f'{TARGET_CELL_CPU_MS:g} ms of CPU a cell on average: {1e3 * cpu1 / cells:.2f} ms '
+        f'(serial), {"met" if 1e3 * cpu1 / cells <= TARGET_CELL_CPU_MS else "not met"}.',
     ])
     publish(SECTION, text, args.record, 'bench_map', {
-        'cells': cells, 'serial_s': t1, 'local2_s': t2, 'dask2_s': td, 'quarter_s': tq,
+        'cells': cells, 'serial_s': t1, 'serial_cpu_s': cpu1, 'local2_s': t2, 'dask2_s': td,
+        'quarter_s': tq,
         'quarter_cells': quarter.grid.cells, 'assess_cells_per_s': per_cell, 'far': far,
-        'target_s': TARGET_SECONDS, 'target_speedup': TARGET_SPEEDUP})
+        'target_s': TARGET_SECONDS, 'target_speedup': TARGET_SPEEDUP,
+        'target_cell_cpu_ms': TARGET_CELL_CPU_MS})
 
 
 if __name__ == '__main__':

@@ -2,9 +2,9 @@
 The speed targets beside what the other benchmarks of this run measured.
 
 ``make bench`` runs this last: it reads the figures that bench_assess.py,
-bench_disc_probability.py, bench_node_latency.py, bench_map.py and bench_hold.py left in
-bench/results/ and prints one table, every target with its measurement and verdict, the
-machine and the date.
+bench_disc_probability.py, bench_node_latency.py, bench_fleet.py, bench_map.py and
+bench_hold.py left in bench/results/ and prints one table, every target with its measurement
+and verdict, the machine and the date.
 
     python bench/bench_targets.py [--record docs/benchmarks.md]
 
@@ -106,6 +106,18 @@ def _node_row(r: dict, label: str, measured: str) -> Row:
             r['p99_ms'] < limit and r['answered'] >= 1.0)
 
 
+def fleet_rows(data: Optional[dict]) -> list[Row]:
+    """Return the rows of several aircraft at once (bench_fleet.py; no target)."""
+    if data is None:
+        return [('several aircraft', _NOT_RUN.format('bench_fleet'), None)]
+    threads = data['compute_threads'] or 'the default'
+    return [(f'{r["aircraft"]} aircraft x {r["tracks"]} tracks at {data["rate_hz"]:g} Hz, '
+             f'compute_threads {threads} (no target)',
+             f'{r["answered"]:.1%} of pair fixes answered, latency median '
+             f'{r["latency_ms_median"]:.0f} ms, p95 {r["latency_ms_p95"]:.0f} ms; hold advice '
+             f'every {r["hold_interval_s_median"]:.2f} s', None) for r in data['runs']]
+
+
 def map_rows(data: Optional[dict]) -> list[Row]:
     """Return the rows of the restricted-area map's targets (bench_map.py)."""
     if data is None:
@@ -116,7 +128,17 @@ def map_rows(data: Optional[dict]) -> list[Row]:
              f'{seconds:.1f} s ({rate:.0f} cells/s)', seconds <= data['target_s']),
             (f'map >= {data["target_speedup"]:g}x the cells/s of one assess call per cell',
              f'{rate / per_cell:.1f}x ({per_cell:.0f} cells/s by assess)',
-             rate >= data['target_speedup'] * per_cell)]
+             rate >= data['target_speedup'] * per_cell)] + _cell_cpu_rows(data)
+
+
+def _cell_cpu_rows(data: dict) -> list[Row]:
+    """Return the row of a map cell's average CPU (runs of bench_map.py that time it)."""
+    if 'serial_cpu_s' not in data:
+        return []
+    ms = 1e3 * data['serial_cpu_s'] / data['cells']
+    return [(f'map cell <= {data["target_cell_cpu_ms"]:g} ms of CPU on average',
+             f'{ms:.2f} ms (the default map serial: {data["serial_cpu_s"]:.1f} s CPU)',
+             ms <= data['target_cell_cpu_ms'])]
 
 
 def hold_rows(data: Optional[dict]) -> list[Row]:
@@ -133,7 +155,7 @@ def hold_rows(data: Optional[dict]) -> list[Row]:
 
 SOURCES: dict[str, Callable[[Optional[dict]], list[Row]]] = {
     'assess': assess_rows, 'disc_probability': disc_rows, 'node_latency': node_rows,
-    'bench_map': map_rows, 'hold': hold_rows}
+    'fleet': fleet_rows, 'bench_map': map_rows, 'hold': hold_rows}
 
 
 def table(info: dict[str, Any]) -> str:

@@ -177,5 +177,8 @@ def test_many_sightings_cost_only_their_results_in_memory():
     integration (the planner's passage grids: some 300 KB) must not be held for all at once.
     """
     few, many = 2 * TOGETHER, 6 * TOGETHER
+    # Untraced first: loading (or compiling) the kernels allocates too, once per process,
+    # and only in whichever measurement comes first when the module runs alone.
+    assess(load_scenario(_early_sightings(many)))
     per_sighting = (_peak_bytes(many) - _peak_bytes(few)) / (many - few)
     assert per_sighting < 20_000

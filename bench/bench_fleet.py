@@ -64,10 +64,9 @@ STATUS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 def plan_msg(aircraft_id: str, plan: dict, start_ns: int) -> MultiDOFJointTrajectory:
     """Return a plan of phases named ``aircraft_id``."""
-    msg = ros_convert.phases_msg('map', start_ns,
-                                 load_scenario({'aircraft': plan}).aircraft.flight_plan)
-    msg.joint_names = [aircraft_id]
-    return msg
+    return ros_convert.phases_msg('map', start_ns,
+                                  load_scenario({'aircraft': plan}).aircraft.flight_plan,
+                                  aircraft_id)
 
 
 def position(track: int, i: int) -> Tuple[float, float, float]:

@@ -45,6 +45,7 @@ from visualization_msgs.msg import Marker
 from visualization_msgs.msg import MarkerArray
 
 from ..tracking import diagnostics
+from ..tracking.fleet import DEFAULT_AIRCRAFT
 from ..tracking.geodetic import GeodeticFix
 from ..tracking.geodetic import Wgs84
 from ..tracking.stamps import NS_PER_S
@@ -322,7 +323,7 @@ def phases_point_count(data: bytes) -> int:
     return phases_head(data)[1]
 
 
-def phases_head(data: bytes, default_id: str = 'aircraft') -> Tuple[str, int]:
+def phases_head(data: bytes, default_id: str = DEFAULT_AIRCRAFT) -> Tuple[str, int]:
     """
     Return (aircraft id, number of points) of a serialized MultiDOFJointTrajectory.
 
@@ -632,18 +633,19 @@ def _vector(v: Sequence[float]) -> Vector3:
     return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
-def phases_msg(frame_id: str, liftoff_ns: int, flight_plan: Any) -> MultiDOFJointTrajectory:
+def phases_msg(frame_id: str, liftoff_ns: int, flight_plan: Any,
+               aircraft_id: str = DEFAULT_AIRCRAFT) -> MultiDOFJointTrajectory:
     """
     Build a plan of phases from a core FlightPlan: one point per segment of its trajectory.
 
     The core's plans end with a segment that holds the final velocity: that is the point at
-    the end of the plan. ``header.stamp`` is liftoff; the one joint is named ``aircraft``.
+    the end of the plan. ``header.stamp`` is liftoff; the one joint is named ``aircraft_id``.
     """
     traj = flight_plan.trajectory
     msg = MultiDOFJointTrajectory()
     msg.header.frame_id = frame_id
     msg.header.stamp = ns_to_stamp(liftoff_ns)
-    msg.joint_names = ['aircraft']
+    msg.joint_names = [aircraft_id]
     for k in range(traj.segment_count):
         point = MultiDOFJointTrajectoryPoint()
         point.transforms = [Transform(translation=_vector(traj.positions[k]),

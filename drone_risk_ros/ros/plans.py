@@ -98,7 +98,7 @@ PLAN_TOPICS: Dict[str, PlanTopic] = {
     'flight_plan_phases': PlanTopic(
         MultiDOFJointTrajectory,
         lambda data: check_plan_size(convert.phases_point_count(data), end_points=1),
-        _from_phases, PHASES_QOS, lambda data: convert.phases_head(data, DEFAULT_AIRCRAFT)[0],
+        _from_phases, PHASES_QOS, lambda data: convert.phases_head(data)[0],
         lambda msg: not msg.points),
 }
 PHASES_TOPIC = 'flight_plan_phases'

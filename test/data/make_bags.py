@@ -363,10 +363,8 @@ def write_bag(path: Path, encounter: Encounter) -> int:
 
 def tower_plan_message(aircraft: Aircraft) -> object:
     """Build an aircraft's plan of phases, its id in joint_names[0]."""
-    msg = ros_convert.phases_msg(FRAME_ID, LIFTOFF_NS + aircraft.start_ns,
-                                 aircraft.flight_plan())
-    msg.joint_names = [aircraft.aircraft_id]
-    return msg
+    return ros_convert.phases_msg(FRAME_ID, LIFTOFF_NS + aircraft.start_ns,
+                                  aircraft.flight_plan(), aircraft.aircraft_id)
 
 
 def tower_fix_message(fix: Fix, frame: LocalFrame) -> Tuple[str, object]:

@@ -60,9 +60,8 @@ def plan_msg(aircraft_id: str, overrides: Dict[str, Any], start_ns: int
     """Return the plan of the scenario overrides as phases, named ``aircraft_id``."""
     data = {'aircraft': {'start': overrides['aircraft.start'],
                          'phases': overrides['aircraft.phases']}}
-    msg = ros_convert.phases_msg('map', start_ns, load_scenario(data).aircraft.flight_plan)
-    msg.joint_names = [aircraft_id]
-    return msg
+    return ros_convert.phases_msg('map', start_ns, load_scenario(data).aircraft.flight_plan,
+                                  aircraft_id)
 
 
 class Fleet:

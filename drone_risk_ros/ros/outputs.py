@@ -59,6 +59,10 @@ class AircraftPublication:
     combined: Any                  # core CombinedRisk, or None
 
 
+#: One aircraft's status: its id, level, message and key-values.
+AircraftStatus = Tuple[str, int, str, Dict[str, str]]
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class FleetPublication:
     """What every publication says of the aircraft, taken under the lock."""
@@ -66,7 +70,7 @@ class FleetPublication:
     alert: Any                     # alerting.AlertUpdate of the overall alert
     risks: Tuple[AircraftPublication, ...]
     departed: Tuple[str, ...]      # aircraft gone: an aircraft_risk without points each
-    statuses: Tuple[Tuple[str, int, str, Dict[str, str]], ...]   # id, level, message, values
+    statuses: Tuple[AircraftStatus, ...]
     frame_id: str
     alert_text: str
 
@@ -123,18 +127,19 @@ class Outputs:
             for aircraft_id in out.departed:
                 self._aircraft_risk.publish(self._aircraft_risk_msg(
                     out.frame_id, AircraftPublication(aircraft_id, 0, (), None)))
-        self._aircraft_status.publish(convert.diagnostic_array(now_ns, [
-            convert.diagnostic_status(f'{self._name}: aircraft {aircraft_id}', aircraft_id,
-                                      level, message, values)
-            for aircraft_id, level, message, values in out.statuses]))
+        self._aircraft_status.publish(self._per_aircraft('aircraft', out.statuses, now_ns))
 
-    def publish_holds(self, statuses: Sequence[Tuple[str, int, str, Dict[str, str]]],
-                      now_ns: int) -> None:
+    def publish_holds(self, statuses: Sequence[AircraftStatus], now_ns: int) -> None:
         """Publish the hold advice: one status per departure not yet airborne."""
-        self._holds.publish(convert.diagnostic_array(now_ns, [
-            convert.diagnostic_status(f'{self._name}: hold {aircraft_id}', aircraft_id, level,
-                                      message, values)
-            for aircraft_id, level, message, values in statuses]))
+        self._holds.publish(self._per_aircraft('hold', statuses, now_ns))
+
+    def _per_aircraft(self, what: str, statuses: Sequence[AircraftStatus],
+                      now_ns: int) -> DiagnosticArray:
+        """Return one status per aircraft, named '<node>: <what> <id>', its id the hardware."""
+        return convert.diagnostic_array(now_ns, [
+            convert.diagnostic_status(f'{self._name}: {what} {aircraft_id}', aircraft_id,
+                                      level, message, values)
+            for aircraft_id, level, message, values in statuses])
 
     def _aircraft_risk_msg(self, frame_id: str, risk: AircraftPublication) -> JointTrajectory:
         """Joint 0 the aircraft's combined risk, then its tracks' (as track_risk)."""

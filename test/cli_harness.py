@@ -5,6 +5,7 @@ from __future__ import annotations
 from concurrent.futures import Future, ThreadPoolExecutor
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 from typing import Any, Callable, Hashable, Iterable
@@ -22,18 +23,29 @@ def drone_risk_command() -> list[str]:
     return [sys.executable, '-m', 'drone_risk_ros.tools.cli']
 
 
+def _as_at_a_terminal() -> None:  # pragma: no cover - runs in the child process
+    # A suite started in the background of a script (`pytest ... &`) inherits SIGINT ignored,
+    # and Python keeps an ignored SIGINT ignored: a child would never see a Ctrl-C.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cap_memory() -> None:  # pragma: no cover - runs in the child process
     import resource
+    _as_at_a_terminal()
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP, MEMORY_CAP))
 
 
 def start_drone_risk(args: list[str], cwd: Path, cap_memory: bool = False
                      ) -> subprocess.Popen[str]:
-    """Start ``drone-risk ARGS`` in a child process; its memory capped at MEMORY_CAP if asked."""
+    """
+    Start ``drone-risk ARGS`` in a child process; its memory capped at MEMORY_CAP if asked.
+
+    Its SIGINT is Python's default (a KeyboardInterrupt), whatever this process inherited.
+    """
     env = dict(os.environ, MPLBACKEND='Agg')
     return subprocess.Popen(drone_risk_command() + args, cwd=cwd, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_cap_memory if cap_memory else None)
+                            preexec_fn=_cap_memory if cap_memory else _as_at_a_terminal)
 
 
 def finish(proc: subprocess.Popen[str], timeout: float = 300.0

@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 
-from cli_harness import ahead, check_one_line_error, drone_risk_command, run_drone_risk
+from cli_harness import ahead, check_one_line_error, run_drone_risk, start_drone_risk
 from drone_risk_ros import load_scenario
 from drone_risk_ros.core import assess, Assessor, out_of_reach, ScenarioError, Sighting
 from drone_risk_ros.tools import cli
@@ -301,17 +301,8 @@ SLOW = {'map': dict(SMALL, step=250.0, levels=[15.0], sighting_times=[0.0])}   #
 
 def _start(tmp_path, out):
     path = _scenario_file(tmp_path, **SLOW)
-    command = drone_risk_command() + ['map', str(path), '--out', str(out), '--workers', '1',
-                                      '--chunk-cells', '8']
-    return path, subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True, env=dict(os.environ, MPLBACKEND='Agg'),
-                                  preexec_fn=_ctrl_c_as_at_a_terminal)
-
-
-def _ctrl_c_as_at_a_terminal() -> None:
-    # A suite started in the background of a script (`pytest ... &`) inherits SIGINT ignored,
-    # and Python keeps an ignored SIGINT ignored: the map would never see the Ctrl-C.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    return path, start_drone_risk(['map', str(path), '--out', str(out), '--workers', '1',
+                                   '--chunk-cells', '8'], tmp_path)
 
 
 def _wait_for_chunks(out, count, process, timeout=120.0):

@@ -37,9 +37,6 @@ from ..tracking.id_lists import split_stamped
 from ..tracking.stamps import NS_PER_S
 from ..tracking.stamps import stamp_from_text
 
-#: Diagnostic levels (diagnostic_msgs/DiagnosticStatus).
-OK, WARN, ERROR = 0, 1, 2
-
 
 def _items(text: str) -> List[str]:
     """Split a comma list (``a,b``, ``a, b`` or ``[a, b]``); empty text: no items."""

@@ -26,6 +26,8 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 from .alerting import alert_tracks
 from .alerting import AlertState
 from .alerting import AlertUpdate
+from .diagnostics import OK
+from .diagnostics import WARN
 from .id_lists import id_list
 from .id_lists import stamped_list
 from .input_guard import check_horizon
@@ -130,11 +132,11 @@ def aircraft_status(aircraft: Aircraft, now_ns: int) -> Tuple[int, str, Dict[str
     peak, kind = aircraft.peak, aircraft.kind
     peak_text = f'{peak.value:.3g}' if peak.value is not None else 'none (no track assessed)'
     if aircraft.alert.active:
-        level, message = 1, (f'alert: combined peak {peak_text}; track(s) '
-                             + ', '.join(aircraft.alert_ids))
+        level, message = WARN, (f'alert: combined peak {peak_text}; track(s) '
+                                + ', '.join(aircraft.alert_ids))
     else:
-        level, message = 0, (f'combined peak {peak_text} over '
-                             f'{len(aircraft.answers)} track(s)')
+        level, message = OK, (f'combined peak {peak_text} over '
+                              f'{len(aircraft.answers)} track(s)')
     return level, message, {
         'kind': kind,
         'start': stamp_text(start),

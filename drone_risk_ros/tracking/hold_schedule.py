@@ -11,6 +11,9 @@ import math
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from .diagnostics import ERROR
+from .diagnostics import OK
+from .diagnostics import WARN
 from .fleet import Aircraft
 from .hold_advice import HoldAdvice
 from .id_lists import stamped_list
@@ -90,10 +93,10 @@ def hold_status(advice: HoldAdvice, max_delay: float, step: float, off_threshold
                 computed_at_ns: int) -> Tuple[int, str, Dict[str, str]]:
     """Return (level, message, key-values) of one departure's advice (``hold_advice``)."""
     if advice.advised is None:
-        level, advised = 2, NO_DELAY
+        level, advised = ERROR, NO_DELAY
         message = f'no delay up to {max_delay:g} s brings the peak below {off_threshold:g}'
     else:
-        level, advised = (1 if advice.advised > 0 else 0), repr(float(advice.advised))
+        level, advised = (WARN if advice.advised > 0 else OK), repr(float(advice.advised))
         message = (f'hold {advice.advised:g} s: combined peak '
                    f'{advice.peaks[list(advice.delays).index(advice.advised)]:.3g} < '
                    f'{off_threshold:g}')
